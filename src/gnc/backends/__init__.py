@@ -1,0 +1,25 @@
+"""Backends: one module per target, each a pure ``convert(program) -> str``.
+
+The table below is the only place that names them; modules are imported when their target
+is asked for, so ``gnc compile --target ir`` never imports cvxpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Target:
+    summary: str
+    module: str | None  # None: not implemented yet
+
+
+TARGETS: dict[str, Target] = {
+    "ir": Target("the canonical goal-network IR after the static checks", "gnc.backends.ir"),
+    "hytech": Target("HyTech linear hybrid automata", None),
+    "phaver": Target("PHAVer linear hybrid automata", None),
+    "python": Target("a standalone Python module that runs the mission", None),
+    "tables": Target("elaboration and transition logic tables (Markdown)", None),
+    "dot": Target("Graphviz views of the goal network and the automata", None),
+}

@@ -1,0 +1,131 @@
+"""The ``gnc`` command line: argument parsing, dispatch and the top-level error boundary.
+
+Every command returns an exit status from :mod:`gnc.exit_codes`.  Invalid input raises
+:class:`gnc.diagnostics.GncError`, rendered here (status 2); any other exception is a bug,
+reported without a traceback unless ``--debug`` is given (status 70).  Heavy modules
+(cvxpy, numpy, the backends) are imported inside the command that needs them, so
+``gnc --help`` and ``gnc compile`` stay fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+import traceback
+from typing import Callable, Sequence
+
+from gnc import __version__, exit_codes
+from gnc.diagnostics import GncError, SourceMap, render_all
+
+# Each command lives in its own module, imported only when it runs.
+COMMANDS: dict[str, str] = {
+    "compile": "gnc.commands.compile:run",
+    "check": "gnc.commands.check:run",
+    "run": "gnc.commands.run:run",
+    "fmt": "gnc.commands.fmt:run",
+}
+
+
+def _resolve(ref: str) -> Callable:
+    module, _, attr = ref.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from gnc.backends import TARGETS
+
+    parser = argparse.ArgumentParser(
+        prog="gnc",
+        description="Compile, verify and run goal networks (.gn) and check HyTech models (.hy).",
+        epilog="exit status: 0 ok/safe, 1 unsafe, 2 invalid input or usage, 3 inconclusive, 70 internal error",
+    )
+    parser.add_argument("--version", action="version", version=f"gnc {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show Python tracebacks of internal errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("compile", help="lower a goal network to a target", description="Lower FILE to a target text.")
+    p.add_argument("file", help="a .gn goal network")
+    p.add_argument(
+        "--target",
+        "-t",
+        required=True,
+        choices=sorted(TARGETS),
+        help="; ".join(f"{name}: {t.summary}" for name, t in sorted(TARGETS.items())),
+    )
+    p.add_argument("-o", "--output", help="write to this file instead of standard output")
+    p.add_argument("--format", choices=["text", "json"], default="text", help="diagnostics format")
+
+    p = sub.add_parser(
+        "check",
+        help="check restrictions and verify safety",
+        description="Check a goal network (.gn) or a HyTech model (.hy): restrictions and reachability.",
+    )
+    p.add_argument("file", help="a .gn goal network or a .hy HyTech model")
+    p.add_argument("--static", action="store_true", help="only parse and run the static checks (Section IV)")
+    p.add_argument("--format", choices=["text", "json"], default="text")
+    p.add_argument("--engine", choices=["auto", "paths", "fixpoint", "both"], default="auto",
+                   help="reachability engine (both: run the two and compare)")
+    p.add_argument("--max-states", type=int, default=100_000, help="symbolic-state bound (then: inconclusive)")
+    p.add_argument("--timeout", type=float, default=None, help="seconds before giving up (then: inconclusive)")
+
+    p = sub.add_parser("run", help="simulate the mission with fault injection",
+                       description="Fly the mission on the built-in rover.")
+    p.add_argument("file", help="a .gn goal network")
+    p.add_argument("--inject", action="append", default=[], metavar="SENSOR_MODE@t=T",
+                   help="inject a fault, e.g. gps_fail@t=40 (repeatable)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--format", choices=["text", "json"], default="text")
+    p.add_argument("--trace", help="write the trace to this CSV or Parquet file")
+    p.add_argument("--plot", help="write plots (PNG) with this path prefix")
+
+    p = sub.add_parser("fmt", help="print the source in canonical layout",
+                       description="Print FILE in canonical layout (idempotent, meaning-preserving).")
+    p.add_argument("file", help="a .gn goal network")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--check", action="store_true", help="exit 1 if the file is not in canonical layout")
+    group.add_argument("--in-place", "-i", action="store_true", help="rewrite the file")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+            return int(exc.code or 0)
+        return int(_resolve(COMMANDS[args.command])(args))
+    except GncError as exc:
+        report_diagnostics(exc, getattr(locals().get("args"), "format", "text"))
+        return exit_codes.INVALID
+    except KeyboardInterrupt:
+        print("gnc: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return exit_codes.OK
+    except Exception as exc:  # the one place a bug is caught: report it without a traceback
+        if debug:
+            traceback.print_exc()
+        print(
+            f"gnc: internal error: {type(exc).__name__}: {exc}\n"
+            "gnc: this is a bug in gnc; please report it with the input file "
+            "and the output of the same command run with --debug",
+            file=sys.stderr,
+        )
+        return exit_codes.INTERNAL
+
+
+def report_diagnostics(exc: GncError, fmt: str = "text", sources: SourceMap | None = None) -> None:
+    if fmt == "json":
+        print(json.dumps({"diagnostics": [d.to_json() for d in exc.diagnostics]}, indent=2))
+    else:
+        print(render_all(exc.diagnostics, sources), file=sys.stderr)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""One module per ``gnc`` subcommand; each exposes ``run(args) -> int``."""

@@ -1,0 +1,244 @@
+"""Source spans and diagnostics shared by every front end and pass of gnc.
+
+A :class:`Diagnostic` is a plain record (code, severity, message, primary span,
+notes) so that the same data can be rendered for a terminal, emitted as JSON or
+fed to an editor.  Passes *collect* diagnostics in a :class:`DiagnosticBag` and
+stop with :class:`GncError` only when they cannot go on; the CLI renders them
+all and exits with status 2.
+
+Rendering follows rustc/xDSL::
+
+    mission.gn:12:21: error[GN102]: unknown state variable 'postion'
+       12 |     goal A : achieve postion at c1
+          |                      ^^^^^^^ did you mean 'position'?
+    mission.gn:3:7: note: 'position' is defined here
+
+Stable codes are grouped by range:
+
+* ``GN0xx`` syntax of ``.gn`` files, ``GN1xx`` names, types and modules,
+  ``GN2xx`` the paper's restrictions (Section IV), ``GN3xx`` lowering and
+  target limits, ``GN9xx`` usage of the command line;
+* ``HY0xx`` syntax of HyTech files, ``HY1xx`` their semantics;
+* ``RT0xx`` runtime configuration (fault injections and the like).
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+from dataclasses import dataclass, field
+from typing import Iterable, Literal
+
+Severity = Literal["error", "warning", "note"]
+
+
+@dataclass(frozen=True, slots=True)
+class Span:
+    """A region of a source file; lines and columns are 1-based, ``end_col`` exclusive."""
+
+    file: str
+    line: int
+    col: int
+    end_line: int
+    end_col: int
+
+    @staticmethod
+    def point(file: str, line: int, col: int) -> "Span":
+        return Span(file, line, col, line, col + 1)
+
+    @staticmethod
+    def from_meta(file: str, meta) -> "Span | None":
+        """Build a span from a lark ``Meta`` or ``Token`` (``None`` when it carries no position)."""
+        if getattr(meta, "empty", False) or getattr(meta, "line", None) is None:
+            return None
+        return Span(file, meta.line, meta.column, meta.end_line, meta.end_column)
+
+    def cover(self, other: "Span | None") -> "Span":
+        """The smallest span holding both (same file assumed)."""
+        if other is None or other.file != self.file:
+            return self
+        start = min((self.line, self.col), (other.line, other.col))
+        end = max((self.end_line, self.end_col), (other.end_line, other.end_col))
+        return Span(self.file, start[0], start[1], end[0], end[1])
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.col}"
+
+
+@dataclass(frozen=True, slots=True)
+class Note:
+    message: str
+    span: Span | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    code: str
+    message: str
+    span: Span | None = None
+    severity: Severity = "error"
+    label: str | None = None
+    notes: tuple[Note, ...] = ()
+    help: str | None = None
+
+    def to_json(self) -> dict:
+        def span_json(span: Span | None):
+            if span is None:
+                return None
+            return {
+                "file": span.file,
+                "line": span.line,
+                "col": span.col,
+                "end_line": span.end_line,
+                "end_col": span.end_col,
+            }
+
+        return {
+            "code": self.code,
+            "severity": self.severity,
+            "message": self.message,
+            "span": span_json(self.span),
+            "label": self.label,
+            "notes": [{"message": n.message, "span": span_json(n.span)} for n in self.notes],
+            "help": self.help,
+        }
+
+    def render(self, sources: "SourceMap | None" = None) -> str:
+        sources = sources or SourceMap()
+        out: list[str] = []
+        where = f"{self.span}: " if self.span else "gnc: "
+        out.append(f"{where}{self.severity}[{self.code}]: {self.message}")
+        if self.span is not None:
+            out.extend(_excerpt(sources, self.span, self.label))
+        for note in self.notes:
+            if note.span is not None:
+                out.append(f"{note.span}: note: {note.message}")
+                out.extend(_excerpt(sources, note.span, None))
+            else:
+                out.append(f"   = note: {note.message}")
+        if self.help:
+            out.append(f"   = help: {self.help}")
+        return "\n".join(out)
+
+
+def _excerpt(sources: "SourceMap", span: Span, label: str | None) -> list[str]:
+    text = sources.line(span.file, span.line)
+    if text is None:
+        return []
+    text = text.expandtabs(4)
+    gutter = len(str(span.line))
+    end_col = span.end_col if span.end_line == span.line else len(text) + 1
+    width = max(1, end_col - span.col)
+    caret = " " * (span.col - 1) + "^" * width
+    if label:
+        caret += " " + label
+    return [f" {span.line} | {text}", f" {' ' * gutter} | {caret}"]
+
+
+class SourceMap:
+    """The texts of the files a run read, so diagnostics can quote them."""
+
+    def __init__(self) -> None:
+        self._texts: dict[str, list[str]] = {}
+
+    def add(self, file: str, text: str) -> None:
+        self._texts[file] = text.splitlines()
+
+    def line(self, file: str, line: int) -> str | None:
+        lines = self._texts.get(file)
+        if lines is None:
+            try:
+                with open(file, encoding="utf-8", errors="replace") as handle:
+                    lines = handle.read().splitlines()
+            except OSError:
+                return None
+            self._texts[file] = lines
+        if 1 <= line <= len(lines):
+            return lines[line - 1]
+        if line == len(lines) + 1:
+            return ""
+        return None
+
+
+@dataclass
+class DiagnosticBag:
+    """Collects diagnostics of one run; ``raise_if_errors`` stops with :class:`GncError`."""
+
+    items: list[Diagnostic] = field(default_factory=list)
+
+    def add(self, diagnostic: Diagnostic) -> None:
+        self.items.append(diagnostic)
+
+    def error(self, code: str, message: str, span: Span | None = None, **kwargs) -> Diagnostic:
+        diag = Diagnostic(code, message, span, "error", **kwargs)
+        self.items.append(diag)
+        return diag
+
+    def warning(self, code: str, message: str, span: Span | None = None, **kwargs) -> Diagnostic:
+        diag = Diagnostic(code, message, span, "warning", **kwargs)
+        self.items.append(diag)
+        return diag
+
+    def extend(self, diagnostics: Iterable[Diagnostic]) -> None:
+        self.items.extend(diagnostics)
+
+    @property
+    def errors(self) -> list[Diagnostic]:
+        return [d for d in self.items if d.severity == "error"]
+
+    @property
+    def warnings(self) -> list[Diagnostic]:
+        return [d for d in self.items if d.severity == "warning"]
+
+    @property
+    def has_errors(self) -> bool:
+        return any(d.severity == "error" for d in self.items)
+
+    def raise_if_errors(self) -> None:
+        if self.has_errors:
+            raise GncError(sorted_diagnostics(self.items))
+
+
+class GncError(Exception):
+    """Invalid input: carries the diagnostics that explain it (exit status 2)."""
+
+    def __init__(self, diagnostics: Diagnostic | Iterable[Diagnostic]):
+        if isinstance(diagnostics, Diagnostic):
+            diagnostics = [diagnostics]
+        self.diagnostics: list[Diagnostic] = list(diagnostics)
+        super().__init__("; ".join(f"[{d.code}] {d.message}" for d in self.diagnostics))
+
+
+def sorted_diagnostics(items: Iterable[Diagnostic]) -> list[Diagnostic]:
+    """Source order (file, line, column); diagnostics without a span keep their order at the end."""
+    items = list(items)
+    with_span = [d for d in items if d.span is not None]
+    without = [d for d in items if d.span is None]
+    with_span.sort(key=lambda d: (d.span.file, d.span.line, d.span.col))
+    return with_span + without
+
+
+def render_all(diagnostics: Iterable[Diagnostic], sources: SourceMap | None = None) -> str:
+    sources = sources or SourceMap()
+    diagnostics = list(diagnostics)
+    parts = [d.render(sources) for d in diagnostics]
+    errors = sum(d.severity == "error" for d in diagnostics)
+    if errors:
+        parts.append(f"gnc: {errors} error{'s' if errors != 1 else ''} found")
+    return "\n".join(parts)
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
+    """A 'did you mean' hint for a misspelt name, or ``None``."""
+    matches = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f"did you mean '{matches[0]}'?" if matches else None
+
+
+def display_path(path: str | os.PathLike) -> str:
+    """A path as diagnostics show it: relative to the working directory when below it."""
+    path = os.fspath(path)
+    try:
+        rel = os.path.relpath(path)
+    except ValueError:
+        return path
+    return path if rel.startswith("..") else rel

@@ -1,0 +1,7 @@
+"""Exit statuses shared by every ``gnc`` command (DESIGN.md: the CLI contract)."""
+
+OK = 0  #: success, or *safe*
+UNSAFE = 1  #: a counterexample was found
+INVALID = 2  #: invalid input or usage; diagnostics were printed
+INCONCLUSIVE = 3  #: a bound stopped the search before a verdict
+INTERNAL = 70  #: a bug in gnc (EX_SOFTWARE)

@@ -1,0 +1,1 @@
+"""The IRs: the goal network (:mod:`gnc.ir.goalnet`) and linear hybrid automata (:mod:`gnc.ir.automaton`)."""

@@ -1,0 +1,1 @@
+"""Front ends: ``.gn`` goal networks and HyTech ``.hy`` models, text to IR with spans."""
