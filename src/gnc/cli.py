@@ -124,7 +124,7 @@ def report_diagnostics(exc: GncError, fmt: str = "text", sources: SourceMap | No
     if fmt == "json":
         print(json.dumps({"diagnostics": [d.to_json() for d in exc.diagnostics]}, indent=2))
     else:
-        print(render_all(exc.diagnostics, sources), file=sys.stderr)
+        print(render_all(exc.diagnostics, sources or exc.sources), file=sys.stderr)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -202,10 +202,11 @@ class DiagnosticBag:
 class GncError(Exception):
     """Invalid input: carries the diagnostics that explain it (exit status 2)."""
 
-    def __init__(self, diagnostics: Diagnostic | Iterable[Diagnostic]):
+    def __init__(self, diagnostics: Diagnostic | Iterable[Diagnostic], sources: "SourceMap | None" = None):
         if isinstance(diagnostics, Diagnostic):
             diagnostics = [diagnostics]
         self.diagnostics: list[Diagnostic] = list(diagnostics)
+        self.sources = sources  # the texts to quote (files are read from disk otherwise)
         super().__init__("; ".join(f"[{d.code}] {d.message}" for d in self.diagnostics))
 
 
