@@ -1,0 +1,109 @@
+"""``gnc check FILE.gn``: the static checks of Section IV, then (later) reachability.
+
+Text output is a summary for people; ``--format json`` gives
+``{"valid", "time_points", "groups", "state_variables", "diagnostics"}``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from gnc import exit_codes
+from gnc.diagnostics import GncError, render_all
+from gnc.ir import goalnet as ir
+from gnc.lowering.restrictions import StaticReport
+from gnc.parser.loader import load_file
+from gnc.pipeline import analyse
+
+
+def check_goalnet(args) -> int:
+    program = load_file(args.file) if args.format == "text" else _load_json(args)
+    if program is None:
+        return exit_codes.INVALID
+    try:
+        report = analyse(program)
+    except GncError as exc:
+        if args.format == "json":
+            print(json.dumps(_invalid_json(exc), indent=2))
+            return exit_codes.INVALID
+        raise
+    warnings = [d for d in report.diagnostics if d.severity != "error"]
+    if args.format == "json":
+        print(json.dumps(static_json(report), indent=2))
+    else:
+        if warnings:
+            print(render_all(warnings, program.sources), file=sys.stderr)
+        sys.stdout.write(static_text(report))
+    if not args.static:
+        print("gnc: error: reachability verification of .gn programs is not implemented yet "
+              "(it needs the lowering to hybrid automata); use --static, or check a HyTech model (.hy)",
+              file=sys.stderr)
+        return exit_codes.INVALID
+    return exit_codes.OK
+
+
+def _load_json(args):
+    try:
+        return load_file(args.file)
+    except GncError as exc:
+        print(json.dumps(_invalid_json(exc), indent=2))
+        return None
+
+
+def _invalid_json(exc: GncError) -> dict:
+    return {"valid": False, "time_points": [], "groups": [], "state_variables": {},
+            "diagnostics": [d.to_json() for d in exc.diagnostics]}
+
+
+def _goal_label(report: StaticReport, name: str) -> str:
+    ctx = report.schedule.contexts.get(name, ())
+    if not ctx:
+        return name
+    return name + " [" + ", ".join(f"{c.goal} tactic {c.tactic}" for c in ctx) + "]"
+
+
+def static_json(report: StaticReport) -> dict:
+    sched = report.schedule
+    return {
+        "valid": report.valid,
+        "time_points": [{"index": i, "points": [str(p) for p in cls]} for i, cls in enumerate(sched.classes)],
+        "groups": [
+            {"index": g.index, "from": g.start, "to": g.end, "goals": list(g.goals),
+             "tactics": {n: [[c.goal, c.tactic] for c in sched.contexts[n]] for n in g.goals if sched.contexts[n]}}
+            for g in sched.groups
+        ],
+        "state_variables": {n: v.category for n, v in report.network.states.items()},
+        "diagnostics": [d.to_json() for d in report.diagnostics],
+    }
+
+
+def static_text(report: StaticReport) -> str:
+    net, sched = report.network, report.schedule
+    lines = [f"{net.file}: valid goal network — {len(net.goals)} goals "
+             f"({sum(g.is_implicit for g in net.goals.values())} implicit), "
+             f"{len(sched.classes)} time points, {len(sched.groups)} groups"]
+    lines.append("state variables:")
+    width = max((len(n) for n in net.states), default=0)
+    for name, var in net.states.items():
+        lines.append(f"  {name:<{width}}  {var.category:<14}  {_domain_text(var.domain)}")
+    lines.append("time points, in order:")
+    for i, cls in enumerate(sched.classes):
+        lines.append(f"  t{i}: " + " = ".join(str(p) for p in cls))
+    lines.append("groups:")
+    for g in sched.groups:
+        lines.append(f"  {g.index}  t{g.start}..t{g.end}: " + ", ".join(_goal_label(report, n) for n in g.goals))
+    for index, goals in sorted(sched.instants.items()):
+        lines.append(f"  at t{index}: " + ", ".join(_goal_label(report, n) for n in goals))
+    return "\n".join(lines) + "\n"
+
+
+def _domain_text(d: ir.Domain) -> str:
+    match d:
+        case ir.LevelType(name=name, levels=levels):
+            return f"{name} ({' < '.join(levels)})"
+        case ir.VectorDomain(name=name, components=components):
+            return (f"{name} = " if name else "") + f"vector({', '.join(components)})"
+        case ir.RealDomain():
+            return "real"
+    raise TypeError(f"not a domain: {d!r}")

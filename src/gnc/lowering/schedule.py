@@ -1,0 +1,404 @@
+"""The paper's Section IV preparation: elaborate out, time points, unique ordering, groups.
+
+Every tactic is elaborated out (alternatives share their parent's time points), every goal
+gets a start and an end time point, and the temporal constraints between them form a
+simple temporal network (difference constraints ``t_j - t_i <= w``):
+
+* a goal's end is not before its start; ``duration [lb, ub]`` bounds ``end - start``;
+* a sequence ``A then B`` makes ``end(A) = start(B)``; ``A with B`` shares starts and ends;
+* a parent's interval is its elaboration's; roots share the mission's start and end;
+* a ``during`` goal has its owner's interval; a ``before`` goal runs from the start of the
+  sibling that precedes its owner in a sequence (walking up the tree) to its owner's start;
+* ``timing end(A) -> start(B) in [lb, ub]`` bounds ``start(B) - end(A)``.
+
+Equalities are merged with a union-find, orderings with zero lower bounds in cycles are
+merged too (they force equality); the rest must be consistent (no negative cycle) and
+**uniquely ordered**: any two time points entailed ordered or equal.  The order is checked
+in linear time on the precedence DAG (a unique topological order); only pairs it leaves
+open are decided exactly with shortest paths.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from gnc.diagnostics import Diagnostic, Note
+from gnc.ir import goalnet as ir
+
+MISSION = "<mission>"
+
+
+@dataclass(frozen=True, slots=True)
+class Choice:
+    """Goal ``goal`` elaborated with its tactic number ``tactic``."""
+
+    goal: str
+    tactic: int
+
+
+@dataclass
+class Schedule:
+    """The prepared network: ordered time points, groups and the context of every goal."""
+
+    network: ir.GoalNetwork
+    classes: list[list[ir.TimePoint]]  # equal time points, in temporal order
+    rank: dict[ir.TimePoint, int]  # time point -> index of its class
+    contexts: dict[str, tuple[Choice, ...]]  # goal -> the tactic choices that bring it in
+    groups: list["Group"] = field(default_factory=list)
+    instants: dict[int, list[str]] = field(default_factory=dict)  # zero-length goals per class
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+    def start(self, goal: str) -> int:
+        return self.rank[ir.TimePoint("start", goal)]
+
+    def end(self, goal: str) -> int:
+        return self.rank[ir.TimePoint("end", goal)]
+
+    def compatible(self, a: str, b: str) -> bool:
+        """Can goals ``a`` and ``b`` be elaborated together (no conflicting tactic choice)?"""
+        chosen = {c.goal: c.tactic for c in self.contexts[a]}
+        return all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.contexts[b])
+
+
+@dataclass(frozen=True)
+class Group:
+    index: int
+    start: int  # class index
+    end: int
+    goals: tuple[str, ...]  # active between the two time points, in declaration order
+
+
+class _UnionFind:
+    def __init__(self):
+        self.parent: dict = {}
+
+    def find(self, x):
+        parent = self.parent
+        parent.setdefault(x, x)
+        root = x
+        while parent[root] != root:
+            root = parent[root]
+        while parent[x] != root:
+            parent[x], x = root, parent[x]
+        return root
+
+    def union(self, a, b):
+        ra, rb = self.find(a), self.find(b)
+        if ra != rb:
+            self.parent[rb] = ra
+
+
+def _start(goal: str) -> ir.TimePoint:
+    return ir.TimePoint("start", goal)
+
+
+def _end(goal: str) -> ir.TimePoint:
+    return ir.TimePoint("end", goal)
+
+
+@dataclass
+class _Network:
+    """Difference constraints before solving: equalities and bounded differences."""
+
+    equal: list[tuple[ir.TimePoint, ir.TimePoint, object]] = field(default_factory=list)
+    # (source, target, lo, hi, why): lo <= target - source <= hi (None: unbounded)
+    bounds: list[tuple[ir.TimePoint, ir.TimePoint, Fraction | None, Fraction | None, object]] = field(
+        default_factory=list)
+    why_point: dict[ir.TimePoint, str] = field(default_factory=dict)
+
+
+def build_schedule(network: ir.GoalNetwork) -> Schedule:
+    """Elaborate out, solve the temporal network and form the groups (diagnostics collected)."""
+    net = _Network()
+    contexts: dict[str, tuple[Choice, ...]] = {}
+    parents = network.parents()
+
+    def elab_points(elab: ir.Elaboration, ctx, why) -> tuple[ir.TimePoint, ir.TimePoint]:
+        match elab:
+            case ir.Ref(goal=goal):
+                visit(goal, ctx)
+                return _start(goal), _end(goal)
+            case ir.Seq(items=items):
+                spans = [elab_points(i, ctx, why) for i in items]
+                for (_, prev_end), (next_start, _) in zip(spans, spans[1:]):
+                    net.equal.append((prev_end, next_start, why))
+                return spans[0][0], spans[-1][1]
+            case ir.Par(items=items):
+                spans = [elab_points(i, ctx, why) for i in items]
+                for s, e in spans[1:]:
+                    net.equal.append((spans[0][0], s, why))
+                    net.equal.append((spans[0][1], e, why))
+                return spans[0]
+        raise TypeError(f"not an elaboration: {elab!r}")
+
+    def visit(name: str, ctx: tuple[Choice, ...]) -> None:
+        goal = network.goals[name]
+        contexts[name] = ctx
+        s, e = _start(name), _end(name)
+        lo, hi = goal.duration if goal.duration is not None else (Fraction(0), None)
+        net.bounds.append((s, e, lo, hi, goal.span))
+        for tactic in goal.tactics:
+            sub_ctx = ctx + (Choice(name, tactic.index),) if len(goal.tactics) > 1 else ctx
+            bs, be = elab_points(tactic.body, sub_ctx, tactic.span)
+            net.equal.append((s, bs, tactic.span))
+            net.equal.append((e, be, tactic.span))
+        for child in goal.during:
+            visit(child, ctx)
+            net.equal.append((s, _start(child), network.goals[child].span))
+            net.equal.append((e, _end(child), network.goals[child].span))
+        for child in goal.before:
+            visit(child, ctx)
+            net.equal.append((_end(child), s, network.goals[child].span))
+            net.equal.append((_start(child), _preceding_start(network, parents, name), network.goals[child].span))
+
+    mission_start, mission_end = _start(MISSION), _end(MISSION)
+    for root in network.roots:
+        visit(root, ())
+        net.equal.append((mission_start, _start(root), None))
+        net.equal.append((mission_end, _end(root), None))
+    for goal in network.goals:
+        if goal not in contexts:  # unreachable from a root: an elaboration cycle, reported already
+            contexts[goal] = ()
+    for timing in network.timings:
+        net.bounds.append((timing.source, timing.target, timing.lo, timing.hi, timing.span))
+
+    points = [mission_start, mission_end] + [p for g in contexts for p in (_start(g), _end(g))]
+    schedule = _solve(network, net, points, contexts)
+    if not any(d.severity == "error" for d in schedule.diagnostics):
+        _form_groups(schedule)
+    return schedule
+
+
+def _preceding_start(network: ir.GoalNetwork, parents: dict[str, str], name: str) -> ir.TimePoint:
+    """Start of the sibling before ``name`` (or before an ancestor) in a sequence; else its own start."""
+    node = name
+    while node in parents:
+        parent = network.goals[parents[node]]
+        for tactic in parent.tactics:
+            found = _previous_in(tactic.body, node)
+            if found is not None:
+                return _start(found)
+        node = parent.name
+    return _start(name)
+
+
+def _previous_in(elab: ir.Elaboration, target: str) -> str | None:
+    """The first goal of the sequence item just before the item holding ``target``."""
+    match elab:
+        case ir.Ref():
+            return None
+        case ir.Seq(items=items):
+            for i, item in enumerate(items):
+                if target in ir.elaboration_goals(item):
+                    inner = _previous_in(item, target)
+                    if inner is not None:
+                        return inner
+                    if i > 0 and _starts_with(item, target):
+                        return ir.elaboration_goals(items[i - 1])[0]
+                    return None
+            return None
+        case ir.Par(items=items):
+            for item in items:
+                if target in ir.elaboration_goals(item):
+                    return _previous_in(item, target)
+            return None
+    raise TypeError(f"not an elaboration: {elab!r}")
+
+
+def _starts_with(elab: ir.Elaboration, target: str) -> bool:
+    match elab:
+        case ir.Ref(goal=goal):
+            return goal == target
+        case ir.Seq(items=items):
+            return _starts_with(items[0], target)
+        case ir.Par(items=items):
+            return any(_starts_with(i, target) for i in items)
+    return False
+
+
+def _solve(network, net: _Network, points, contexts) -> Schedule:
+    import networkx as nx
+
+    uf = _UnionFind()
+    for p in points:
+        uf.find(p)
+    for a, b, _ in net.equal:
+        uf.union(a, b)
+    # Zero-lower-bound orderings that form cycles force equality too.
+    prec = nx.DiGraph()
+    prec.add_nodes_from({uf.find(p) for p in points})
+    for s, e, lo, hi, why in net.bounds:
+        a, b = uf.find(s), uf.find(e)
+        if lo is not None and lo >= 0 and a != b:
+            prec.add_edge(a, b)
+        if hi is not None and hi <= 0 and a != b:
+            prec.add_edge(b, a)
+    for scc in nx.strongly_connected_components(prec):
+        scc = list(scc)
+        for other in scc[1:]:
+            uf.union(scc[0], other)
+    diagnostics: list[Diagnostic] = []
+    # Bounds between merged classes: the distance graph (edge u -> v, weight w: v - u <= w).
+    dist = nx.DiGraph()
+    members: dict = {}
+    for p in points:
+        members.setdefault(uf.find(p), []).append(p)
+    dist.add_nodes_from(members)
+    numeric = False
+    for s, e, lo, hi, why in net.bounds:
+        a, b = uf.find(s), uf.find(e)
+        if hi is not None:
+            _tighten(dist, a, b, hi)
+            numeric |= hi > 0 or a == b
+        if lo is not None:
+            _tighten(dist, b, a, -lo)
+            numeric |= lo > 0
+        if a == b and ((lo is not None and lo > 0) or (hi is not None and hi < 0)):
+            diagnostics.append(_inconsistent(network, s, e, why, "forces a goal to take no time but bounds it away "
+                                             "from zero" if s.goal == e.goal else "contradicts an equality"))
+    if diagnostics:
+        return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
+    if numeric:
+        dist.remove_edges_from([(u, v) for u, v in dist.edges if u == v and dist[u][v]["weight"] >= 0])
+        if nx.negative_edge_cycle(dist, weight="weight"):
+            cycle = _find_negative_cycle(dist)
+            where = [p for c in cycle for p in members[c][:1]]
+            diagnostics.append(Diagnostic(
+                "GN201", "the temporal constraints are inconsistent: no schedule satisfies them all "
+                "(a negative cycle through " + ", ".join(str(p) for p in where) + ")",
+                _span_of(network, where[0]) if where else None,
+                notes=tuple(Note(f"{p} is constrained here", _span_of(network, p)) for p in where[1:4]),
+            ))
+            return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
+    # Precedence: an edge u -> v of weight w <= 0 bounds v - u <= 0, so v comes no later than u.
+    order_graph = nx.DiGraph()
+    order_graph.add_nodes_from(members)
+    for u, v, data in dist.edges(data=True):
+        if data["weight"] <= 0 and u != v:
+            order_graph.add_edge(v, u)
+    lengths_cache: dict = {}
+    while True:
+        order = list(nx.topological_sort(order_graph))
+        open_pairs = [(a, b) for a, b in zip(order, order[1:]) if not order_graph.has_edge(a, b)]
+        progressed = False
+        for a, b in open_pairs:
+            if numeric and _entailed_before(dist, a, b, lengths_cache):
+                order_graph.add_edge(a, b)
+                continue
+            if numeric and _entailed_before(dist, b, a, lengths_cache):
+                order_graph.add_edge(b, a)
+                progressed = True
+                break
+            pa, pb = _representative(members[a]), _representative(members[b])
+            diagnostics.append(Diagnostic(
+                "GN202",
+                f"time points {pa} and {pb} are not uniquely ordered: the temporal constraints allow either "
+                "to come first",
+                _span_of(network, pa),
+                label=f"{pa} is here",
+                notes=(Note(f"{pb} is here", _span_of(network, pb)),),
+                help="goals must have a unique ordering (the paper's Section IV): put the goals in sequence "
+                     "('then'), in parallel ('with'), or add a 'timing' constraint",
+            ))
+        if not progressed:
+            break
+    if any(d.severity == "error" for d in diagnostics):
+        return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
+    if numeric:
+        order = _merge_entailed_equal(dist, order, members, lengths_cache)
+    classes = [sorted(members[c], key=_point_key(network)) for c in order]
+    rank = {p: i for i, cls in enumerate(classes) for p in cls}
+    return Schedule(network, classes, rank, contexts, diagnostics=diagnostics)
+
+
+def _tighten(graph, u, v, w) -> None:
+    if graph.has_edge(u, v):
+        graph[u][v]["weight"] = min(graph[u][v]["weight"], w)
+    else:
+        graph.add_edge(u, v, weight=w)
+
+
+def _distances(dist, source, cache):
+    import networkx as nx
+
+    if source not in cache:
+        cache[source] = nx.single_source_bellman_ford_path_length(dist, source, weight="weight")
+    return cache[source]
+
+
+def _entailed_before(dist, a, b, cache) -> bool:
+    """Is ``a <= b`` entailed?  Yes iff the tightest bound on ``a - b`` is <= 0."""
+    d = _distances(dist, b, cache).get(a)
+    return d is not None and d <= 0
+
+
+def _merge_entailed_equal(dist, order, members, cache):
+    """Consecutive classes whose distance is entailed to be zero are one time point."""
+    merged = [order[0]]
+    for c in order[1:]:
+        prev = merged[-1]
+        d = _distances(dist, prev, cache).get(c)
+        if d is not None and d <= 0:
+            members[prev] = members[prev] + members[c]
+            continue
+        merged.append(c)
+    return merged
+
+
+def _find_negative_cycle(dist) -> list:
+    import networkx as nx
+
+    try:
+        source = next(iter(dist.nodes))
+        aug = dist.copy()
+        aug.add_node("__src__")
+        for n in dist.nodes:
+            aug.add_edge("__src__", n, weight=0)
+        return [n for n in nx.find_negative_cycle(aug, "__src__", weight="weight") if n != "__src__"]
+    except (nx.NetworkXError, StopIteration):
+        return [source] if dist.nodes else []
+
+
+def _inconsistent(network, s, e, why, what) -> Diagnostic:
+    return Diagnostic("GN201", f"the temporal constraints are inconsistent: {s} .. {e} {what}", why)
+
+
+def _representative(points: list[ir.TimePoint]) -> ir.TimePoint:
+    named = [p for p in points if p.goal != MISSION]
+    return sorted(named or points, key=lambda p: (p.goal.count("."), p.goal, p.kind))[0]
+
+
+def _span_of(network: ir.GoalNetwork, point: ir.TimePoint):
+    goal = network.goals.get(point.goal)
+    return goal.span if goal is not None else None
+
+
+def _point_key(network: ir.GoalNetwork):
+    index = {name: i for i, name in enumerate(network.goals)}
+
+    def key(p: ir.TimePoint):
+        return (p.goal != MISSION, index.get(p.goal, -1), p.kind != "end")
+
+    return key
+
+
+def _form_groups(schedule: Schedule) -> None:
+    """Goals active between consecutive time points, by a sweep over start ranks."""
+    network = schedule.network
+    starts: dict[int, list[str]] = {}
+    for name in network.goals:
+        s, e = schedule.start(name), schedule.end(name)
+        if s == e:
+            schedule.instants.setdefault(s, []).append(name)
+        else:
+            starts.setdefault(s, []).append(name)
+    active: dict[str, int] = {}
+    order = {name: i for i, name in enumerate(network.goals)}
+    for i in range(len(schedule.classes) - 1):
+        for name in starts.get(i, ()):
+            active[name] = schedule.end(name)
+        for name in [n for n, end in active.items() if end <= i]:
+            del active[name]
+        goals = tuple(sorted(active, key=order.__getitem__))
+        schedule.groups.append(Group(len(schedule.groups) + 1, i, i + 1, goals))
