@@ -263,7 +263,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         dist.remove_edges_from([(u, v) for u, v in dist.edges if u == v and dist[u][v]["weight"] >= 0])
         if nx.negative_edge_cycle(dist, weight="weight"):
             cycle = _find_negative_cycle(dist)
-            where = [p for c in cycle for p in members[c][:1]]
+            where = list(dict.fromkeys(_representative(members[c]) for c in cycle))
             diagnostics.append(Diagnostic(
                 "GN201", "the temporal constraints are inconsistent: no schedule satisfies them all "
                 "(a negative cycle through " + ", ".join(str(p) for p in where) + ")",

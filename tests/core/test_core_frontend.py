@@ -1,0 +1,172 @@
+"""The front end on small programs: parse, resolve, schedule, restrictions (exact expectations)."""
+
+from fractions import Fraction
+
+import pytest
+
+from gnc.diagnostics import GncError
+from gnc.ir import goalnet as ir
+from gnc.pipeline import analyse_text
+
+HEADER = """
+type Health = levels FAILED < POOR < FAIR < GOOD
+state position : controllable vector(x, y) speed in [1/10, 1] initially (0, 0)
+state health : uncontrollable Health initially GOOD
+site a = (1, 0)
+site b = (2, 0)
+site c = (3, 0)
+"""
+
+
+def codes(text: str) -> list[str]:
+    with pytest.raises(GncError) as info:
+        analyse_text(HEADER + text, "t.gn")
+    return [d.code for d in info.value.diagnostics]
+
+
+def test_paper_mission_groups_match_fig6():
+    from pathlib import Path
+
+    report = analyse_text(Path("examples/two_sites.gn").read_text(), "examples/two_sites.gn")
+    groups = [set(g.goals) for g in report.schedule.groups]
+    assert groups[0] == {"BeAt1or2", "GetToC1", "GetToC1.during", "GetToP1.before"}
+    assert {"GetToP1", "GetToP2", "GetToC2"} <= groups[1]
+    assert report.schedule.contexts["GetToP2"][0].tactic == 2
+    assert report.network.states["position"].speed == (Fraction(1, 10), Fraction(1))
+
+
+def test_decimal_literals_are_exact():
+    report = analyse_text(HEADER + "goal G : achieve position at a within 0.3\n", "t.gn")
+    assert report.network.goals["G"].constraint.corridor == Fraction(3, 10)
+
+
+def test_before_goal_spans_the_preceding_sibling():
+    report = analyse_text(HEADER + """
+goal Root : maintain position on route elaborates A then B then C
+goal A : achieve position at a
+goal B : achieve position at b
+goal C : achieve position at c before health == GOOD
+""", "t.gn")
+    s = report.schedule
+    before = "C.before"
+    assert s.start(before) == s.start("B") and s.end(before) == s.start("C")
+
+
+def test_before_goal_of_first_goal_is_an_instant():
+    report = analyse_text(HEADER + "goal A : achieve position at a before health == GOOD\n", "t.gn")
+    assert report.schedule.start("A.before") == report.schedule.end("A.before")
+    assert report.schedule.instants
+
+
+def test_timed_goals_order_points_through_durations():
+    report = analyse_text(HEADER + """
+goal Drive : achieve position at a duration [0, 5]
+goal Wait : maintain health >= POOR duration [3, 8]
+goal Both : maintain position on route elaborates Drive with Wait
+""", "t.gn")
+    # The two goals share start and end (parallel): the durations must intersect.
+    assert report.valid
+
+
+def test_non_unique_ordering_is_reported():
+    assert codes("""
+goal A : maintain health >= POOR
+goal B : maintain health >= FAILED
+goal C : maintain position where x <= 10
+goal D : maintain position where x <= 11
+goal Root : maintain health >= FAILED elaborates (A then B) with (C then D)
+""") == ["GN202"]
+
+
+def test_inconsistent_durations():
+    assert codes("""
+goal A : achieve position at a duration [5, 6]
+goal B : maintain health >= POOR duration [1, 2]
+goal Root : maintain position on route elaborates A with B
+""") == ["GN201"]
+
+
+def test_splitability_violation():
+    assert codes("""
+goal Outer : achieve position elaborates A then B
+goal A : achieve position at a
+goal B : achieve position at b
+""") == ["GN210"]
+
+
+def test_level_mergeability():
+    assert codes("""
+goal A : achieve position at a during health == GOOD
+goal Keep : maintain health <= FAIR
+goal Root : maintain position on route elaborates A with Keep
+""") == ["GN220"]
+
+
+def test_alternative_tactics_are_not_merged():
+    report = analyse_text(HEADER + """
+goal Pick : achieve position tactic A tactic B
+goal A : achieve position at a during health == GOOD
+goal B : achieve position at b during health <= FAIR
+""", "t.gn")
+    assert report.valid
+
+
+def test_continuous_mergeability_uses_exact_witness():
+    report = analyse_text(HEADER + """
+goal Fence : maintain position where x <= 3 and y >= -1
+goal A : achieve position at c
+goal Root : maintain position on route elaborates A with Fence
+""", "t.gn")
+    assert report.valid
+    assert codes("""
+goal Fence : maintain position where x <= 2
+goal A : achieve position at c
+goal Root : maintain position on route elaborates A with Fence
+""") == ["GN221"]
+
+
+def test_names_and_types_all_reported_at_once():
+    assert codes("""
+goal A : achieve postion at a
+goal B : achieve position at d
+goal C : maintain health >= BLUE
+goal D : maintain health >= FAIR elaborates Missing
+""") == ["GN124", "GN120", "GN151", "GN125"]
+
+
+def test_elaboration_cycle_and_double_use():
+    assert codes("""
+goal A : maintain position on route elaborates B
+goal B : maintain position on route elaborates A
+""") == ["GN127"]
+    assert codes("""
+goal A : maintain position on route elaborates C
+goal B : maintain position on route elaborates C
+goal C : achieve position at a
+""") == ["GN126"]
+
+
+def test_degradation_must_lower_level():
+    assert codes("""
+verify
+    param alpha
+    health degrades POOR -> GOOD at s >= alpha, ds in [0, 1], s = 0 initially
+""") == ["GN181"]
+
+
+def test_linear_only():
+    assert codes("goal A : maintain position where x * y <= 1\n") == ["GN173"]
+
+
+def test_unsafe_sets_resolve_goals_and_clocks():
+    report = analyse_text(HEADER + """
+goal A : achieve position at a
+verify
+    param alpha in [0, 10]
+    health degrades GOOD -> FAIR at s >= alpha, ds in [0, 1], s = 0 initially
+    unsafe late : active(A) and s >= 2 and health == FAIR
+""", "t.gn")
+    unsafe = report.network.verify.unsafe[0]
+    assert unsafe.name == "late"
+    assert isinstance(unsafe.when, ir.AllOf)
+    assert report.network.verify.params[0].hi == 10
