@@ -1,0 +1,786 @@
+"""The HyTech reader: ``.hy`` text to the hybrid-automaton IR (:mod:`gnc.ir.automaton`).
+
+The grammar (``hytech.lark``, LALR, positions propagated) has one expression language; this
+module turns its trees into IR elements and checks what each context allows.  Errors are
+collected in a :class:`~gnc.diagnostics.DiagnosticBag` and raised together as one
+:class:`~gnc.diagnostics.GncError`:
+
+* ``HY001`` unexpected token, ``HY002`` unexpected character, ``HY003`` unexpected end of input,
+  ``HY004`` input nested too deeply, ``HY010`` ``==`` where HyTech writes ``=``;
+* ``HY101`` undeclared variable, ``HY102`` unknown location, ``HY103`` label not in synclabs,
+  ``HY104`` nonlinear term, ``HY105`` duplicate declaration, ``HY106`` rate not allowed for the
+  variable's kind, ``HY107`` assignment to a parameter, ``HY108`` unknown automaton,
+  ``HY109`` misplaced derivative/primed name/region form, ``HY110`` unknown or unassigned region
+  variable, ``HY111`` no reachability question, ``HY112`` unsupported construct, ``HY113`` division
+  by zero, ``HY114`` missing initial location, ``HY115`` variable assigned twice on one jump,
+  ``HY116`` unsupported update form, ``HY117`` conflicting reachability questions, ``HY118`` unknown
+  variable kind, ``HY119`` non-convex condition where a convex one is required.
+
+The analysis section defines the initial region (the ``from`` of ``reach forward``) and the unsafe
+region: every region intersected with a reach set that the commands test with ``empty(...)`` or
+print (``print ... hide non_parameters in reached & bad endhide``).  Several such regions for the
+same initial region are united.  Without an analysis section there is no question to answer
+(``HY111``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import lru_cache
+from importlib import resources
+from itertools import product as cartesian
+from typing import Any
+
+from gnc.diagnostics import DiagnosticBag, GncError, Span, did_you_mean
+from gnc.ir.automaton import (
+    VARIABLE_KINDS,
+    Automaton,
+    Constraint,
+    LinExpr,
+    Location,
+    Region,
+    RegionDisjunct,
+    Reset,
+    System,
+    Transition,
+    Variable,
+)
+
+MAX_DISJUNCTS = 4096
+
+
+@lru_cache(maxsize=1)
+def _parser():
+    from lark import Lark
+
+    grammar = resources.files("gnc.parser").joinpath("hytech.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=True)
+
+
+# ---- expression nodes (the grammar's one expression language, before typing) -------------------
+
+
+@dataclass(frozen=True)
+class _Node:
+    span: Span | None
+
+
+@dataclass(frozen=True)
+class _Num(_Node):
+    value: Fraction
+
+
+@dataclass(frozen=True)
+class _Name(_Node):
+    name: str
+
+
+@dataclass(frozen=True)
+class _Primed(_Node):
+    name: str
+
+
+@dataclass(frozen=True)
+class _Bin(_Node):
+    op: str
+    left: _Node
+    right: _Node
+
+
+@dataclass(frozen=True)
+class _Neg(_Node):
+    operand: _Node
+
+
+@dataclass(frozen=True)
+class _Relation(_Node):
+    operands: tuple[_Node, ...]
+    rels: tuple[tuple[str, Span | None], ...]
+
+
+@dataclass(frozen=True)
+class _Bool(_Node):
+    value: bool
+
+
+@dataclass(frozen=True)
+class _And(_Node):
+    left: _Node
+    right: _Node
+
+
+@dataclass(frozen=True)
+class _Or(_Node):
+    left: _Node
+    right: _Node
+
+
+@dataclass(frozen=True)
+class _Not(_Node):
+    operand: _Node
+
+
+@dataclass(frozen=True)
+class _LocAtom(_Node):
+    automaton: str
+    automaton_span: Span | None
+    location: str
+    location_span: Span | None
+
+
+@dataclass(frozen=True)
+class _Reach(_Node):
+    direction: str
+    operand: _Node
+
+
+@dataclass(frozen=True)
+class _Hide(_Node):
+    variables: tuple[str, ...] | None  # None: non_parameters
+    operand: _Node
+
+
+@dataclass(frozen=True)
+class _Empty(_Node):
+    operand: _Node
+
+
+# ---- region values ---------------------------------------------------------------------------
+
+# A disjunct in reader form: automaton -> allowed locations (absent: any), and constraints.
+_Disj = tuple[dict[str, frozenset[str]], tuple[Constraint, ...]]
+
+
+@dataclass
+class _ReachValue:
+    """``(reach forward from init endreach) & restrict`` -- the shape of a safety question."""
+
+    init: list[_Disj]
+    restrict: list[_Disj]
+    span: Span | None
+
+
+@dataclass
+class _Analysis:
+    questions: list[tuple[_ReachValue, Span | None]] = field(default_factory=list)
+
+
+# ---- the reader ------------------------------------------------------------------------------
+
+
+def read_hytech(text: str, file: str = "<input>") -> System:
+    """Parse HyTech ``text`` into a :class:`~gnc.ir.automaton.System`.
+
+    Raises
+    ------
+    GncError
+        With every syntax (``HY0xx``) or semantic (``HY1xx``) diagnostic found.
+    """
+    return _Reader(file).read(text)
+
+
+def read_hytech_file(path: str) -> System:
+    from gnc.diagnostics import Diagnostic, display_path
+
+    shown = display_path(path)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            text = handle.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise GncError(Diagnostic("GN901", f"cannot read '{shown}': {exc}")) from None
+    return read_hytech(text, shown)
+
+
+class _Reader:
+    def __init__(self, file: str) -> None:
+        self.file = file
+        self.bag = DiagnosticBag()
+        self.kinds: dict[str, str] = {}
+        self.var_spans: dict[str, Span | None] = {}
+        self.region_vars: dict[str, Span | None] = {}
+        self.region_values: dict[str, Any] = {}
+        self.automata: dict[str, Automaton] = {}
+        self.analysis = _Analysis()
+
+    # -- entry --------------------------------------------------------------------------------
+    def read(self, text: str) -> System:
+        tree = self._parse(text)
+        self.bag.raise_if_errors()
+        try:
+            self._program(tree)
+        except RecursionError:
+            self.bag.error("HY004", "input nested too deeply", None)
+        variables = tuple(Variable(n, k, self.var_spans[n]) for n, k in self.kinds.items())  # type: ignore[arg-type]
+        automata = tuple(self.automata.values())
+        initial, unsafe = self._question(automata)
+        system = System(variables, automata, initial, unsafe, Span(self.file, 1, 1, 1, 1))
+        # IR-level checks too, so that one run reports every error of the file
+        self.bag.extend(system.validate())
+        self.bag.raise_if_errors()
+        return system
+
+    def span(self, meta) -> Span | None:
+        return Span.from_meta(self.file, meta)
+
+    def _parse(self, text: str):
+        from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+        try:
+            return _parser().parse(text)
+        except UnexpectedToken as exc:
+            tok = exc.token
+            if tok.type == "$END":
+                self.bag.error("HY003", "unexpected end of input", self._eof_span(text),
+                               help=_expected(exc.expected))
+            else:
+                span = Span(self.file, tok.line, tok.column, tok.end_line or tok.line,
+                            tok.end_column or tok.column + 1)
+                self.bag.error("HY001", f"unexpected {_describe(tok)}", span, help=_expected(exc.expected))
+        except UnexpectedCharacters as exc:
+            self.bag.error("HY002", f"unexpected character {text[exc.pos_in_stream]!r}",
+                           Span.point(self.file, exc.line, exc.column))
+        except UnexpectedEOF as exc:
+            self.bag.error("HY003", "unexpected end of input", self._eof_span(text), help=_expected(exc.expected))
+        except UnexpectedInput as exc:  # any other lark input error still gets a position
+            self.bag.error("HY001", "syntax error", Span.point(self.file, exc.line or 1, exc.column or 1))
+        except RecursionError:
+            self.bag.error("HY004", "input nested too deeply", None)
+        return None
+
+    def _eof_span(self, text: str) -> Span:
+        lines = text.split("\n")
+        return Span.point(self.file, len(lines), len(lines[-1]) + 1)
+
+    # -- program ------------------------------------------------------------------------------
+    def _program(self, tree) -> None:
+        pending_auts = []
+        commands = []
+        for item in tree.children:
+            kind = item.data
+            if kind == "var_kw":
+                continue
+            if kind == "var_group":
+                self._var_group(item)
+            elif kind == "automaton":
+                pending_auts.append(item)
+            else:
+                commands.append(item)
+        # Automata may use variables declared after them; declarations are global in HyTech.
+        for aut in pending_auts:
+            self._automaton(aut)
+        for cmd in commands:
+            self._command(cmd)
+
+    def _var_group(self, tree) -> None:
+        names_tree, kind_tok = tree.children
+        kind = str(kind_tok)
+        if kind != "region" and kind not in VARIABLE_KINDS:
+            self.bag.error("HY118", f"unknown variable kind '{kind}'", self.span(kind_tok),
+                           help=did_you_mean(kind, VARIABLE_KINDS + ("region",))
+                           or f"expected one of {', '.join(VARIABLE_KINDS)}, region")
+            return
+        for tok in names_tree.children:
+            name = str(tok)
+            if name in self.kinds or name in self.region_vars:
+                self.bag.error("HY105", f"'{name}' is declared twice", self.span(tok))
+                continue
+            if kind == "region":
+                self.region_vars[name] = self.span(tok)
+            else:
+                self.kinds[name] = kind
+                self.var_spans[name] = self.span(tok)
+
+    # -- automata -----------------------------------------------------------------------------
+    def _automaton(self, tree) -> None:
+        name_tok, *rest = tree.children
+        name = str(name_tok)
+        synclabs: list[str] = []
+        initial_loc: str | None = None
+        initial_cons: tuple[Constraint, ...] = ()
+        locations: list[Location] = []
+        seen_initially = False
+        for child in rest:
+            if child.data == "synclabs":
+                names = child.children[0]
+                synclabs.extend(str(t) for t in (names.children if names is not None else []))
+            elif child.data == "initially":
+                if seen_initially:
+                    self.bag.error("HY105", f"automaton '{name}' has two 'initially' clauses", self.span(child.meta))
+                seen_initially = True
+                loc_tok, cond = child.children
+                initial_loc = str(loc_tok)
+                if cond is not None:
+                    initial_cons = tuple(self.convex(self.expr(cond), "an initial condition"))
+            elif child.data == "location":
+                locations.append(self._location(child, name))
+        if name in self.automata:
+            self.bag.error("HY105", f"automaton '{name}' is declared twice", self.span(name_tok))
+            return
+        if initial_loc is None:
+            self.bag.error("HY114", f"automaton '{name}' has no 'initially' clause", self.span(name_tok),
+                           help="add `initially LOCATION;` (optionally `& constraints`)")
+        self.automata[name] = Automaton(name, tuple(synclabs), tuple(locations), initial_loc, initial_cons,
+                                        self.span(tree.meta))
+
+    def _location(self, tree, automaton: str) -> Location:
+        name_tok, inv, wait, *transitions = tree.children
+        invariant: tuple[Constraint, ...] = ()
+        if inv is not None:
+            invariant = tuple(self.convex(self.expr(inv.children[0]), "an invariant"))
+        rates: list[Constraint] = []
+        if wait is not None:
+            for rate in wait.children:
+                if rate is not None:
+                    rates.extend(self._rate(rate))
+        trans = tuple(self._transition(t) for t in transitions)
+        return Location(str(name_tok), invariant, tuple(rates), trans, self.span(tree.meta))
+
+    def _rate(self, tree) -> list[Constraint]:
+        span = self.span(tree.meta)
+        if tree.data == "rate_interval":
+            name_tok, lo_br, lo, hi, hi_br = tree.children
+            var = self._derivative(str(name_tok), self.span(name_tok))
+            lo_e = self.linear(self.expr(lo))
+            hi_e = self.linear(self.expr(hi))
+            if var is None or lo_e is None or hi_e is None:
+                return []
+            if not lo_e.is_constant() or not hi_e.is_constant():
+                self.bag.error("HY112", "interval bounds of a rate must be constants", span)
+                return []
+            x = LinExpr.var(var)
+            return [
+                Constraint(x - lo_e, ">" if str(lo_br) == "(" else ">=", span),
+                Constraint(x - hi_e, "<" if str(hi_br) == ")" else "<=", span),
+            ]
+        node = self.expr(tree.children[0])
+        out = []
+        for c in self.convex(node, "rates", derivative=True):
+            out.append(c)
+        return out
+
+    def _derivative(self, name: str, span: Span | None) -> str | None:
+        if name.startswith("d") and name[1:] in self.kinds:
+            return name[1:]
+        if name in self.kinds:
+            self.bag.error("HY109", f"'{name}' is a variable, not a rate; rates are written 'd{name}'", span)
+        else:
+            self.bag.error("HY101", f"undeclared variable '{name[1:] if name.startswith('d') else name}' "
+                           f"in a rate", span,
+                           help=did_you_mean(name[1:], self.kinds) if name.startswith("d") else None)
+        return None
+
+    def _transition(self, tree) -> Transition:
+        guard_tree, *parts, target_tok = tree.children
+        span = self.span(tree.meta)
+        guard = tuple(self.convex(self.expr(guard_tree), "a guard"))
+        label: str | None = None
+        label_span: Span | None = None
+        resets: list[Reset] = []
+        for part in parts:
+            if part.data == "sync":
+                if label is not None:
+                    self.bag.error("HY105", "a transition has at most one 'sync' label", self.span(part.meta))
+                label = str(part.children[0])
+                label_span = self.span(part.children[0])
+            else:
+                for upd in part.children:
+                    if upd is not None:
+                        r = self._reset(self.expr(upd))
+                        if r is not None:
+                            resets.append(r)
+        return Transition(str(target_tok), guard, label, tuple(resets), span, self.span(target_tok), label_span)
+
+    def _reset(self, node: _Node) -> Reset | None:
+        if (isinstance(node, _Relation) and len(node.operands) == 2 and node.rels[0][0] in ("=", "==")
+                and isinstance(node.operands[0], _Primed)):
+            if node.rels[0][0] == "==":
+                self.bag.error("HY010", "HyTech writes '=' not '=='", node.rels[0][1])
+            var = node.operands[0].name
+            if var not in self.kinds:
+                self.bag.error("HY101", f"undeclared variable '{var}' in an update", node.operands[0].span,
+                               help=did_you_mean(var, self.kinds))
+                return None
+            expr = self.linear(node.operands[1])
+            if expr is None:
+                return None
+            return Reset(var, LinExpr(expr.coeffs, expr.const, node.span), node.span)
+        self.bag.error("HY116", "unsupported update: gnc reads updates of the form x' = linear expression",
+                       node.span)
+        return None
+
+    # -- expressions --------------------------------------------------------------------------
+    def expr(self, tree) -> _Node:
+        """A lark subtree (or token) to an untyped expression node."""
+        from lark import Token
+
+        if isinstance(tree, Token):  # a bare NAME or NUMBER can reach here through `?` rules
+            if tree.type == "NUMBER":
+                return _Num(self.span(tree), Fraction(str(tree)))
+            return _Name(self.span(tree), str(tree))
+        span = self.span(tree.meta)
+        kind = tree.data
+        ch = tree.children
+        if kind == "number":
+            return _Num(span, Fraction(str(ch[0])))
+        if kind == "name":
+            return _Name(span, str(ch[0]))
+        if kind == "primed":
+            return _Primed(span, str(ch[0])[:-1])
+        if kind in ("add", "sub", "mul", "div"):
+            return _Bin(span, {"add": "+", "sub": "-", "mul": "*", "div": "/"}[kind], self.expr(ch[0]),
+                        self.expr(ch[1]))
+        if kind == "mul_name":
+            tok = ch[1]
+            right: _Node = (_Primed(self.span(tok), str(tok)[:-1]) if tok.type == "PNAME"
+                            else _Name(self.span(tok), str(tok)))
+            return _Bin(span, "*", self.expr(ch[0]), right)
+        if kind == "neg_":
+            return _Neg(span, self.expr(ch[0]))
+        if kind == "relation":
+            operands = tuple(self.expr(c) for i, c in enumerate(ch) if i % 2 == 0)
+            rels = tuple((str(c), self.span(c)) for i, c in enumerate(ch) if i % 2 == 1)
+            return _Relation(span, operands, rels)
+        if kind == "true":
+            return _Bool(span, True)
+        if kind == "false":
+            return _Bool(span, False)
+        if kind == "and_":
+            return _And(span, self.expr(ch[0]), self.expr(ch[1]))
+        if kind == "or_":
+            return _Or(span, self.expr(ch[0]), self.expr(ch[1]))
+        if kind == "not_":
+            return _Not(span, self.expr(ch[0]))
+        if kind == "loc_atom":
+            return _LocAtom(span, str(ch[0]), self.span(ch[0]), str(ch[1]), self.span(ch[1]))
+        if kind == "reach":
+            return _Reach(span, str(ch[0]), self.expr(ch[1]))
+        if kind == "hide":
+            hv = ch[0].children[0]
+            names = None if getattr(hv, "type", None) == "NON_PARAMETERS" else tuple(str(t) for t in hv.children)
+            return _Hide(span, names, self.expr(ch[1]))
+        if kind == "empty":
+            return _Empty(span, self.expr(ch[0]))
+        raise AssertionError(f"unhandled grammar rule {kind!r}")  # a grammar/reader mismatch is a bug
+
+    def linear(self, node: _Node, derivative: bool = False, allow_primed: bool = False) -> LinExpr | None:
+        """An arithmetic node as a linear expression; ``None`` after reporting an error."""
+        if isinstance(node, _Num):
+            return LinExpr.constant(node.value, node.span)
+        if isinstance(node, _Name):
+            if derivative:
+                var = self._derivative(node.name, node.span)
+                return None if var is None else LinExpr.var(var, span=node.span)
+            if node.name in self.kinds:
+                return LinExpr.var(node.name, span=node.span)
+            if node.name in self.region_vars:
+                self.bag.error("HY109", f"region variable '{node.name}' used as a number", node.span)
+            else:
+                self.bag.error("HY101", f"undeclared variable '{node.name}'", node.span,
+                               help=did_you_mean(node.name, self.kinds))
+            return None
+        if isinstance(node, _Primed):
+            self.bag.error("HY109", f"primed name '{node.name}'' outside an update", node.span)
+            return None
+        if isinstance(node, _Neg):
+            inner = self.linear(node.operand, derivative)
+            return None if inner is None else -inner
+        if isinstance(node, _Bin):
+            left = self.linear(node.left, derivative)
+            right = self.linear(node.right, derivative)
+            if left is None or right is None:
+                return None
+            if node.op == "+":
+                return left + right
+            if node.op == "-":
+                return left - right
+            if node.op == "*":
+                if left.is_constant():
+                    return right * left.const
+                if right.is_constant():
+                    return left * right.const
+                self.bag.error("HY104", "nonlinear term: a product of two variables", node.span,
+                               help="linear hybrid automata allow only constant coefficients")
+                return None
+            if not right.is_constant():
+                self.bag.error("HY104", "nonlinear term: division by a variable", node.span)
+                return None
+            if right.const == 0:
+                self.bag.error("HY113", "division by zero", node.right.span)
+                return None
+            return left * (1 / right.const)
+        self.bag.error("HY109", f"expected an arithmetic expression, found {_kind(node)}", node.span)
+        return None
+
+    def relation(self, node: _Relation, derivative: bool = False) -> list[Constraint]:
+        out: list[Constraint] = []
+        exprs = [self.linear(o, derivative) for o in node.operands]
+        for i, (rel, rel_span) in enumerate(node.rels):
+            if rel == "==":
+                self.bag.error("HY010", "HyTech writes '=' not '=='", rel_span)
+                rel = "="
+            a, b = exprs[i], exprs[i + 1]
+            if a is None or b is None:
+                continue
+            diff = a - b
+            out.append(Constraint(LinExpr(diff.coeffs, diff.const), rel, node.span))  # type: ignore[arg-type]
+        return out
+
+    def convex(self, node: _Node, what: str, derivative: bool = False) -> list[Constraint]:
+        """A conjunction of linear constraints (guards, invariants, rates, initial conditions)."""
+        if isinstance(node, _Bool):
+            return [] if node.value else [Constraint(LinExpr.constant(1), "<=", node.span)]
+        if isinstance(node, _Relation):
+            return self.relation(node, derivative)
+        if isinstance(node, _And):
+            return self.convex(node.left, what, derivative) + self.convex(node.right, what, derivative)
+        if isinstance(node, (_Or, _Not)):
+            self.bag.error("HY119", f"{what} must be a conjunction of linear constraints "
+                           f"('{'|' if isinstance(node, _Or) else '~'}' is not allowed here)", node.span)
+            return []
+        self.bag.error("HY109", f"expected a linear constraint in {what}, found {_kind(node)}", node.span)
+        return []
+
+    # -- regions ------------------------------------------------------------------------------
+    def region(self, node: _Node) -> list[_Disj] | _ReachValue | None:
+        if isinstance(node, _Bool):
+            return [({}, ())] if node.value else []
+        if isinstance(node, _Relation):
+            cons = self.relation(node)
+            return [({}, tuple(cons))]
+        if isinstance(node, _LocAtom):
+            aut = self.automata.get(node.automaton)
+            if aut is None:
+                self.bag.error("HY108", f"unknown automaton '{node.automaton}'", node.automaton_span,
+                               help=did_you_mean(node.automaton, self.automata))
+                return None
+            if node.location not in aut.location_names:
+                self.bag.error("HY102", f"unknown location '{node.location}' of automaton '{aut.name}'",
+                               node.location_span, help=did_you_mean(node.location, aut.location_names))
+                return None
+            return [({aut.name: frozenset([node.location])}, ())]
+        if isinstance(node, _Name):
+            if node.name in self.region_values:
+                return self.region_values[node.name]
+            if node.name in self.region_vars:
+                self.bag.error("HY110", f"region variable '{node.name}' is used before it is assigned", node.span)
+            elif node.name in self.kinds:
+                self.bag.error("HY109", f"variable '{node.name}' used as a region", node.span)
+            else:
+                self.bag.error("HY110", f"unknown region variable '{node.name}'", node.span,
+                               help=did_you_mean(node.name, self.region_vars))
+            return None
+        if isinstance(node, _And):
+            left, right = self.region(node.left), self.region(node.right)
+            if left is None or right is None:
+                return None
+            if isinstance(left, _ReachValue) and isinstance(right, _ReachValue):
+                self.bag.error("HY112", "the intersection of two reach sets is not supported", node.span)
+                return None
+            if isinstance(left, _ReachValue) or isinstance(right, _ReachValue):
+                reach, other = (left, right) if isinstance(left, _ReachValue) else (right, left)
+                return _ReachValue(reach.init, self._and(reach.restrict, other, node.span), node.span)  # type: ignore[arg-type]
+            return self._and(left, right, node.span)
+        if isinstance(node, _Or):
+            left, right = self.region(node.left), self.region(node.right)
+            if left is None or right is None:
+                return None
+            if isinstance(left, _ReachValue) or isinstance(right, _ReachValue):
+                self.bag.error("HY112", "the union of a reach set with a region is not supported", node.span)
+                return None
+            return left + right
+        if isinstance(node, _Not):
+            inner = self.region(node.operand)
+            if inner is None:
+                return None
+            if isinstance(inner, _ReachValue):
+                self.bag.error("HY112", "the complement of a reach set is not supported", node.span)
+                return None
+            return self._not(inner, node.span)
+        if isinstance(node, _Reach):
+            if node.direction != "forward":
+                self.bag.error("HY112", "only 'reach forward' is supported", node.span)
+                return None
+            init = self.region(node.operand)
+            if init is None:
+                return None
+            if isinstance(init, _ReachValue):
+                self.bag.error("HY112", "reach from a reach set is not supported", node.operand.span)
+                return None
+            return _ReachValue(init, [({}, ())], node.span)
+        if isinstance(node, _Hide):
+            inner = self.region(node.operand)
+            if node.variables is not None:
+                for v in node.variables:
+                    if v not in self.kinds:
+                        self.bag.error("HY101", f"undeclared variable '{v}'", node.span)
+            return inner
+        self.bag.error("HY109", f"expected a region, found {_kind(node)}", node.span)
+        return None
+
+    def _and(self, left: list[_Disj], right: list[_Disj], span: Span | None) -> list[_Disj]:
+        out: list[_Disj] = []
+        for (la, lc), (ra, rc) in cartesian(left, right):
+            locs = dict(la)
+            empty = False
+            for aut, allowed in ra.items():
+                locs[aut] = locs.get(aut, allowed) & allowed
+                if not locs[aut]:
+                    empty = True
+            if not empty:
+                out.append((locs, lc + rc))
+        if len(out) > MAX_DISJUNCTS:
+            self.bag.error("HY112", f"region has more than {MAX_DISJUNCTS} disjuncts", span)
+            return out[:MAX_DISJUNCTS]
+        return out
+
+    def _not(self, region: list[_Disj], span: Span | None) -> list[_Disj]:
+        result: list[_Disj] = [({}, ())]
+        for locs, cons in region:
+            # the complement of one disjunct: some location atom or some constraint fails
+            alternatives: list[_Disj] = []
+            for aut, allowed in locs.items():
+                rest = frozenset(self.automata[aut].location_names) - allowed
+                if rest:
+                    alternatives.append(({aut: rest}, ()))
+            for c in cons:
+                for nc in c.negated():
+                    alternatives.append(({}, (nc,)))
+            result = self._and(result, alternatives, span)
+        return result
+
+    # -- commands -----------------------------------------------------------------------------
+    def _command(self, tree) -> None:
+        kind = tree.data
+        if kind == "assign":
+            name_tok, value = tree.children
+            name = str(name_tok)
+            val = self.region(self.expr(value))
+            if name not in self.region_vars:
+                if name in self.kinds:
+                    self.bag.error("HY109", f"'{name}' is a {self.kinds[name]} variable, not a region variable",
+                                   self.span(name_tok))
+                else:
+                    self.bag.error("HY110", f"region variable '{name}' is not declared", self.span(name_tok),
+                                   help=f"declare it: `var {name}: region;`")
+            if val is not None:
+                self.region_values[name] = val
+        elif kind == "if_cmd":
+            cond, then_block, else_block = tree.children[:3]
+            node = self.expr(cond)
+            if isinstance(node, _Empty):
+                self._question_from(node.operand)
+            else:
+                self.bag.error("HY112", "gnc reads 'if' conditions of the form empty(...)", node.span)
+            for block in (then_block, else_block):
+                for sub in (block.children if block is not None else []):
+                    self._command(sub)
+        elif kind == "print_cmd":
+            node = self.expr(tree.children[-1])
+            value = self.region(node)
+            if isinstance(value, _ReachValue):
+                self._record(value, node.span)
+        elif kind == "trace_cmd":
+            for c in tree.children:
+                self.region(self.expr(c))
+        elif kind == "prints_cmd":
+            pass  # a message HyTech prints; nothing to check
+        else:
+            raise AssertionError(f"unhandled command {kind!r}")
+
+    def _question_from(self, node: _Node) -> None:
+        value = self.region(node)
+        if value is None:
+            return
+        if not isinstance(value, _ReachValue):
+            self.bag.error("HY112", "gnc reads empty(...) of a reach set intersected with a region", node.span)
+            return
+        self._record(value, node.span)
+
+    def _record(self, value: _ReachValue, span: Span | None) -> None:
+        self.analysis.questions.append((value, span))
+
+    def _question(self, automata: tuple[Automaton, ...]) -> tuple[Region, Region]:
+        questions = self.analysis.questions
+        if not questions:
+            self.bag.error("HY111", "no reachability question: the analysis section must test a reach set "
+                           "against a region", None,
+                           help="e.g. `reached := reach forward from init_reg endreach; "
+                           "if empty(reached & unsafe_reg) then prints \"safe\"; endif;`")
+            return Region(), Region()
+        init = questions[0][0].init
+        unsafe: list[_Disj] = []
+        for value, span in questions:
+            if _canon(value.init) != _canon(init):
+                self.bag.error("HY117", "reachability questions from different initial regions; gnc checks one "
+                               "initial region per file", span)
+                continue
+            for d in value.restrict:
+                if _canon([d]) not in [_canon([u]) for u in unsafe]:
+                    unsafe.append(d)
+        return (self._to_region(init, automata, questions[0][0].span),
+                self._to_region(unsafe, automata, questions[0][1]))
+
+    def _to_region(self, disjuncts: list[_Disj], automata: tuple[Automaton, ...], span: Span | None) -> Region:
+        out: list[RegionDisjunct] = []
+        order = [a.name for a in automata]
+        for locs, cons in disjuncts:
+            choices = []
+            for aut in order:
+                allowed = locs.get(aut)
+                if allowed is None or allowed == frozenset(self.automata[aut].location_names):
+                    continue
+                names = [n for n in self.automata[aut].location_names if n in allowed]
+                choices.append([(aut, n) for n in names])
+            for combo in cartesian(*choices):
+                out.append(RegionDisjunct(tuple(combo), tuple(cons), _cover(cons, span)))
+        return Region(tuple(out), span)
+
+
+def _cover(cons: tuple[Constraint, ...], span: Span | None) -> Span | None:
+    return span
+
+
+def _canon(disjuncts: list[_Disj]) -> list:
+    return sorted(
+        (sorted((a, sorted(ls)) for a, ls in locs.items()), sorted(repr(c) for c in cons))
+        for locs, cons in disjuncts
+    )
+
+
+def _kind(node: _Node) -> str:
+    return {
+        _Num: "a number", _Name: "a name", _Primed: "a primed name", _Bin: "an arithmetic expression",
+        _Neg: "an arithmetic expression", _Relation: "a constraint", _Bool: "a truth value", _And: "a conjunction",
+        _Or: "a disjunction", _Not: "a negation", _LocAtom: "a location atom", _Reach: "a reach set",
+        _Hide: "a 'hide' expression", _Empty: "an 'empty' test",
+    }.get(type(node), "an expression")
+
+
+_TOKEN_NAMES = {
+    "SEMICOLON": "';'", "COLON": "':'", "COMMA": "','", "LPAR": "'('", "RPAR": "')'", "LBRACE": "'{'",
+    "RBRACE": "'}'", "LSQB": "'['", "RSQB": "']'", "NAME": "a name", "NUMBER": "a number", "REL": "a relation",
+    "PNAME": "a primed name", "STRING": "a string", "AMPERSAND": "'&'", "VBAR": "'|'", "PLUS": "'+'",
+    "MINUS": "'-'", "STAR": "'*'", "SLASH": "'/'", "TILDE": "'~'", "EQUAL": "'='", "LBRACK": "'['",
+    "RBRACK": "']'", "$END": "end of input",
+}
+
+
+def _describe(tok) -> str:
+    if tok.type in ("NAME", "NUMBER", "PNAME", "STRING"):
+        return f"{_TOKEN_NAMES[tok.type]} '{tok}'"
+    return f"'{tok}'"
+
+
+def _expected(expected) -> str | None:
+    if not expected:
+        return None
+    names = sorted({_TOKEN_NAMES.get(e, _keyword(e)) for e in expected})
+    if len(names) > 8:
+        return None
+    return "expected " + ", ".join(names)
+
+
+def _keyword(term: str) -> str:
+    # lark names keyword terminals after their text (e.g. GOTO for "goto")
+    return f"'{term.lower()}'"
