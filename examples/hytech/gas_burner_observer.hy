@@ -2,7 +2,7 @@
 -- through an observer, in a form on which forward reachability terminates.
 -- The burner of gas_burner.hy (Alur, Courcoubetis, Henzinger, Ho 1993): leaks at most 1 s,
 -- at least 30 s between leaks.  Instead of y and t we track w = 20 y - t (rate 19 while
--- leaking, -1 otherwise) and an observer that measures the first 60 s with clock c and then
+-- leaking, -1 otherwise) and an observer that measures the first 60 s with c (rate 1) and then
 -- stops it; "t >= 60 implies 20 y <= t" is exactly "in late, w <= 0".  Each leak cycle lowers
 -- the bound on w by at least 30 - 19 = 11, so the reachable set converges.
 --
@@ -10,8 +10,8 @@
 -- The literature's verdict (the property holds); the worst case is w = 20*3 - 63 = -3 at t = 63.
 
 var
-  x, c: clock;
-  w: analog;
+  x: clock;
+  c, w: analog;
 
 automaton burner
 synclabs: ;
@@ -27,9 +27,9 @@ automaton observer
 synclabs: ;
 initially early & c = 0;
 
-loc early: while c <= 60 wait {}
+loc early: while c <= 60 wait {dc = 1}
   when c = 60 goto late;
-loc late: while True wait {}
+loc late: while True wait {dc = 0}  -- stopped: only "t >= 60" matters
 end
 
 var init_reg, final_reg, reached: region;
