@@ -120,6 +120,8 @@ class FixpointOutcome:
     stats: FixpointStats
     complete: bool
     reason: str | None = None
+    reached_unsafe: tuple[int, ...] = ()
+    reached_locations: tuple[tuple[str, ...], ...] = ()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -441,7 +443,7 @@ class _Search:
 def _unsafe_targets(product: _Product, system: System):
     """Per unsafe disjunct: its location pattern and its polyhedron."""
     out = []
-    for d in system.unsafe.disjuncts:
+    for n, d in enumerate(system.unsafe.disjuncts):
         pattern = {}
         ok = True
         for aut, loc in d.locations:
@@ -454,7 +456,7 @@ def _unsafe_targets(product: _Product, system: System):
                 break
             pattern[idx] = loc
         if ok:
-            out.append((d, pattern, _polyhedron(product.space.dim, _constraints_to_ppl(d.constraints, product.index))))
+            out.append((n, d, pattern, _polyhedron(product.space.dim, _constraints_to_ppl(d.constraints, product.index))))
     return out
 
 
@@ -479,6 +481,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
     params = system.parameters
     waiting: deque[int] = deque()
     hits: list[tuple[int, Any, RegionDisjunct]] = []
+    reached_unsafe: set[int] = set()
     reason: str | None = None
 
     for d in system.initial.disjuncts:
@@ -505,11 +508,12 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         k = waiting.popleft()
         st = search.states[k]
         iterations = max(iterations, st.depth + 1)
-        for d, pattern, U in targets:
+        for n, d, pattern, U in targets:
             if all(st.locs[i] == loc for i, loc in pattern.items()):
                 Q = _intersect(st.poly, U)
                 if not Q.is_empty():
                     hits.append((k, Q, d))
+                    reached_unsafe.add(n)
         if st.dead:
             continue
         data = product.data(st.locs)
@@ -539,15 +543,16 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         witness = concretise(system, product, search, k, d)
         if witness is not None:
             break
+    extra = dict(reached_unsafe=tuple(sorted(reached_unsafe)), reached_locations=tuple(search.passed))
     if witness is not None:
-        return FixpointOutcome("unsafe", witness, unsafe_params, stats(), complete, reason)
+        return FixpointOutcome("unsafe", witness, unsafe_params, stats(), complete, reason, **extra)
     if hits:
         return FixpointOutcome("inconclusive", None, unsafe_params, stats(), complete,
                                "the unsafe region is reached only in the closure of the computed states; "
-                               "no exact witness exists along the symbolic paths found")
+                               "no exact witness exists along the symbolic paths found", **extra)
     if not complete:
-        return FixpointOutcome("inconclusive", None, unsafe_params, stats(), False, reason)
-    return FixpointOutcome("safe", None, unsafe_params, stats(), True, None)
+        return FixpointOutcome("inconclusive", None, unsafe_params, stats(), False, reason, **extra)
+    return FixpointOutcome("safe", None, unsafe_params, stats(), True, None, **extra)
 
 
 def _parameter_region(hits, space: _Space, params: Sequence[str]) -> tuple[tuple[Constraint, ...], ...]:
@@ -824,3 +829,52 @@ def replay(system: System, witness: Witness, target: RegionDisjunct | None = Non
                for d in regions):
         problems.append("the last exit is not in the unsafe region")
     return problems
+
+
+# ---------------------------------------------------------------------------------------------
+# The shared answer type.
+
+
+def check(system: System, max_states: int = 100_000, timeout: float | None = None):
+    """Decide ``system``'s safety question with the polyhedral fixpoint.
+
+    Returns a :class:`~gnc.backends.reach.result.CheckResult` (``stats.engine == "fixpoint"``),
+    the same type as the path engine's, so the two can be compared verdict by verdict.  Raises
+    :class:`ImportError` when ``pplpy`` is not installed (see :func:`available`).
+    """
+    from gnc.backends.reach.result import CheckResult, Counterexample, Jump, Stats, Step
+
+    out = explore(system, max_states=max_states, timeout=timeout)
+    cex = None
+    if out.witness is not None:
+        steps = tuple(
+            Step(s.locations, s.entry, s.dwell, s.exit,
+                 None if s.is_last else Jump(s.jump_label, s.jump_automata))
+            for s in out.witness.steps)
+        cex = Counterexample(out.witness.parameters, steps, _disjunct_index(system, out.witness))
+    st = out.stats
+    total = 1
+    for a in system.automata:
+        total *= max(1, len(a.locations))
+    stats = Stats(symbolic_states=st.symbolic_states, locations_reached=st.locations_reached,
+                  locations_total=total, iterations=st.iterations, seconds=st.seconds, engine="fixpoint",
+                  extra=(("jumps_tried", st.jumps_tried),))
+    return CheckResult(
+        verdict=out.verdict,
+        counterexample=cex,
+        unsafe_parameters=out.unsafe_parameters,
+        unsafe_parameters_complete=out.complete,
+        stats=stats,
+        reason=out.reason or "",
+        reached_unsafe=frozenset(out.reached_unsafe),
+        reached_locations=frozenset(out.reached_locations),
+    )
+
+
+def _disjunct_index(system: System, witness: Witness) -> int:
+    last = witness.steps[-1]
+    locs, values = dict(last.locations), dict(last.exit)
+    for i, d in enumerate(system.unsafe.disjuncts):
+        if all(locs.get(a) == l for a, l in d.locations) and all(c.holds(values) for c in d.constraints):
+            return i
+    return -1
