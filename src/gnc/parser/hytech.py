@@ -149,7 +149,7 @@ class _Empty(_Node):
 # ---- region values ---------------------------------------------------------------------------
 
 # A disjunct in reader form: automaton -> allowed locations (absent: any), and constraints.
-_Disj = tuple[dict[str, frozenset[str]], tuple[Constraint, ...]]
+_Disj = tuple[dict[str, frozenset[str]], tuple[Constraint, ...], "Span | None"]
 
 
 @dataclass
@@ -544,10 +544,10 @@ class _Reader:
     # -- regions ------------------------------------------------------------------------------
     def region(self, node: _Node) -> list[_Disj] | _ReachValue | None:
         if isinstance(node, _Bool):
-            return [({}, ())] if node.value else []
+            return [({}, (), node.span)] if node.value else []
         if isinstance(node, _Relation):
             cons = self.relation(node)
-            return [({}, tuple(cons))]
+            return [({}, tuple(cons), node.span)]
         if isinstance(node, _LocAtom):
             aut = self.automata.get(node.automaton)
             if aut is None:
@@ -558,7 +558,7 @@ class _Reader:
                 self.bag.error("HY102", f"unknown location '{node.location}' of automaton '{aut.name}'",
                                node.location_span, help=did_you_mean(node.location, aut.location_names))
                 return None
-            return [({aut.name: frozenset([node.location])}, ())]
+            return [({aut.name: frozenset([node.location])}, (), node.span)]
         if isinstance(node, _Name):
             if node.name in self.region_values:
                 return self.region_values[node.name]
@@ -607,7 +607,7 @@ class _Reader:
             if isinstance(init, _ReachValue):
                 self.bag.error("HY112", "reach from a reach set is not supported", node.operand.span)
                 return None
-            return _ReachValue(init, [({}, ())], node.span)
+            return _ReachValue(init, [({}, (), None)], node.span)
         if isinstance(node, _Hide):
             inner = self.region(node.operand)
             if node.variables is not None:
@@ -620,7 +620,7 @@ class _Reader:
 
     def _and(self, left: list[_Disj], right: list[_Disj], span: Span | None) -> list[_Disj]:
         out: list[_Disj] = []
-        for (la, lc), (ra, rc) in cartesian(left, right):
+        for (la, lc, ls), (ra, rc, rs) in cartesian(left, right):
             locs = dict(la)
             empty = False
             for aut, allowed in ra.items():
@@ -628,24 +628,24 @@ class _Reader:
                 if not locs[aut]:
                     empty = True
             if not empty:
-                out.append((locs, lc + rc))
+                out.append((locs, lc + rc, _cover_spans(ls, rs)))
         if len(out) > MAX_DISJUNCTS:
             self.bag.error("HY112", f"region has more than {MAX_DISJUNCTS} disjuncts", span)
             return out[:MAX_DISJUNCTS]
         return out
 
     def _not(self, region: list[_Disj], span: Span | None) -> list[_Disj]:
-        result: list[_Disj] = [({}, ())]
-        for locs, cons in region:
+        result: list[_Disj] = [({}, (), span)]
+        for locs, cons, dspan in region:
             # the complement of one disjunct: some location atom or some constraint fails
             alternatives: list[_Disj] = []
             for aut, allowed in locs.items():
                 rest = frozenset(self.automata[aut].location_names) - allowed
                 if rest:
-                    alternatives.append(({aut: rest}, ()))
+                    alternatives.append(({aut: rest}, (), span))
             for c in cons:
                 for nc in c.negated():
-                    alternatives.append(({}, (nc,)))
+                    alternatives.append(({}, (nc,), span))
             result = self._and(result, alternatives, span)
         return result
 
@@ -724,7 +724,7 @@ class _Reader:
     def _to_region(self, disjuncts: list[_Disj], automata: tuple[Automaton, ...], span: Span | None) -> Region:
         out: list[RegionDisjunct] = []
         order = [a.name for a in automata]
-        for locs, cons in disjuncts:
+        for locs, cons, dspan in disjuncts:
             choices = []
             for aut in order:
                 allowed = locs.get(aut)
@@ -733,18 +733,20 @@ class _Reader:
                 names = [n for n in self.automata[aut].location_names if n in allowed]
                 choices.append([(aut, n) for n in names])
             for combo in cartesian(*choices):
-                out.append(RegionDisjunct(tuple(combo), tuple(cons), _cover(cons, span)))
+                out.append(RegionDisjunct(tuple(combo), tuple(cons), dspan or span))
         return Region(tuple(out), span)
 
 
-def _cover(cons: tuple[Constraint, ...], span: Span | None) -> Span | None:
-    return span
+def _cover_spans(a: Span | None, b: Span | None) -> Span | None:
+    if a is None:
+        return b
+    return a.cover(b)
 
 
 def _canon(disjuncts: list[_Disj]) -> list:
     return sorted(
         (sorted((a, sorted(ls)) for a, ls in locs.items()), sorted(repr(c) for c in cons))
-        for locs, cons in disjuncts
+        for locs, cons, _span in disjuncts
     )
 
 

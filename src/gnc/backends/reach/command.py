@@ -1,12 +1,121 @@
-"""``gnc check FILE.hy``: read a HyTech model and decide its safety question."""
+"""``gnc check FILE.hy``: read a HyTech model, decide its safety question, print the answer.
+
+``check_hytech(args)`` takes the argparse namespace of ``gnc check`` (``file``, ``format``
+``text``/``json``, ``engine`` ``auto``/``paths``/``fixpoint``/``both``, ``max_states``, ``timeout``)
+and returns the exit status: 0 safe, 1 unsafe, 3 inconclusive, 2 invalid input or usage.
+"""
 
 from __future__ import annotations
 
-from gnc.diagnostics import SourceMap
+import json
+import sys
+import time
+
+from gnc import exit_codes
+from gnc.diagnostics import Diagnostic, GncError, SourceMap, render_all
+
+_STATUS = {"safe": exit_codes.OK, "unsafe": exit_codes.UNSAFE, "inconclusive": exit_codes.INCONCLUSIVE}
 
 
 def check_hytech(args) -> int:
+    from gnc.backends.reach.paths import Limits
     from gnc.parser.hytech import read_hytech_file
 
-    read_hytech_file(args.file)
-    return 0
+    t0 = time.monotonic()
+    if getattr(args, "max_states", 1) is not None and args.max_states < 1:
+        raise GncError(Diagnostic("GN901", "--max-states must be at least 1"))
+    if getattr(args, "timeout", None) is not None and args.timeout <= 0:
+        raise GncError(Diagnostic("GN901", "--timeout must be positive"))
+    system = read_hytech_file(args.file)
+    limits = Limits(max_states=getattr(args, "max_states", 100_000) or 100_000, timeout=getattr(args, "timeout", None))
+    engine = getattr(args, "engine", "auto") or "auto"
+    result = run_engines(system, limits, engine)
+    fmt = getattr(args, "format", "text")
+    if fmt == "json":
+        data = result.to_json()
+        data["stats"]["command_seconds"] = round(time.monotonic() - t0, 6)
+        print(json.dumps(data, indent=2))
+    else:
+        print(render_text(system, result, args.file))
+        if result.warnings:
+            print(render_all(result.warnings, SourceMap()), file=sys.stderr)
+    return _STATUS[result.verdict]
+
+
+def _fixpoint():
+    try:
+        from gnc.backends.reach import fixpoint
+    except ImportError as exc:
+        raise GncError(Diagnostic("GN901", f"the fixpoint engine is not available ({exc})",
+                                  help="use --engine paths")) from None
+    return fixpoint
+
+
+def run_engines(system, limits, engine: str):
+    """Run the chosen engine(s); ``both`` runs the two and refuses to answer if they disagree."""
+    from gnc.backends.reach import paths
+
+    if engine == "paths":
+        return paths.check(system, limits)
+    if engine == "fixpoint":
+        return _fixpoint().check(system, limits)
+    if engine == "both":
+        first = paths.check(system, limits)
+        second = _fixpoint().check(system, limits)
+        verdicts = {first.verdict, second.verdict} - {"inconclusive"}
+        if len(verdicts) > 1:
+            raise RuntimeError(f"the engines disagree: paths says {first.verdict}, fixpoint says {second.verdict}")
+        return first if first.verdict != "inconclusive" else second
+    # auto: the path engine; a cyclic product it cannot finish goes to the fixpoint engine if present
+    result = paths.check(system, limits)
+    if result.verdict == "inconclusive":
+        try:
+            from gnc.backends.reach import fixpoint
+        except ImportError:
+            return result
+        other = fixpoint.check(system, limits)
+        if other.verdict != "inconclusive":
+            from dataclasses import replace
+
+            return replace(other, warnings=result.warnings + tuple(w for w in other.warnings
+                                                                     if w not in result.warnings))
+    return result
+
+
+def render_text(system, result, file: str) -> str:
+    from gnc.diagnostics import display_path
+    from gnc.ir.automaton import format_constraint, format_number
+
+    lines = []
+    name = display_path(file)
+    s = result.stats
+    if result.verdict == "safe":
+        lines.append(f"{name}: safe: no unsafe state is reachable"
+                     + (" for any parameter values admitted by the initial region" if system.parameters else ""))
+    elif result.verdict == "unsafe":
+        lines.append(f"{name}: unsafe: a run reaches unsafe region {result.counterexample.unsafe_disjunct + 1}"
+                     if result.counterexample else f"{name}: unsafe")
+    else:
+        lines.append(f"{name}: inconclusive: {result.reason or 'a bound stopped the search'}")
+    if result.counterexample is not None:
+        cex = result.counterexample
+        if cex.parameters:
+            lines.append("  parameters: " + ", ".join(f"{n} = {format_number(v)}" for n, v in cex.parameters))
+        for k, step in enumerate(cex.steps, 1):
+            locs = ", ".join(f"{a}={l}" for a, l in step.locations)
+            lines.append(f"  {k}. ({locs}) for {format_number(step.dwell)}")
+            lines.append("     entry: " + ", ".join(f"{n}={format_number(v)}" for n, v in step.entry))
+            lines.append("     exit:  " + ", ".join(f"{n}={format_number(v)}" for n, v in step.exit))
+            if step.jump is not None:
+                lab = step.jump.label or "(no label)"
+                lines.append(f"     jump {lab} by {', '.join(step.jump.automata)}")
+    if result.unsafe_parameters is not None:
+        if not result.unsafe_parameters:
+            lines.append("  unsafe parameters: none")
+        else:
+            conj = [" & ".join(format_constraint(c) for c in cj) or "True" for cj in result.unsafe_parameters]
+            lines.append("  unsafe parameters: " + " | ".join(conj)
+                         + ("" if result.unsafe_parameters_complete else "  (incomplete: the search was bounded)"))
+    lines.append(f"  {s.symbolic_states} symbolic states, {s.locations_reached} of {s.locations_total} location "
+                 f"tuples reached, {s.iterations} exact LPs, {s.seconds:.3f} s ({s.engine} engine)")
+    return "\n".join(lines)

@@ -1,0 +1,147 @@
+"""Vacuity warnings: why a *safe* answer may be safe for a trivial reason.
+
+* ``HY201`` *blocked label*: in a reachable location tuple, an automaton offers a label whose guard
+  can hold, but another automaton that declares the label does not offer it in its current
+  location, so the transition cannot be taken (HyTech's joint-label semantics).
+
+A label is treated as an *event emitted* by the automata that guard their transitions with it and
+*listened to* by the automata whose transitions with it are all unguarded (``when True``), as in
+the paper's Fig. 8 (``health`` emits ``Fair`` when ``s >= alpha``; ``goals`` reacts).  Only a
+listener's failure to offer a label is reported: an emitter that does not offer its event in a
+location simply cannot produce it there, which is intended.
+* ``HY202`` *time-lock*: a reachable location tuple where time can pass only boundedly and no
+  transition can be taken: runs stop there.
+* ``HY203`` *vacuously unreachable unsafe region*: an unsafe disjunct that is unreachable, but
+  becomes reachable when every listener offers every label it declares everywhere (each missing
+  label turned into an unguarded self-loop of the listener).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from gnc.diagnostics import Diagnostic, Note
+from gnc.ir.automaton import System, Transition, format_number
+
+
+def _fmt_locs(system: System, locs) -> str:
+    return "(" + ", ".join(f"{a.name}={l}" for a, l in zip(system.automata, locs)) + ")"
+
+
+def listeners(system: System) -> dict[str, frozenset[int]]:
+    """Per label, the automata that declare it and take it only unguarded (they react to it)."""
+    out: dict[str, set[int]] = {}
+    emitted: set[str] = set()
+    for i, a in enumerate(system.automata):
+        for lab in a.synclabs:
+            guarded = any(t.label == lab and t.guard and not all(c.expr.is_constant() and c.holds({})
+                                                                 for c in t.guard)
+                          for loc in a.locations for t in loc.transitions)
+            if guarded:
+                emitted.add(lab)
+            else:
+                out.setdefault(lab, set()).add(i)
+    # a label that nobody guards is a plain rendezvous: nobody is "the" listener
+    return {lab: frozenset(ix) for lab, ix in out.items() if lab in emitted}
+
+
+def vacuity_warnings(system: System, product, outcome, limits) -> list[Diagnostic]:
+    out: list[Diagnostic] = []
+    automata = system.automata
+    listening = listeners(system)
+    # HY201, grouped by (offering automaton, its location, label): the blocking locations are listed
+    groups: dict[tuple, dict] = {}
+    for locs, b, can in outcome.blocked:
+        if not can:
+            continue
+        for i, trans in zip(b.offering, b.offers):
+            key = (i, locs[i], b.label)
+            g = groups.setdefault(key, {"blockers": {}, "trans": trans})
+            for j in b.blocking:
+                if j in listening.get(b.label, ()):
+                    g["blockers"].setdefault((j, locs[j]), None)
+    for (i, loc, label), g in groups.items():
+        if not g["blockers"]:
+            continue
+        blockers = list(g["blockers"])
+        by_aut: dict[int, list[str]] = {}
+        for j, l in blockers:
+            by_aut.setdefault(j, []).append(l)
+        parts = [f"{automata[j].name} is in {' or '.join(ls)}" for j, ls in by_aut.items()]
+        targets = sorted({t.target for t in g["trans"]})
+        notes = tuple(
+            Note(f"'{automata[j].name}' declares '{label}' but does not offer it in {l}",
+                 automata[j].location(l).span)
+            for j, l in blockers
+        )
+        out.append(Diagnostic(
+            "HY201",
+            f"{automata[i].name} cannot take '{label}' from {loc} (to {', '.join(targets)}) while "
+            + " and ".join(parts),
+            g["trans"][0].label_span or g["trans"][0].span,
+            severity="warning",
+            notes=notes,
+            help=f"a label is taken jointly by every automaton that declares it; offer '{label}' in "
+            "those locations (a self-loop if nothing should happen) if it must never be blocked",
+        ))
+    seen = set()
+    for locs, sup in outcome.timelocks:
+        if locs in seen:
+            continue
+        seen.add(locs)
+        span = automata[0].location(locs[0]).span if automata else None
+        out.append(Diagnostic(
+            "HY202",
+            f"time-lock in {_fmt_locs(system, locs)}: time can pass at most {format_number(sup)} and no "
+            "transition can be taken there",
+            span, severity="warning"))
+    out.extend(_vacuous_unsafe(system, outcome, limits))
+    return out
+
+
+def offer_everything(system: System) -> System:
+    """``system`` where every listener offers each label it listens to in every location (self-loops)."""
+    listening = listeners(system)
+    new_auts = []
+    for i, a in enumerate(system.automata):
+        locs = []
+        for loc in a.locations:
+            missing = [lab for lab in a.synclabs
+                       if lab not in loc.offered_labels and i in listening.get(lab, ())]
+            if missing:
+                loops = tuple(Transition(loc.name, (), lab, (), loc.span) for lab in missing)
+                loc = replace(loc, transitions=loc.transitions + loops)
+            locs.append(loc)
+        new_auts.append(replace(a, locations=tuple(locs)))
+    return replace(system, automata=tuple(new_auts))
+
+
+def _vacuous_unsafe(system: System, outcome, limits) -> list[Diagnostic]:
+    from gnc.backends.reach.paths import PathEngine
+
+    if not outcome.blocked or not system.unsafe.disjuncts or not listeners(system):
+        return []
+    reached = {h.disjunct for h in outcome.hits}
+    if not outcome.complete and not outcome.hits:
+        return []
+    unreached = [j for j in range(len(system.unsafe.disjuncts)) if j not in reached]
+    if not unreached:
+        return []
+    opened = offer_everything(system)
+    engine = PathEngine(opened, limits)
+    relaxed = engine.explore(stop_at_first=False, watch_blocking=False)
+    hits = {}
+    for h in relaxed.hits:
+        hits.setdefault(h.disjunct, h)
+    out = []
+    for j in unreached:
+        if j in hits:
+            d = system.unsafe.disjuncts[j]
+            where = ", ".join(f"{a}={l}" for a, l in d.locations) or "any location"
+            path = " -> ".join(_fmt_locs(system, rec.locs) for rec in hits[j].trail)
+            out.append(Diagnostic(
+                "HY203",
+                f"unsafe region {j + 1} ({where}) is unreachable only because labels are blocked: with every "
+                f"declared label offered everywhere it is reached by {path}",
+                d.span, severity="warning"))
+    return out
