@@ -122,6 +122,12 @@ class FixpointOutcome:
     reason: str | None = None
     reached_unsafe: tuple[int, ...] = ()
     reached_locations: tuple[tuple[str, ...], ...] = ()
+    #: with ``keep_reach``: the reached set, ``(location tuple, constraints)`` per symbolic state
+    reach: tuple[tuple[tuple[str, ...], tuple[Constraint, ...]], ...] = ()
+
+    def reach_contains(self, locs: tuple[str, ...], values: Mapping[str, Fraction]) -> bool:
+        """Whether the point ``values`` in location tuple ``locs`` lies in the kept reached set."""
+        return any(l == locs and all(c.holds(values) for c in cons) for l, cons in self.reach)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -225,6 +231,9 @@ class _LocData:
     rates: tuple[Constraint, ...]  # over derivative names (variable names)
     rate_rays: Any | None  # list of PPL generators of cone(R), None when R is empty
     jumps: tuple[_Jump, ...]
+    #: cone(R) from R's generators is exact (R bounded and closed); otherwise time successors are
+    #: split into a zero-dwell and a positive-dwell piece (see :func:`_time_pieces`)
+    closed_bounded: bool = True
 
 
 class _Product:
@@ -260,7 +269,10 @@ class _Product:
             if kind in FIXED_RATES:
                 rates.append(Constraint(LinExpr.of({name: 1}, -FIXED_RATES[kind]), "="))
         invariant = _polyhedron(self.space.dim, _constraints_to_ppl(inv, self.index))
-        return _LocData(invariant, tuple(inv), tuple(rates), self._cone(rates), tuple(self._jumps(locs)))
+        R = _polyhedron(self.space.dim, _constraints_to_ppl(rates, self.index))
+        closed_bounded = R.is_empty() or (R.is_bounded() and R.is_topologically_closed())
+        return _LocData(invariant, tuple(inv), tuple(rates), self._cone(rates), tuple(self._jumps(locs)),
+                        closed_bounded)
 
     def _cone(self, rates: Sequence[Constraint]):
         """Generators of cone(R) as rays/lines, or ``None`` when R is empty (time cannot pass)."""
@@ -358,6 +370,54 @@ def _elapse(P, rays):
     return _from_generators(gs, P.space_dimension())
 
 
+def _positive_elapse(P, rates: Sequence[Constraint], index: Mapping[str, int], dim: int):
+    """``{p + t r : p in P, t > 0, r in R}`` exactly, by projecting a lifted polyhedron.
+
+    Dimensions ``y`` (0..n-1, kept), ``x`` (n..2n-1), ``delta`` (2n..3n-1), ``t`` (3n):
+    ``x in P``, ``A delta REL b t`` (the homogenised rate constraints, strictness kept, exact for
+    ``t > 0``), ``t > 0``, ``y = x + delta``; PPL's removal of the higher dimensions is the exact
+    existential projection.
+    """
+    from ppl import Linear_Expression, Variable
+
+    n = dim
+    Z = _polyhedron(3 * n + 1, ())
+    for c in P.minimized_constraints():
+        e = Linear_Expression(c.inhomogeneous_term())
+        for i, a in enumerate(c.coefficients()):
+            if a != 0:
+                e += a * Variable(n + i)
+        Z.add_constraint(e == 0 if c.is_equality() else (e > 0 if c.is_strict_inequality() else e >= 0))
+    for c in rates:
+        coeffs = {2 * n + index[v]: q for v, q in c.expr.coeffs}
+        if c.expr.const != 0:
+            coeffs[3 * n] = c.expr.const
+        Z.add_constraint(_ppl_constraint(coeffs, Fraction(0), c.rel))
+    Z.add_constraint(Variable(3 * n) > 0)
+    for i in range(n):
+        Z.add_constraint(Variable(i) - Variable(n + i) - Variable(2 * n + i) == 0)
+    Z.remove_higher_space_dimensions(n)
+    return Z
+
+
+def _time_pieces(P, data: "_LocData", index: Mapping[str, int], dim: int) -> list[tuple[str, Any]]:
+    """The time successors of ``P`` (inside the invariant) as ``(dwell mode, polyhedron)`` pieces.
+
+    ``"any"``: one exact piece ``P (+) cone(R)`` (``R`` bounded and closed); ``"zero"`` and
+    ``"positive"``: ``P`` itself and the positive-time successors, when ``cone(R)`` from
+    generators would add closure points (``R`` unbounded or with strict constraints).
+    """
+    if data.rate_rays is None:
+        return [("zero", P)]
+    if data.closed_bounded:
+        return [("any", _intersect(_elapse(P, data.rate_rays), data.invariant))]
+    pos = _intersect(_positive_elapse(P, data.rates, index, dim), data.invariant)
+    pieces = [("zero", P)]
+    if not pos.is_empty():
+        pieces.append(("positive", pos))
+    return pieces
+
+
 def _affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int):
     """The image of ``P`` under the simultaneous reset ``x_v := e_v(x)`` (others unchanged)."""
     from ppl import Generator_System, NNC_Polyhedron, closure_point, line, point, ray
@@ -412,6 +472,7 @@ class _State:
     jump: _Jump | None
     init: RegionDisjunct | None
     depth: int
+    mode: str = "any"  #: the dwell of this state's time piece: "any", "zero" or "positive"
     dead: bool = False
 
 
@@ -460,7 +521,8 @@ def _unsafe_targets(product: _Product, system: System):
     return out
 
 
-def explore(system: System, max_states: int = 100_000, timeout: float | None = None) -> FixpointOutcome:
+def explore(system: System, max_states: int = 100_000, timeout: float | None = None,
+            keep_reach: bool = False) -> FixpointOutcome:
     """Run the fixpoint on ``system`` and return this engine's :class:`FixpointOutcome`.
 
     Parameters
@@ -472,6 +534,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         unless an exact counterexample was already found.
     timeout
         Wall-clock seconds before giving up (then *inconclusive*, or *unsafe* with a witness).
+    keep_reach
+        Return the reached set too (as IR constraints; for tests and tools).
     """
     t0 = time.perf_counter()
     product = _Product(system)
@@ -491,10 +555,10 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             P = _intersect(init_poly, data.invariant)
             if P.is_empty():
                 continue
-            P = _intersect(_elapse(P, data.rate_rays), data.invariant)
-            st = _State(tuple(locs), P, None, None, d, 0)
-            if search.add(st):
-                waiting.append(len(search.states) - 1)
+            for mode, piece in _time_pieces(P, data, product.index, space.dim):
+                st = _State(tuple(locs), piece, None, None, d, 0, mode)
+                if search.add(st):
+                    waiting.append(len(search.states) - 1)
 
     iterations = 0
     complete = True
@@ -529,10 +593,10 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             P.intersection_assign(tdata.invariant)
             if P.is_empty():
                 continue
-            P = _intersect(_elapse(P, tdata.rate_rays), tdata.invariant)
-            nst = _State(jump.target, P, k, jump, None, st.depth + 1)
-            if search.add(nst):
-                waiting.append(len(search.states) - 1)
+            for mode, piece in _time_pieces(P, tdata, product.index, space.dim):
+                nst = _State(jump.target, piece, k, jump, None, st.depth + 1, mode)
+                if search.add(nst):
+                    waiting.append(len(search.states) - 1)
 
     stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
         len(search.states), len(search.passed), iterations, time.perf_counter() - t0, search.jumps_tried)
@@ -543,7 +607,11 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         witness = concretise(system, product, search, k, d)
         if witness is not None:
             break
-    extra = dict(reached_unsafe=tuple(sorted(reached_unsafe)), reached_locations=tuple(search.passed))
+    extra: dict[str, Any] = dict(reached_unsafe=tuple(sorted(reached_unsafe)), reached_locations=tuple(search.passed))
+    if keep_reach:
+        extra["reach"] = tuple(
+            (st.locs, tuple(_from_ppl_constraint(c, space.names) for c in st.poly.minimized_constraints()))
+            for st in search.states)
     if witness is not None:
         return FixpointOutcome("unsafe", witness, unsafe_params, stats(), complete, reason, **extra)
     if hits:
@@ -642,7 +710,9 @@ def concretise(system: System, product: _Product, search: _Search, k: int, targe
             at(c, entry_of(j))
             at(c, exit_of(j))
         add({dw(j): Fraction(1)}, Fraction(0), ">=")
-        if data.rate_rays is None:
+        if st.mode == "positive":
+            forced_dwell.add(j)
+        if data.rate_rays is None or st.mode == "zero":
             add({dw(j): Fraction(1)}, Fraction(0), "=")
             for v in names:
                 add({dl(j, v): Fraction(1)}, Fraction(0), "=")
@@ -651,8 +721,9 @@ def concretise(system: System, product: _Product, search: _Search, k: int, targe
                 coeffs = {dl(j, v): q for v, q in c.expr.coeffs}
                 if c.expr.const != 0:
                     coeffs[dw(j)] = c.expr.const
-                rel = {"<": "<=", ">": ">="}.get(c.rel, c.rel)
-                add(coeffs, Fraction(0), rel)
+                # Homogenised: exact for a positive dwell, strictness kept (the margin applies).
+                add(coeffs, Fraction(0), c.rel if st.mode == "positive" else
+                    {"<": "<=", ">": ">="}.get(c.rel, c.rel))
         if j + 1 < steps:
             jump = path[j + 1].jump
             assert jump is not None
