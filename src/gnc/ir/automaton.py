@@ -234,17 +234,20 @@ def constraint(lhs: "LinExpr | Number | str", rel: Rel, rhs: "LinExpr | Number |
 
 
 def format_constraint(c: Constraint, prefix: str = "") -> str:
-    """``2x - y <= 3`` (variables on the left, the constant on the right; ``True``/``False`` if none)."""
+    """``s >= alpha``, ``x <= y - 2``, ``1 <= x``: readable and exactly reversible.
+
+    Terms with positive coefficients go left, the others (negated) right with the constant, so
+    reading the text back gives the same ``expr REL 0`` (the relation is never flipped).  With no
+    positive term the constant goes left (``1 <= x``); a constraint without variables is ``c REL 0``.
+    """
     if c.expr.is_constant():
-        return "True" if c.holds({}) else "False"
-    lhs = LinExpr(c.expr.coeffs)
-    rel = c.rel
-    # Print with a positive leading coefficient where the relation can be flipped, as people write it.
-    if lhs.coeffs[0][1] < 0:
-        lhs, rhs, rel = -lhs, c.expr.const, _FLIP[rel]
-    else:
-        rhs = -c.expr.const
-    return f"{format_expr(lhs, prefix)} {rel} {format_number(rhs)}"
+        return f"{format_number(c.expr.const)} {c.rel} 0"
+    pos = LinExpr(tuple((n, k) for n, k in c.expr.coeffs if k > 0))
+    neg = LinExpr(tuple((n, -k) for n, k in c.expr.coeffs if k < 0))
+    if pos.coeffs:
+        rhs = LinExpr(neg.coeffs, -c.expr.const)
+        return f"{format_expr(pos, prefix)} {c.rel} {format_expr(rhs, prefix)}"
+    return f"{format_number(c.expr.const)} {c.rel} {format_expr(neg, prefix)}"
 
 
 def rate_interval(var: str, lo: Number, hi: Number, span: Span | None = None) -> tuple[Constraint, Constraint]:

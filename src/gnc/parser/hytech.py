@@ -728,7 +728,10 @@ class _Reader:
             choices = []
             for aut in order:
                 allowed = locs.get(aut)
-                if allowed is None or allowed == frozenset(self.automata[aut].location_names):
+                every = frozenset(self.automata[aut].location_names)
+                # `loc[a] = L` of a one-location automaton stays (it was written); a complement that
+                # allows every location constrains nothing
+                if allowed is None or (allowed == every and len(every) > 1):
                     continue
                 names = [n for n in self.automata[aut].location_names if n in allowed]
                 choices.append([(aut, n) for n in names])

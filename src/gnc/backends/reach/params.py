@@ -179,4 +179,7 @@ def parameter_region(systems: Sequence[Sequence[Row]], parameters: Sequence[str]
 
 def _to_constraint(r: Row) -> Constraint:
     expr = LinExpr.of({k[1]: c for k, c in r.coeffs.items()}, -r.rhs)
-    return Constraint(expr, r.rel)  # type: ignore[arg-type]
+    rel = r.rel
+    if expr.coeffs and expr.coeffs[0][1] < 0:  # `a >= 2` reads better than `2 <= a`
+        expr, rel = -expr, {"<=": ">=", "<": ">", "=": "="}[rel]
+    return Constraint(expr, rel)  # type: ignore[arg-type]

@@ -72,11 +72,33 @@ def robust_point(rows: Sequence[Row], denominators: int = 1000) -> dict | None:
         tight |= newly
     if x_val is None:
         return None
+    # Second stage: among points with half the best margin, the one closest to the origin (1-norm),
+    # so that unbounded regions do not give needlessly huge numbers.
+    if m.value is not None and m.value > _TIGHT:
+        target = float(m.value) / 2
+        x2 = cp.Variable(n)
+        cons2 = [cp.abs(x2) <= 1e6]
+        eq_rows = eq + sorted(tight)
+        if eq_rows:
+            cons2.append(A[eq_rows] @ x2 == b[eq_rows])
+        free = [i for i in ineq if i not in tight]
+        if free:
+            norms = np.maximum(np.linalg.norm(A[free], axis=1), 1e-12)
+            cons2.append(A[free] @ x2 + target * norms <= b[free])
+        prob2 = cp.Problem(cp.Minimize(cp.norm1(x2)), cons2)
+        try:
+            prob2.solve()
+            if prob2.status in ("optimal", "optimal_inaccurate") and x2.value is not None:
+                x_val = x2.value
+        except cp.error.SolverError:
+            pass
     slack = b - A @ x_val
     active = eq + [i for i in ineq if slack[i] <= _TIGHT * max(1.0, abs(b[i]))]
-    point = _exact_on_active(rows, keys, active, x_val, denominators)
-    if point is not None and check_point(rows, point):
-        return point
+    # the simplest rationals first: 3 rather than 2999/1000 when both are inside
+    for den in (1, 2, 10, 100, denominators, 10**6):
+        point = _exact_on_active(rows, keys, active, x_val, den)
+        if point is not None and check_point(rows, point):
+            return point
     return None
 
 
