@@ -17,7 +17,7 @@ class Target:
 
 TARGETS: dict[str, Target] = {
     "ir": Target("the canonical goal-network IR after the static checks", "gnc.backends.ir"),
-    "hytech": Target("HyTech linear hybrid automata", None),
+    "hytech": Target("HyTech linear hybrid automata", "gnc.backends.hytech"),
     "phaver": Target("PHAVer linear hybrid automata", None),
     "python": Target("a standalone Python module that runs the mission", None),
     "tables": Target("elaboration and transition logic tables (Markdown)", None),

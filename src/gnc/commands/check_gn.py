@@ -29,18 +29,42 @@ def check_goalnet(args) -> int:
             return exit_codes.INVALID
         raise
     warnings = [d for d in report.diagnostics if d.severity != "error"]
+    if args.static:
+        if args.format == "json":
+            print(json.dumps(static_json(report), indent=2))
+        else:
+            if warnings:
+                print(render_all(warnings, program.sources), file=sys.stderr)
+            sys.stdout.write(static_text(report))
+        return exit_codes.OK
+    return verify(report, args, program.sources)
+
+
+def verify(report: StaticReport, args, sources) -> int:
+    """Lower to hybrid automata and decide the safety question (the paper's Section V.B)."""
+    from gnc.backends.reach.command import STATUS, render_text, run_engines
+    from gnc.backends.reach.paths import Limits
+    from gnc.lowering.automata import lower
+
+    lowered = lower(report)
+    limits = Limits(max_states=args.max_states or 100_000, timeout=args.timeout)
+    result = run_engines(lowered.system, limits, args.engine or "auto")
     if args.format == "json":
-        print(json.dumps(static_json(report), indent=2))
+        data = result.to_json()
+        data["static"] = static_json(report)
+        data["lowering"] = {"locations": list(lowered.locations), "notes": lowered.notes}
+        print(json.dumps(data, indent=2))
     else:
-        if warnings:
-            print(render_all(warnings, program.sources), file=sys.stderr)
         sys.stdout.write(static_text(report))
-    if not args.static:
-        print("gnc: error: reachability verification of .gn programs is not implemented yet "
-              "(it needs the lowering to hybrid automata); use --static, or check a HyTech model (.hy)",
-              file=sys.stderr)
-        return exit_codes.INVALID
-    return exit_codes.OK
+        print(f"hybrid automata: {', '.join(a.name for a in lowered.system.automata)} "
+              f"({sum(len(a.locations) for a in lowered.system.automata)} locations, "
+              f"{len(lowered.system.unsafe.disjuncts)} unsafe regions derived from the goals)")
+        for note in lowered.notes:
+            print(f"note: {note}")
+        print(render_text(lowered.system, result, report.network.file))
+        if result.warnings:
+            print(render_all(result.warnings, sources), file=sys.stderr)
+    return STATUS[result.verdict]
 
 
 def _load_json(args):

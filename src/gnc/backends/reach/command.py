@@ -14,7 +14,7 @@ import time
 from gnc import exit_codes
 from gnc.diagnostics import Diagnostic, GncError, SourceMap, render_all
 
-_STATUS = {"safe": exit_codes.OK, "unsafe": exit_codes.UNSAFE, "inconclusive": exit_codes.INCONCLUSIVE}
+STATUS = {"safe": exit_codes.OK, "unsafe": exit_codes.UNSAFE, "inconclusive": exit_codes.INCONCLUSIVE}
 
 
 def check_hytech(args) -> int:
@@ -39,7 +39,7 @@ def check_hytech(args) -> int:
         print(render_text(system, result, args.file))
         if result.warnings:
             print(render_all(result.warnings, SourceMap()), file=sys.stderr)
-    return _STATUS[result.verdict]
+    return STATUS[result.verdict]
 
 
 def _fixpoint():

@@ -1,0 +1,19 @@
+"""``--target hytech``: the goal network's linear hybrid automata as HyTech text.
+
+The lowering (:mod:`gnc.lowering.automata`) builds the automata; the writer
+(:mod:`gnc.backends.hytech_writer`) prints them with ``-- file:line`` comments back to the
+goals they came from and an analysis section that asks HyTech the paper's question.
+"""
+
+from __future__ import annotations
+
+from gnc.backends.hytech_writer import write_hytech
+from gnc.lowering.automata import lower
+from gnc.lowering.restrictions import StaticReport
+
+
+def convert(report: StaticReport) -> str:
+    lowered = lower(report)
+    header = [f"-- {report.network.file}: goal network lowered to linear hybrid automata by gnc"]
+    header += [f"-- note: {n}" for n in lowered.notes]
+    return "\n".join(header) + "\n" + write_hytech(lowered.system)

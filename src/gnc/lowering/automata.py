@@ -1,0 +1,772 @@
+"""Goal network -> linear hybrid automata (the paper's Section IV, steps 1-5).
+
+Input: the prepared network (:class:`gnc.lowering.restrictions.StaticReport`).  Output: a
+:class:`gnc.ir.automaton.System` — one automaton ``goals`` for the controllable variables
+and one automaton per degrading discrete variable — with the initial region and the unsafe
+set derived from the goals.  The construction, in the paper's terms:
+
+**Configurations (locations of ``goals``).**  Walking the groups in temporal order, a
+configuration is a group together with the tactic choices made so far: the goals *running*
+in it (active in the group, in the chosen tactics) and where the controllable variables are.
+Only configurations reachable from the initial one are built (step 5: unreachable locations
+are never made).  A location is named after its *branch goals* — running goals on
+controllable variables that are not ancestors of other running ones (``GetToC1``).
+
+**Flows and invariants (step 1).**  A running ``achieve V at P`` branch goal drives the leg
+from where ``V`` is to ``P`` along the straight line, at a speed in the variable's
+``speed in [lo, hi]``: the paper's ``dx in [1/10, 1], dy = 0``.  The invariant keeps the
+progress along the leg at most the target's (``x <= 6``) and the exit guard requires it
+(``x >= 6``).  Other controllable components are still (rate 0).
+
+**Elaboration and transition logic (steps 2-3).**  Leaving a group requires the completion
+of the goals that end there and their constraints (transition logic).  The goals that start
+there are then elaborated: each goal with tactics takes its first *viable* tactic — guard
+true, preceding (``before``) conditions held, entry constraints hold — and when none is, or
+a starting goal's constraint is already violated, the exit goes to ``Safing`` (the fault
+response of re-elaboration failing).  After the last group: ``Success``.
+
+**Timed goals (step 4).**  A goal with ``duration [lb, ub]`` gets a clock, reset when it
+starts; ``t <= ub`` is an invariant while it runs, ``t >= lb`` part of its completion; an
+achieve goal still running at ``ub`` times out to ``Safing``.
+
+**Uncontrollable and discrete dependent variables.**  Each variable with a degradation model
+in the ``verify`` block gets an automaton whose locations are the levels it can take.  A
+threshold model is the paper's Fig. 7: a clock rising at a rate in ``[a, b]``, leaving level
+``L_k`` when it reaches ``theta_k`` (invariant ``s <= theta_k``); the last level holds the
+clock still.  Its thresholds are ordered (``theta_0 < theta_1 < ...``, an initial constraint).
+``goals`` reads such a level through the clock, as the paper does: ``L_k`` iff
+``theta_{k-1} <= s < theta_k``.  An ``anytime`` model may drop to any lower level at any
+moment; its level is kept in a discrete variable that ``goals`` reads.  A dependent
+variable without a model of its own is read through its rule from the variables it depends
+on; a variable without a model keeps its initial level.
+
+**Uncontrollable events are never blocked.**  Every degradation is a labelled transition
+(the label names the level reached, ``Fair``, or ``var_Fair`` when several variables
+degrade); ``goals`` offers every label in every location: to ``Safing`` where a running goal's
+constraint is violated by it (its fault response), a self-loop elsewhere.  This is the
+deliberate correction of Fig. 8, where a declared but unoffered label blocks the health
+automaton.
+
+**Unsafe set.**  Derived from the goals: for every location and every running goal with a
+level constraint, the location together with each level assignment violating it; ``Safing``
+with every degrading variable still at its initial level (safing no fault justified); and the
+user's ``unsafe`` sets.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from fractions import Fraction
+from math import isqrt
+from typing import Iterable
+
+from gnc.diagnostics import Diagnostic, GncError, Span
+from gnc.ir import automaton as ha
+from gnc.ir import goalnet as ir
+from gnc.lowering.restrictions import StaticReport
+from gnc.lowering.schedule import Choice, Schedule
+
+GOALS = "goals"
+SUCCESS = "Success"
+SAFING = "Safing"
+MAX_CONFIGURATIONS = 10_000
+
+
+class LoweringError(GncError):
+    pass
+
+
+# ---- degrading variables --------------------------------------------------------------
+
+
+@dataclass
+class Degrading:
+    """A discrete variable with a degradation model: its automaton and how ``goals`` reads it."""
+
+    var: ir.StateVar
+    model: ir.Degradation
+    levels: tuple[str, ...]  # the levels it can take, from the initial one downwards
+    automaton: str
+    clock: str | None = None  # threshold model: the clock's HA name
+    thresholds: tuple[ha.LinExpr, ...] = ()  # threshold model: leaving levels[k] at thresholds[k]
+    level_var: str = ""  # the discrete variable holding the level's rank (0: the lowest reachable)
+    labels: dict[str, str] = field(default_factory=dict)  # level reached -> label
+
+    @property
+    def initial(self) -> str:
+        return self.levels[0]
+
+    def reads(self, allowed: Iterable[str]) -> list[list[ha.Constraint]]:
+        """Conjunctions (a union) that ``goals`` tests for 'the variable is in ``allowed``'."""
+        ks = sorted(k for k, level in enumerate(self.levels) if level in allowed)
+        if len(ks) == len(self.levels):
+            return [[]]
+        out = []
+        v = ha.LinExpr.var(self.level_var)
+        for segment in _segments(ks):
+            lo, hi = segment[0], segment[-1]  # levels[lo..hi]; a higher index is a lower level
+            rank_hi, rank_lo = self.rank(self.levels[lo]), self.rank(self.levels[hi])
+            if rank_lo == rank_hi:
+                out.append([ha.Constraint(v - rank_lo, "=")])
+                continue
+            cons = []
+            if hi < len(self.levels) - 1:
+                cons.append(ha.Constraint(v - rank_lo, ">="))
+            if lo > 0:
+                cons.append(ha.Constraint(v - rank_hi, "<="))
+            out.append(cons)
+        return out
+
+    def rank(self, level: str) -> int:
+        return len(self.levels) - 1 - self.levels.index(level)
+
+
+def _segments(ks: list[int]) -> list[list[int]]:
+    out: list[list[int]] = []
+    for k in ks:
+        if out and out[-1][-1] == k - 1:
+            out[-1].append(k)
+        else:
+            out.append([k])
+    return out
+
+
+# ---- the lowering ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Config:
+    group: int  # index into schedule.groups
+    running: frozenset[str]
+    position: tuple[tuple[str, tuple[Fraction, ...]], ...]  # CSV -> value at the group's start
+    decided: frozenset[Choice]
+
+
+@dataclass
+class Lowered:
+    """The system and the bookkeeping that maps it back to the goal network."""
+
+    system: ha.System
+    locations: dict[str, Config]  # goals location name -> configuration
+    degrading: dict[str, Degrading]
+    names: dict[str, str]  # state component / clock -> HA variable
+    notes: list[str] = field(default_factory=list)  # approximations made, for the output's header
+
+
+def lower(report: StaticReport) -> Lowered:
+    return _Lowering(report).run()
+
+
+class _Lowering:
+    def __init__(self, report: StaticReport):
+        self.report = report
+        self.net: ir.GoalNetwork = report.network
+        self.sched: Schedule = report.schedule
+        self.parents = self.net.parents()
+        self.csv = [v for v in self.net.states.values() if v.category == "controllable"]
+        self.names: dict[str, str] = {}
+        self.variables: list[ha.Variable] = []
+        self.degrading: dict[str, Degrading] = {}
+        self.notes: list[str] = []
+        self.errors: list[Diagnostic] = []
+        self.timed = [g for g in self.net.goals.values() if g.duration is not None and not g.is_implicit]
+
+    # -------------------------------------------------------------- names and variables
+    def _declare(self, preferred: str, fallback: str, kind: str, span=None) -> str:
+        taken = {v.name for v in self.variables} | {GOALS}
+        name = preferred if preferred not in taken else fallback
+        k = 2
+        base = name
+        while name in taken:
+            name = f"{base}{k}"
+            k += 1
+        self.variables.append(ha.Variable(name, kind, span))
+        return name
+
+    def _setup_variables(self) -> None:
+        components = [c for v in self.csv for c in v.components]
+        short = [c.split(".")[-1] for c in components]
+        for full, s in zip(components, short):
+            preferred = s if short.count(s) == 1 else full.replace(".", "_")
+            self.names[full] = self._declare(preferred, full.replace(".", "_"), "analog",
+                                             self.net.states[full.split(".")[0]].span)
+        for model in self.net.verify.degradations:
+            var = self.net.states[model.var]
+            if isinstance(model, ir.ThresholdDegradation):
+                clock = self._declare(model.clock, f"{var.name}_{model.clock}", "analog", model.span)
+                self.names[f"{var.name}.{model.clock}"] = clock
+        for p in self.net.verify.params:
+            self.names[p.name] = self._declare(p.name, f"param_{p.name}", "parameter", p.span)
+        for model in self.net.verify.degradations:
+            var = self.net.states[model.var]
+            self.names[f"{var.name}.level"] = self._declare(f"{var.name}_level", f"{var.name}_level", "discrete",
+                                                             model.span)
+        for goal in self.timed:
+            self.names[f"{goal.name}.clock"] = self._declare(f"t_{goal.name}", f"t_{goal.name}", "clock", goal.span)
+
+    def _lin(self, e: ir.LinExpr) -> ha.LinExpr:
+        return ha.LinExpr.of({self.names.get(v, v): c for v, c in e.terms}, e.const)
+
+    def _setup_degrading(self) -> None:
+        several = len(self.net.verify.degradations) > 1
+        for model in self.net.verify.degradations:
+            var = self.net.states[model.var]
+            initial = var.initial if isinstance(var.initial, str) else var.domain.levels[-1]
+            if isinstance(model, ir.ThresholdDegradation):
+                levels, thresholds = [initial], []
+                steps = {s.source: s for s in model.steps}
+                while levels[-1] in steps:
+                    step = steps.pop(levels[-1])
+                    if step.target in levels:
+                        break
+                    levels.append(step.target)
+                    thresholds.append(self._lin(step.threshold))
+                for leftover in steps.values():
+                    self.errors.append(Diagnostic(
+                        "GN301", f"the step {leftover.source} -> {leftover.target} of '{var.name}' is never taken: "
+                        f"the chain of steps starts at the initial level {initial}", leftover.span))
+                d = Degrading(var, model, tuple(levels), var.name, clock=self.names[f"{var.name}.{model.clock}"],
+                              thresholds=tuple(thresholds), level_var=self.names[f"{var.name}.level"])
+            else:
+                top = var.domain.levels.index(initial)
+                levels = tuple(reversed(var.domain.levels[: top + 1]))
+                d = Degrading(var, model, levels, var.name, level_var=self.names[f"{var.name}.level"])
+            for level in d.levels[1:]:
+                label = level.capitalize()
+                d.labels[level] = f"{var.name}_{label}" if several else label
+            self.degrading[var.name] = d
+
+    # -------------------------------------------------------------- level semantics
+    def _assignments(self) -> list[dict[str, str]]:
+        names = list(self.degrading)
+        return [dict(zip(names, combo)) for combo in itertools.product(*(self.degrading[n].levels for n in names))]
+
+    def _value(self, var_name: str, assignment: dict[str, str]) -> str | None:
+        """The level of a discrete variable under an assignment of the degrading ones."""
+        if var_name in assignment:
+            return assignment[var_name]
+        var = self.net.states[var_name]
+        if isinstance(var.rule, tuple):
+            for case in var.rule:
+                if case.when is None or self._holds(case.when, assignment):
+                    return case.level
+            return None
+        if isinstance(var.initial, str):
+            return var.initial
+        return var.domain.levels[-1]  # no model and no initial value: assumed at its best level
+
+    def _holds(self, cond: ir.Condition, assignment: dict[str, str]) -> bool:
+        match cond:
+            case ir.LevelIn(var=var, allowed=allowed):
+                return self._value(var, assignment) in allowed
+            case ir.AllOf(items=items):
+                return all(self._holds(i, assignment) for i in items)
+            case ir.AnyOf(items=items):
+                return any(self._holds(i, assignment) for i in items)
+            case ir.Negation(item=item):
+                return not self._holds(item, assignment)
+            case ir.Always():
+                return True
+        raise LoweringError(Diagnostic("GN302", "only level conditions can be lowered here (a tactic guard or "
+                                       "entry condition on a continuous variable is not supported yet)",
+                                       getattr(cond, "span", None)))
+
+    def _goal_ok(self, goal: ir.Goal, assignment: dict[str, str]) -> bool:
+        if isinstance(goal.constraint, ir.LevelSet):
+            return self._value(goal.var, assignment) in goal.constraint.allowed
+        return True
+
+    def _cubes(self, assignments: list[dict[str, str]]) -> list[dict[str, frozenset[str]]]:
+        """A compact union of cubes (per-variable level sets) covering exactly ``assignments``."""
+        names = list(self.degrading)
+        rows = {tuple(a[n] for n in names) for a in assignments}
+
+        def split(rows: set[tuple], depth: int) -> list[dict[str, frozenset[str]]]:
+            if not rows:
+                return []
+            if depth == len(names):
+                return [{}]
+            by_value: dict[str, frozenset] = {}
+            for r in rows:
+                by_value.setdefault(r[depth], set()).add(r[depth + 1:])
+            groups: dict[frozenset, set[str]] = {}
+            for value, rest in by_value.items():
+                groups.setdefault(frozenset(rest), set()).add(value)
+            out = []
+            full = set(self.degrading[names[depth]].levels)
+            for rest, values in groups.items():
+                prefix = {} if values == full else {names[depth]: frozenset(values)}
+                for cube in split({(None,) * (depth + 1) + r for r in rest}, depth + 1):
+                    out.append({**prefix, **cube})
+            return out
+
+        return split(rows, 0)
+
+    def _cube_guards(self, cube: dict[str, frozenset[str]]) -> list[list[ha.Constraint]]:
+        parts = [self.degrading[v].reads(levels) for v, levels in cube.items()]
+        return [[c for conj in combo for c in conj] for combo in itertools.product(*parts)] if parts else [[]]
+
+    def _partition_guards(self, outcome_of) -> dict[object, list[list[ha.Constraint]]]:
+        """Group level assignments by ``outcome_of(assignment)``; guards for each outcome."""
+        by_outcome: dict[object, list[dict[str, str]]] = {}
+        for a in self._assignments():
+            by_outcome.setdefault(outcome_of(a), []).append(a)
+        if len(by_outcome) == 1:
+            return {next(iter(by_outcome)): [[]]}
+        return {o: [g for cube in self._cubes(assigns) for g in self._cube_guards(cube)]
+                for o, assigns in by_outcome.items()}
+
+    # -------------------------------------------------------------- configurations
+    def _initial_config(self) -> list[tuple[Config, dict[str, str] | None]]:
+        position = []
+        for v in self.csv:
+            if v.initial is None or isinstance(v.initial, str):
+                self.errors.append(Diagnostic("GN303", f"the lowering needs the initial value of '{v.name}' "
+                                              "('initially ...')", v.span))
+                return []
+            position.append((v.name, tuple(v.initial)))
+        if not self.sched.groups:
+            return []
+        return [(Config(-1, frozenset(), tuple(position), frozenset()), None)]
+
+    def _running(self, group_index: int, decided: frozenset[Choice]) -> frozenset[str]:
+        chosen = {c.goal: c.tactic for c in decided}
+        group = self.sched.groups[group_index]
+        out = []
+        for name in group.goals:
+            ctx = self.sched.contexts[name]
+            if all(chosen.get(c.goal) == c.tactic for c in ctx):
+                out.append(name)
+        return frozenset(out)
+
+    def _choice_points_at(self, rank: int, decided: frozenset[Choice]) -> list[ir.Goal]:
+        chosen = {c.goal: c.tactic for c in decided}
+        out = []
+        for goal in self.net.goals.values():
+            if len(goal.tactics) > 1 and self.sched.start(goal.name) == rank and goal.name not in chosen:
+                if all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[goal.name]):
+                    out.append(goal)
+        return out
+
+    def _branches(self, running: frozenset[str]) -> list[str]:
+        csv_names = {v.name for v in self.csv}
+        on_csv = [g for g in running if self.net.goals[g].var in csv_names]
+        ancestors = set()
+        for g in on_csv:
+            node = g
+            while node in self.parents:
+                node = self.parents[node]
+                ancestors.add(node)
+        order = list(self.net.goals)
+        return sorted((g for g in on_csv if g not in ancestors), key=order.index)
+
+    def _entering(self, config: Config, assignment: dict[str, str]):
+        """Where a boundary leads under ``assignment``: a next configuration, Success or Safing."""
+        rank = self.sched.groups[config.group].end if config.group >= 0 else 0
+        ending = [self.net.goals[g] for g in config.running if self.sched.end(g) == rank]
+        if not all(self._goal_ok(g, assignment) for g in ending):
+            return SAFING
+        if config.group + 1 >= len(self.sched.groups):
+            return SUCCESS
+        decided = set(config.decided)
+        frontier = self._choice_points_at(rank, frozenset(decided))
+        while frontier:  # nested choice points elaborate together, outermost first
+            for goal in frontier:
+                pick = None
+                for tactic in goal.tactics:
+                    trial = frozenset(decided | {Choice(goal.name, tactic.index)})
+                    if self._viable(goal, tactic, rank, trial, assignment):
+                        pick = tactic.index
+                        break
+                if pick is None:
+                    return SAFING
+                decided.add(Choice(goal.name, pick))
+            frontier = self._choice_points_at(rank, frozenset(decided))
+        running = self._running(config.group + 1, frozenset(decided))
+        starting = [self.net.goals[g] for g in running if self.sched.start(g) == rank]
+        if not all(self._goal_ok(g, assignment) for g in starting):
+            return SAFING
+        position = dict(config.position)
+        for g in ending:
+            if isinstance(g.constraint, ir.AtPoint) and g.var in position:
+                position[g.var] = g.constraint.point
+        live = frozenset(c for c in decided if self.sched.end(c.goal) > rank)
+        return Config(config.group + 1, running, tuple(sorted(position.items())), live)
+
+    def _viable(self, goal: ir.Goal, tactic: ir.Tactic, rank: int, decided, assignment) -> bool:
+        if tactic.guard is not None and not self._holds(tactic.guard, assignment):
+            return False
+        chosen = {c.goal: c.tactic for c in decided}
+        for name in _subtree(self.net, ir.elaboration_goals(tactic.body)):
+            g = self.net.goals[name]
+            if not all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.sched.contexts[name]):
+                continue
+            checks_now = (g.origin == "before" and self.sched.end(name) == rank) or self.sched.start(name) == rank
+            if checks_now and not self._goal_ok(g, assignment):
+                return False
+        return True
+
+    # -------------------------------------------------------------- geometry
+    def _leg(self, var: ir.StateVar, start, goal: ir.Goal):
+        target = goal.constraint.point
+        d = [Fraction(b) - Fraction(a) for a, b in zip(start, target)]
+        comps = [self.names[c] for c in var.components]
+        if not any(d):
+            return [], [], [], []  # already there
+        progress = ha.LinExpr.of({n: k for n, k in zip(comps, d)})
+        goal_value = sum((k * t for k, t in zip(d, target)), Fraction(0))
+        invariant = [_normalised(ha.Constraint(progress - goal_value, "<=", goal.span))]
+        arrived = [_normalised(ha.Constraint(progress - goal_value, ">=", goal.span))]
+        rates = self._leg_rates(var, comps, d, goal)
+        return rates, invariant, arrived, d
+
+    def _leg_rates(self, var, comps, d, goal) -> list[ha.Constraint]:
+        if isinstance(var.domain, ir.RealDomain):
+            lo, hi = var.rate or (Fraction(0), Fraction(1))
+            sign = 1 if d[0] > 0 else -1
+            a, b = sorted((sign * lo, sign * hi))
+            return list(ha.rate_interval(comps[0], a, b, goal.span))
+        lo, hi = var.speed or (Fraction(0), Fraction(1))
+        nonzero = [i for i, k in enumerate(d) if k]
+        rates: list[ha.Constraint] = []
+        for i, k in enumerate(d):
+            if not k:
+                rates.append(ha.rate_equals(comps[i], 0, goal.span))
+        if len(nonzero) == 1:
+            i = nonzero[0]
+            sign = 1 if d[i] > 0 else -1
+            a, b = sorted((sign * lo, sign * hi))
+            return list(ha.rate_interval(comps[i], a, b, goal.span)) + rates
+        p = nonzero[0]
+        for j in nonzero[1:]:  # stay on the line: d_p * dv_j - d_j * dv_p = 0
+            rates.append(ha.Constraint(ha.LinExpr.of({comps[j]: d[p], comps[p]: -d[j]}), "=", goal.span))
+        norm2 = sum((k * k for k in d), Fraction(0))
+        norm = _exact_sqrt(norm2)
+        if norm is None:
+            low, high = _sqrt_bounds(norm2)
+            self.notes.append(f"the leg of {goal.name} has an irrational length; its speed interval is widened "
+                              f"to a rational outer bound (sound for safety)")
+        else:
+            low = high = norm
+        along = ha.LinExpr.of({c: k for c, k in zip(comps, d)})  # d . v = |v| |d| on the line
+        rates.append(ha.Constraint(along - lo * low, ">=", goal.span))
+        rates.append(ha.Constraint(along - hi * high, "<=", goal.span))
+        return rates
+
+    # -------------------------------------------------------------- construction
+    def run(self) -> Lowered:
+        self._setup_variables()
+        self._setup_degrading()
+        if self.errors:
+            raise LoweringError(self.errors)
+        labels = [(d, level, label) for d in self.degrading.values() for level, label in d.labels.items()]
+        start = self._initial_config()
+        if self.errors:
+            raise LoweringError(self.errors)
+        locations: dict[Config, ha.Location] = {}
+        names: dict[Config, str] = {}
+        taken: set[str] = {SUCCESS, SAFING}
+        pending: list[Config] = []
+        initial_disjuncts: list[tuple[Config | str, list[ha.Constraint]]] = []
+
+        def name_of(config: Config | str) -> str:
+            if isinstance(config, str):
+                return config
+            if config not in names:
+                base = "_".join(self._branches(config.running)) or f"Group{config.group + 1}"
+                name, k = base, 2
+                while name in taken:
+                    name, k = f"{base}_{k}", k + 1
+                taken.add(name)
+                names[config] = name
+                pending.append(config)
+                if len(names) > MAX_CONFIGURATIONS:
+                    raise LoweringError(Diagnostic("GN304", f"the goal network has more than {MAX_CONFIGURATIONS} "
+                                                   "configurations; the lowering stopped"))
+            return names[config]
+
+        # The initial elaboration: the boundary before the first group, at the initial levels.
+        initial_levels = {n: d.initial for n, d in self.degrading.items()}
+        target = self._entering(start[0][0], initial_levels) if start else SAFING
+        initial_disjuncts.append((target, []))
+        name_of(target)
+        while pending:
+            config = pending.pop(0)
+            locations[config] = self._location(config, name_of, labels)
+        automata = [self._goals_automaton(locations, names, initial_disjuncts, labels)]
+        automata += [self._degrading_automaton(d) for d in self.degrading.values()]
+        initial = self._initial_region(initial_disjuncts, name_of)
+        unsafe = self._unsafe_region(locations, names)
+        system = ha.System(tuple(self.variables), tuple(automata), initial, unsafe, span=None)
+        problems = [d for d in system.validate() if d.severity == "error"]
+        if problems:
+            raise RuntimeError("the lowering built an ill-formed system: " + "; ".join(p.message for p in problems))
+        by_name = {names[c]: c for c in locations}
+        return Lowered(system, by_name, self.degrading, self.names, self.notes)
+
+    def _location(self, config: Config, name_of, labels) -> ha.Location:
+        here = name_of(config)
+        running = [self.net.goals[g] for g in sorted(config.running, key=list(self.net.goals).index)]
+        position = dict(config.position)
+        rates: list[ha.Constraint] = []
+        invariant: list[ha.Constraint] = []
+        arrived: list[ha.Constraint] = []
+        branches = set(self._branches(config.running))
+        for var in self.csv:
+            leg_goal = next((g for g in running if g.name in branches and g.var == var.name
+                             and isinstance(g.constraint, ir.AtPoint)), None)
+            if leg_goal is None:
+                rates += [ha.rate_equals(self.names[c], 0) for c in var.components]
+                continue
+            r, inv, arr, _ = self._leg(var, position[var.name], leg_goal)
+            if not r:
+                r = [ha.rate_equals(self.names[c], 0) for c in var.components]
+            rates += r
+            invariant += inv
+            arrived += arr
+        rank_end = self.sched.groups[config.group].end
+        timeout: list[ha.Transition] = []
+        for g in running:
+            if g.duration is None or g.is_implicit:
+                continue
+            clock = self.names[f"{g.name}.clock"]
+            lb, ub = g.duration
+            if ub is not None:
+                invariant.append(ha.Constraint(ha.LinExpr.var(clock) - ub, "<=", g.span))
+                if g.kind == "achieve":
+                    timeout.append(ha.Transition(SAFING, (ha.Constraint(ha.LinExpr.var(clock) - ub, ">=", g.span),),
+                                                 span=g.span))
+            if self.sched.end(g.name) == rank_end and lb:
+                arrived.append(ha.Constraint(ha.LinExpr.var(clock) - lb, ">=", g.span))
+        transitions: list[ha.Transition] = []
+        # Transition and elaboration logic: leaving the group.
+        for target, guards in self._partition_guards(lambda a: self._entering(config, a)).items():
+            target_name = name_of(target)
+            resets = self._resets_into(target) if isinstance(target, Config) else ()
+            span = _span_of_entry(self.net, target)
+            for guard in guards:
+                transitions.append(ha.Transition(target_name, tuple(arrived) + tuple(guard), None, resets, span=span))
+        transitions += timeout
+        # Failure logic: every degradation is offered; a violated running goal safes.
+        for d, level, label in labels:
+            def outcome(a, d=d, level=level):
+                after = dict(a)
+                after[d.var.name] = level
+                broken = [g for g in running if g.on_fail == "safe" and not self._goal_ok(g, after)]
+                return SAFING if broken else here
+            for target, guards in self._partition_guards(outcome).items():
+                for guard in guards:
+                    transitions.append(ha.Transition(target, tuple(guard), label, span=d.model.span))
+        span = next((self.net.goals[b].span for b in self._branches(config.running)), None)
+        return ha.Location(here, tuple(invariant), tuple(rates), tuple(transitions), span=span)
+
+    def _resets_into(self, target: Config) -> tuple[ha.Reset, ...]:
+        rank = self.sched.groups[target.group].start
+        out = []
+        for g in self.timed:
+            if g.name in target.running and self.sched.start(g.name) == rank:
+                out.append(ha.Reset(self.names[f"{g.name}.clock"], ha.LinExpr.constant(0), g.span))
+        return tuple(out)
+
+    def _goals_automaton(self, locations, names, initial_disjuncts, labels) -> ha.Automaton:
+        still = tuple(ha.rate_equals(self.names[c], 0) for v in self.csv for c in v.components)
+        final = []
+        for name in (SUCCESS, SAFING):
+            loops = tuple(ha.Transition(name, (), label) for _, _, label in labels)
+            final.append(ha.Location(name, (), still, loops))
+        locs = [locations[c] for c in sorted(locations, key=lambda c: list(names).index(c))] + final
+        first = initial_disjuncts[0][0] if initial_disjuncts else SAFING
+        init_name = names[first] if isinstance(first, Config) else first
+        position_cons = self._initial_position()
+        return ha.Automaton(GOALS, tuple(label for _, _, label in labels), tuple(locs), init_name,
+                            tuple(position_cons))
+
+    def _initial_position(self) -> list[ha.Constraint]:
+        cons = []
+        for v in self.csv:
+            for comp, value in zip(v.components, v.initial):
+                cons.append(ha.Constraint(ha.LinExpr.var(self.names[comp]) - value, "=", v.span))
+        return cons
+
+    def _degrading_automaton(self, d: Degrading) -> ha.Automaton:
+        locs = []
+        span = d.model.span
+        if d.clock is not None:
+            model: ir.ThresholdDegradation = d.model  # type: ignore[assignment]
+            clock = ha.LinExpr.var(d.clock)
+            for k, level in enumerate(d.levels):
+                if k < len(d.thresholds):
+                    theta = d.thresholds[k]
+                    loc = ha.Location(level, (ha.Constraint(clock - theta, "<=", span),),
+                                      ha.rate_interval(d.clock, model.rate[0], model.rate[1], span),
+                                      (ha.Transition(d.levels[k + 1], (ha.Constraint(clock - theta, ">=", span),),
+                                                     d.labels[d.levels[k + 1]],
+                                                     (self._set_level(d, d.levels[k + 1]),), span=span),), span=span)
+                else:
+                    inv = (ha.Constraint(clock - d.thresholds[k - 1], ">=", span),) if k else ()
+                    loc = ha.Location(level, inv, (ha.rate_equals(d.clock, 0, span),), (), span=span)
+                locs.append(loc)
+            init = (ha.Constraint(clock - model.initial, "=", span),
+                    ha.Constraint(ha.LinExpr.var(d.level_var) - d.rank(d.initial), "=", span))
+        else:
+            v = d.level_var
+            for k, level in enumerate(d.levels):
+                jumps = tuple(ha.Transition(lower, (), d.labels[lower], (self._set_level(d, lower),), span=span)
+                              for lower in d.levels[k + 1:])
+                locs.append(ha.Location(level, (), (), jumps, span=span))
+            init = (ha.Constraint(ha.LinExpr.var(v) - d.rank(d.initial), "=", span),)
+        return ha.Automaton(d.automaton, tuple(d.labels.values()), tuple(locs), d.initial, init, span=span)
+
+    @staticmethod
+    def _set_level(d: Degrading, level: str) -> ha.Reset:
+        return ha.Reset(d.level_var, ha.LinExpr.constant(d.rank(level)), d.model.span)
+
+    def _initial_region(self, initial_disjuncts, name_of) -> ha.Region:
+        base_locs = tuple((d.automaton, d.initial) for d in self.degrading.values())
+        base = self._initial_position()
+        for d in self.degrading.values():
+            if d.clock is not None:
+                base.append(ha.Constraint(ha.LinExpr.var(d.clock) - d.model.initial, "="))
+                for a, b in zip(d.thresholds, d.thresholds[1:]):
+                    base.append(ha.Constraint(a - b, "<"))  # thresholds are ordered
+            base.append(ha.Constraint(ha.LinExpr.var(d.level_var) - d.rank(d.initial), "="))
+        for p in self.net.verify.params:
+            if p.lo is not None:
+                base.append(ha.Constraint(ha.LinExpr.var(self.names[p.name]) - p.lo, ">=", p.span))
+            if p.hi is not None:
+                base.append(ha.Constraint(ha.LinExpr.var(self.names[p.name]) - p.hi, "<=", p.span))
+        for g in self.timed:
+            if self.sched.start(g.name) == 0:
+                base.append(ha.Constraint(ha.LinExpr.var(self.names[f"{g.name}.clock"]), "="))
+        disjuncts = []
+        for target, guard in initial_disjuncts:
+            disjuncts.append(ha.RegionDisjunct(((GOALS, name_of(target)),) + base_locs, tuple(base) + tuple(guard)))
+        return ha.Region(tuple(disjuncts))
+
+    def _unsafe_region(self, locations, names) -> ha.Region:
+        out: list[ha.RegionDisjunct] = []
+        assignments = self._assignments()
+        for config in locations:
+            here = names[config]
+            for g in sorted(config.running, key=list(self.net.goals).index):
+                goal = self.net.goals[g]
+                if not isinstance(goal.constraint, ir.LevelSet):
+                    continue
+                bad = [a for a in assignments if not self._goal_ok(goal, a)]
+                for cube in self._cubes(bad):
+                    for combo in itertools.product(*[sorted(levels, key=self.degrading[v].levels.index)
+                                                     for v, levels in cube.items()]):
+                        atoms = ((GOALS, here),) + tuple((self.degrading[v].automaton, level)
+                                                         for v, level in zip(cube, combo))
+                        out.append(ha.RegionDisjunct(atoms, (), span=goal.span))
+        if self.degrading:
+            atoms = ((GOALS, SAFING),) + tuple((d.automaton, d.initial) for d in self.degrading.values())
+            out.append(ha.RegionDisjunct(atoms, (), span=None))
+        for unsafe in self.net.verify.unsafe:
+            out += self._user_unsafe(unsafe, locations, names)
+        unique = list(dict.fromkeys(out))
+        return ha.Region(tuple(unique))
+
+    def _user_unsafe(self, unsafe: ir.UnsafeSet, locations, names) -> list[ha.RegionDisjunct]:
+        all_locs = [names[c] for c in locations] + [SUCCESS, SAFING]
+        running = {names[c]: c.running for c in locations}
+        out = []
+        for conj in _dnf(unsafe.when):
+            locs = set(all_locs)
+            assigns = self._assignments()
+            cons: list[ha.Constraint] = []
+            for atom, positive in conj:
+                match atom:
+                    case ir.GoalActive(goal=goal):
+                        here = {n for n in all_locs if goal in running.get(n, ())}
+                        locs &= here if positive else set(all_locs) - here
+                    case ir.Safing():
+                        locs &= {SAFING} if positive else set(all_locs) - {SAFING}
+                    case ir.LevelIn():
+                        assigns = [a for a in assigns if self._holds(atom, a) == positive]
+                    case ir.Linear(constraint=k):
+                        c = ha.Constraint(self._lin(k.expr), {"<=": "<=", "<": "<", "==": "=", "!=": "="}[k.op],
+                                          atom.span)
+                        if k.op == "!=":
+                            positive = not positive
+                        cons += [c] if positive else list(c.negated())[:1]
+                        if not positive and len(c.negated()) > 1:
+                            raise LoweringError(Diagnostic("GN302", "an unsafe set cannot negate an equality yet",
+                                                           atom.span))
+                    case ir.Always():
+                        if not positive:
+                            locs = set()
+            for loc in sorted(locs, key=all_locs.index):
+                for cube in self._cubes(assigns):
+                    for combo in itertools.product(*[sorted(levels) for levels in cube.values()]):
+                        atoms = ((GOALS, loc),) + tuple((self.degrading[v].automaton, lv)
+                                                        for v, lv in zip(cube, combo))
+                        out.append(ha.RegionDisjunct(atoms, tuple(cons), span=unsafe.span))
+        return out
+
+
+def _dnf(cond: ir.Condition, positive: bool = True) -> list[list[tuple[ir.Condition, bool]]]:
+    """Disjunctive normal form over atoms (atom, polarity)."""
+    match cond:
+        case ir.AllOf(items=items) if positive:
+            out = [[]]
+            for item in items:
+                out = [a + b for a in out for b in _dnf(item, True)]
+            return out
+        case ir.AnyOf(items=items) if positive:
+            return [c for item in items for c in _dnf(item, True)]
+        case ir.AllOf(items=items):
+            return [c for item in items for c in _dnf(item, False)]
+        case ir.AnyOf(items=items):
+            out = [[]]
+            for item in items:
+                out = [a + b for a in out for b in _dnf(item, False)]
+            return out
+        case ir.Negation(item=item):
+            return _dnf(item, not positive)
+    return [[(cond, positive)]]
+
+
+def _subtree(network: ir.GoalNetwork, names) -> list[str]:
+    out, stack = [], list(names)
+    while stack:
+        name = stack.pop()
+        out.append(name)
+        stack.extend(network.goals[name].children())
+    return out
+
+
+def _span_of_entry(network: ir.GoalNetwork, target) -> Span | None:
+    if isinstance(target, Config):
+        for g in target.running:
+            goal = network.goals[g]
+            if not goal.is_implicit:
+                return goal.span
+    return None
+
+
+def _normalised(c: ha.Constraint) -> ha.Constraint:
+    """Scale ``c`` so that its first coefficient is +-1 (``6x <= 36`` is ``x <= 6``)."""
+    if not c.expr.coeffs:
+        return c
+    k = c.expr.coeffs[0][1]
+    flip = {"<": ">", "<=": ">=", "=": "=", ">=": "<=", ">": "<"}
+    return ha.Constraint(c.expr * (1 / abs(k)) * (1 if k > 0 else -1), c.rel if k > 0 else flip[c.rel], c.span)
+
+
+def _exact_sqrt(q: Fraction) -> Fraction | None:
+    n, d = q.numerator, q.denominator
+    rn, rd = isqrt(n), isqrt(d)
+    if rn * rn == n and rd * rd == d:
+        return Fraction(rn, rd)
+    return None
+
+
+def _sqrt_bounds(q: Fraction, denominator: int = 1000) -> tuple[Fraction, Fraction]:
+    """Rationals ``lo <= sqrt(q) <= hi`` within ``1/denominator``."""
+    scaled = q * denominator * denominator
+    k = isqrt(int(scaled))
+    lo = Fraction(k, denominator)
+    hi = Fraction(k + 1, denominator)
+    return lo, hi
