@@ -20,6 +20,6 @@ TARGETS: dict[str, Target] = {
     "hytech": Target("HyTech linear hybrid automata", "gnc.backends.hytech"),
     "phaver": Target("PHAVer linear hybrid automata", None),
     "python": Target("a standalone Python module that runs the mission", None),
-    "tables": Target("elaboration and transition logic tables (Markdown)", None),
-    "dot": Target("Graphviz views of the goal network and the automata", None),
+    "tables": Target("elaboration and transition logic tables (Markdown)", "gnc.backends.tables"),
+    "dot": Target("Graphviz views of the goal network and the automata", "gnc.backends.dot"),
 }

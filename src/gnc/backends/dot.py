@@ -1,0 +1,75 @@
+"""``--target dot``: Graphviz views of the goal network (Fig. 3) and its automata (Figs. 6-7).
+
+:func:`view` prepares plain data (tested on its own); the jinja2 template only lays it out.
+Self-loops of uncontrollable events that change nothing are left out of the picture to keep
+it readable (they are in the automata: see ``--target hytech``).
+"""
+
+from __future__ import annotations
+
+from gnc.backends.ir import constraint as constraint_text
+from gnc.ir import automaton as ha
+from gnc.ir import goalnet as ir
+from gnc.lowering.restrictions import StaticReport
+
+
+def _esc(text: str) -> str:
+    return text.replace("\\", "\\\\").replace('"', '\\"')
+
+
+def view(report: StaticReport, system: ha.System | None) -> dict:
+    net = report.network
+    goals, edges = [], []
+    for goal in net.goals.values():
+        var = net.states[goal.var]
+        levels = var.domain.levels if isinstance(var.domain, ir.LevelType) else ()
+        label = f"{goal.name}\\n{goal.kind} {goal.var} {_esc(constraint_text(goal.constraint, levels))}"
+        if goal.duration is not None:
+            lb, ub = goal.duration
+            label += f"\\nduration [{lb}, {'inf' if ub is None else ub}]"
+        goals.append({
+            "id": goal.name,
+            "shape": "box" if not goal.is_implicit else "note",
+            "style": "rounded" if var.category == "controllable" else "rounded,dashed",
+            "label": label,
+        })
+        for tactic in goal.tactics:
+            for child in ir.elaboration_goals(tactic.body):
+                label = f"tactic {tactic.index}" if len(goal.tactics) > 1 else ""
+                edges.append({"parent": goal.name, "child": child, "style": "dashed", "label": label})
+        for child in goal.during:
+            edges.append({"parent": goal.name, "child": child, "style": "dotted", "label": "during"})
+        for child in goal.before:
+            edges.append({"parent": goal.name, "child": child, "style": "dotted", "label": "before"})
+    automata = []
+    for a in (system.automata if system is not None else ()):
+        locs, transitions = [], []
+        for loc in a.locations:
+            body = [_esc(str(c)) for c in loc.invariant]
+            rates = [_esc(ha.format_constraint(c, "d")) for c in loc.rates]
+            label = loc.name + ("\\n" + " & ".join(body) if body else "") + ("\\n" + ", ".join(rates) if rates else "")
+            shape = "doublecircle" if loc.name == a.initial_location else "ellipse"
+            locs.append({"name": loc.name, "shape": shape, "label": label})
+            for t in loc.transitions:
+                if t.target == loc.name and not t.guard and not t.resets:
+                    continue
+                guard = " & ".join(_esc(str(c)) for c in t.guard)
+                label = " ".join(x for x in (guard, f"sync {t.label}" if t.label else "") if x)
+                transitions.append({"source": loc.name, "target": t.target, "label": label,
+                                    "dashed": t.label is not None})
+        automata.append({"name": a.name, "locations": locs, "transitions": transitions})
+    return {"source": net.file, "name": net.file, "goals": goals, "elaborations": edges, "automata": automata}
+
+
+def render(data: dict) -> str:
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.PackageLoader("gnc.backends", "templates"),
+                             undefined=jinja2.StrictUndefined, autoescape=False, keep_trailing_newline=True)
+    return env.get_template("network.dot.j2").render(**data)
+
+
+def convert(report: StaticReport) -> str:
+    from gnc.lowering.automata import lower
+
+    return render(view(report, lower(report).system))
