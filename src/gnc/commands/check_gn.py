@@ -52,7 +52,8 @@ def verify(report: StaticReport, args, sources) -> int:
     if args.format == "json":
         data = result.to_json()
         data["static"] = static_json(report)
-        data["lowering"] = {"locations": list(lowered.locations), "notes": lowered.notes}
+        data["lowering"] = {"locations": list(lowered.locations), "notes": lowered.notes,
+                            "unsafe_regions": lowered.unsafe_reasons}
         print(json.dumps(data, indent=2))
     else:
         sys.stdout.write(static_text(report))
@@ -62,6 +63,9 @@ def verify(report: StaticReport, args, sources) -> int:
         for note in lowered.notes:
             print(f"note: {note}")
         print(render_text(lowered.system, result, report.network.file))
+        if result.counterexample is not None:
+            print(f"  region {result.counterexample.unsafe_disjunct + 1}: "
+                  f"{lowered.unsafe_reasons[result.counterexample.unsafe_disjunct]}")
         if result.warnings:
             print(render_all(result.warnings, sources), file=sys.stderr)
     return STATUS[result.verdict]

@@ -152,6 +152,7 @@ class Lowered:
     degrading: dict[str, Degrading]
     names: dict[str, str]  # state component / clock -> HA variable
     notes: list[str] = field(default_factory=list)  # approximations made, for the output's header
+    unsafe_reasons: list[str] = field(default_factory=list)  # one per disjunct of system.unsafe
 
 
 def lower(report: StaticReport) -> Lowered:
@@ -497,13 +498,13 @@ class _Lowering:
         automata = [self._goals_automaton(locations, names, initial_disjuncts, labels)]
         automata += [self._degrading_automaton(d) for d in self.degrading.values()]
         initial = self._initial_region(initial_disjuncts, name_of)
-        unsafe = self._unsafe_region(locations, names)
+        unsafe, reasons = self._unsafe_region(locations, names)
         system = ha.System(tuple(self.variables), tuple(automata), initial, unsafe, span=None)
         problems = [d for d in system.validate() if d.severity == "error"]
         if problems:
             raise RuntimeError("the lowering built an ill-formed system: " + "; ".join(p.message for p in problems))
         by_name = {names[c]: c for c in locations}
-        return Lowered(system, by_name, self.degrading, self.names, self.notes)
+        return Lowered(system, by_name, self.degrading, self.names, self.notes, reasons)
 
     def _location(self, config: Config, name_of, labels) -> ha.Location:
         here = name_of(config)
@@ -644,8 +645,8 @@ class _Lowering:
             disjuncts.append(ha.RegionDisjunct(((GOALS, name_of(target)),) + base_locs, tuple(base) + tuple(guard)))
         return ha.Region(tuple(disjuncts))
 
-    def _unsafe_region(self, locations, names) -> ha.Region:
-        out: list[ha.RegionDisjunct] = []
+    def _unsafe_region(self, locations, names) -> tuple[ha.Region, list[str]]:
+        out: dict[ha.RegionDisjunct, str] = {}
         assignments = self._assignments()
         for config in locations:
             here = names[config]
@@ -654,19 +655,26 @@ class _Lowering:
                 if not isinstance(goal.constraint, ir.LevelSet):
                     continue
                 bad = [a for a in assignments if not self._goal_ok(goal, a)]
+                levels = self.net.states[goal.var].domain.levels
+                need = "{" + ", ".join(l for l in levels if l in goal.constraint.allowed) + "}"
+                who = goal.owner or goal.name
                 for cube in self._cubes(bad):
                     for combo in itertools.product(*[sorted(levels, key=self.degrading[v].levels.index)
                                                      for v, levels in cube.items()]):
                         atoms = ((GOALS, here),) + tuple((self.degrading[v].automaton, level)
                                                          for v, level in zip(cube, combo))
-                        out.append(ha.RegionDisjunct(atoms, (), span=goal.span))
+                        state = ", ".join(f"{v} is {level}" for v, level in zip(cube, combo))
+                        out.setdefault(ha.RegionDisjunct(atoms, (), span=goal.span),
+                                       f"{here} runs while {state}, but {who} needs {goal.var} in {need}")
         if self.degrading:
             atoms = ((GOALS, SAFING),) + tuple((d.automaton, d.initial) for d in self.degrading.values())
-            out.append(ha.RegionDisjunct(atoms, (), span=None))
+            state = ", ".join(f"{d.var.name} is {d.initial}" for d in self.degrading.values())
+            out.setdefault(ha.RegionDisjunct(atoms, (), span=None),
+                           f"Safing while {state}: no fault justified safing")
         for unsafe in self.net.verify.unsafe:
-            out += self._user_unsafe(unsafe, locations, names)
-        unique = list(dict.fromkeys(out))
-        return ha.Region(tuple(unique))
+            for disjunct in self._user_unsafe(unsafe, locations, names):
+                out.setdefault(disjunct, f"the unsafe set '{unsafe.name}' of the verify block")
+        return ha.Region(tuple(out)), list(out.values())
 
     def _user_unsafe(self, unsafe: ir.UnsafeSet, locations, names) -> list[ha.RegionDisjunct]:
         all_locs = [names[c] for c in locations] + [SUCCESS, SAFING]
