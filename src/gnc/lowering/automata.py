@@ -613,7 +613,10 @@ class _Lowering:
         else:
             v = d.level_var
             for k, level in enumerate(d.levels):
-                jumps = tuple(ha.Transition(lower, (), d.labels[lower], (self._set_level(d, lower),), span=span)
+                # The guard (true here) states the level the event leaves: it marks the
+                # degradation as the event's source for the vacuity analysis.
+                here = (ha.Constraint(ha.LinExpr.var(v) - d.rank(level), "=", span),)
+                jumps = tuple(ha.Transition(lower, here, d.labels[lower], (self._set_level(d, lower),), span=span)
                               for lower in d.levels[k + 1:])
                 locs.append(ha.Location(level, (), (), jumps, span=span))
             init = (ha.Constraint(ha.LinExpr.var(v) - d.rank(d.initial), "=", span),)
