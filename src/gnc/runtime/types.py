@@ -1,0 +1,127 @@
+"""Value types shared by the physical half (world, rover, sensors) and the estimation half (filters, health).
+
+This module is the interface contract between the two halves of :mod:`gnc.runtime`: the rover
+simulation produces :class:`RoverState` values, every sensor turns one into a :class:`Measurement`
+(or ``None`` when it has nothing to report), and the filter bank consumes measurements without
+knowing which physical model produced them.
+
+Conventions
+-----------
+* Positions in metres in the world frame (x east, y north), heading ``theta`` in radians
+  counter-clockwise from +x, wrapped to ``(-pi, pi]``.
+* Time ``t`` in seconds of simulated time since the start of the run.
+* ``Measurement.R`` is the covariance the sensor *advertises* (its nominal noise model). Under a
+  ``degrade`` fault the actual noise is larger and biased while ``R`` stays nominal: that mismatch
+  is what the health estimators must detect.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from gnc.runtime.world import World
+
+__all__ = ["FAULT_MODES", "MEASUREMENT_KINDS", "Measurement", "RoverState", "Sensor"]
+
+#: The fault modes a sensor accepts in :meth:`Sensor.inject`.
+FAULT_MODES: frozenset[str] = frozenset({"fail", "degrade"})
+
+#: Measurement kinds and the length of ``z`` for each.
+MEASUREMENT_KINDS: dict[str, int] = {"position": 2, "pose": 3, "velocity": 2}
+
+
+@dataclass(frozen=True, slots=True)
+class RoverState:
+    """The true state of the rover (unicycle model).
+
+    Attributes
+    ----------
+    t : float
+        Simulated time (s).
+    x, y : float
+        Position of the rover's reference point in the world frame (m).
+    theta : float
+        Heading, counter-clockwise from the world +x axis (rad), in ``(-pi, pi]``.
+    v : float
+        Forward speed along the heading (m/s).
+    omega : float
+        Turn rate ``d theta / dt`` (rad/s).
+    """
+
+    t: float
+    x: float
+    y: float
+    theta: float
+    v: float
+    omega: float
+
+    @property
+    def position(self) -> np.ndarray:
+        """The position ``[x, y]`` (m), shape ``(2,)``."""
+        return np.array([self.x, self.y])
+
+    @property
+    def pose(self) -> np.ndarray:
+        """The pose ``[x, y, theta]`` (m, m, rad), shape ``(3,)``."""
+        return np.array([self.x, self.y, self.theta])
+
+
+@dataclass(frozen=True, slots=True)
+class Measurement:
+    """One sensor output.
+
+    Attributes
+    ----------
+    sensor : str
+        Sensor instance name, e.g. ``"gps"``, ``"ladar"``, ``"odometry"``.
+    kind : str
+        ``"position"``: ``z = [x, y]`` (m); ``"pose"``: ``z = [x, y, theta]`` (m, m, rad);
+        ``"velocity"``: ``z = [v, omega]`` (m/s, rad/s).
+    t : float
+        Time of validity (s).
+    z : numpy.ndarray
+        The measured value, shape ``(MEASUREMENT_KINDS[kind],)``.
+    R : numpy.ndarray
+        The noise covariance the sensor advertises (nominal, not the fault's), shape ``(n, n)``
+        with ``n = len(z)``, in the squared units of ``z``.
+    valid : bool
+        ``False`` when the sensor flags its output invalid (``fail`` mode); ``z`` is then garbage.
+    """
+
+    sensor: str
+    kind: str
+    t: float
+    z: np.ndarray
+    R: np.ndarray
+    valid: bool
+
+
+@runtime_checkable
+class Sensor(Protocol):
+    """What the driver needs from a sensor.
+
+    Attributes
+    ----------
+    name : str
+        Instance name, unique within a run (the ``Measurement.sensor`` it produces).
+    kind : str
+        The ``Measurement.kind`` it produces.
+    rate_hz : float
+        Nominal output rate (Hz); the driver calls :meth:`measure` every ``1 / rate_hz`` s.
+    """
+
+    name: str
+    kind: str
+    rate_hz: float
+
+    def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement | None:
+        """Measure the true ``state`` in ``world``; ``None`` when there is nothing to report."""
+        ...
+
+    def inject(self, mode: str, t: float) -> None:
+        """Inject fault ``mode`` (in :data:`FAULT_MODES`) taking effect for measurements at time ``>= t``."""
+        ...
