@@ -1,0 +1,328 @@
+"""Unicycle rover kinematics and a leg-following waypoint controller.
+
+Model
+-----
+The state is ``(x, y, theta, v, omega)`` (m, m, rad, m/s, rad/s). The rover obeys the unicycle
+kinematics::
+
+    dx/dt = v cos(theta),    dy/dt = v sin(theta),    dtheta/dt = omega
+
+with the commanded speed and turn rate first clipped to the limits ``|v| <= v_max``,
+``|omega| <= omega_max`` and then approached at bounded acceleration ``|dv/dt| <= accel_max``,
+``|domega/dt| <= alpha_max``. :meth:`Rover.step` integrates a call's ``dt`` in equal sub-steps of at
+most ``step_s`` (default 0.01 s, 100 Hz): in each sub-step ``h`` the rate-limited ``v`` and
+``omega`` are held constant and the arc is integrated exactly::
+
+    theta' = theta + omega h
+    x' = x + (v / omega) (sin theta' - sin theta),   y' = y - (v / omega) (cos theta' - cos theta)
+
+(the straight-line limit ``x' = x + v h cos theta`` when ``|omega h| < 1e-9``).
+
+API (what a driver needs; nothing else is required)
+---------------------------------------------------
+``rover = Rover(RoverState(t=0, x=0, y=0, theta=0, v=0, omega=0))``
+    The true rover; ``rover.state`` is the current :class:`~gnc.runtime.types.RoverState`.
+``rover.step(dt, command) -> RoverState``
+    Advance ``dt`` seconds under ``command`` (a :class:`Command`; :data:`STOP` is ``Command(0, 0)``).
+``ctrl = WaypointController.for_leg(leg, tolerance=0.1)``
+    Drive a :class:`~gnc.runtime.world.Leg`; ``ctrl.command(pose)`` gives the :class:`Command` for
+    the (estimated) pose ``[x, y, theta]``; ``ctrl.arrived(pose)`` is true within ``tolerance`` of
+    the leg's end; ``command`` returns :data:`STOP` near the goal (see the class docstring).
+``rover.step(dt, STOP)`` / ``rover.at_rest``
+    Safing: command :data:`STOP` until ``rover.at_rest`` (the deceleration takes
+    ``v / accel_max`` seconds).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gnc.runtime.types import RoverState
+
+if TYPE_CHECKING:
+    from gnc.runtime.world import Leg
+
+__all__ = ["STOP", "Command", "Rover", "RoverLimits", "WaypointController", "drive_leg", "wrap_angle"]
+
+
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to ``(-pi, pi]`` (rad)."""
+    w = math.remainder(a, math.tau)
+    return math.pi if w == -math.pi else w
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """A velocity command to the rover.
+
+    Attributes
+    ----------
+    v : float
+        Commanded forward speed (m/s).
+    omega : float
+        Commanded turn rate (rad/s).
+    """
+
+    v: float
+    omega: float
+
+
+#: The safing command: come to rest and hold.
+STOP = Command(0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class RoverLimits:
+    """Actuator limits of the rover.
+
+    Attributes
+    ----------
+    v_max : float
+        Largest forward speed (m/s); the paper's mission bounds the speed to ``[0.1, 1]`` m/s.
+    omega_max : float
+        Largest turn rate (rad/s).
+    accel_max : float
+        Largest ``|dv/dt|`` (m/s^2).
+    alpha_max : float
+        Largest ``|domega/dt|`` (rad/s^2).
+    """
+
+    v_max: float = 1.0
+    omega_max: float = 1.0
+    accel_max: float = 1.0
+    alpha_max: float = 3.0
+
+    def __post_init__(self) -> None:
+        for name in ("v_max", "omega_max", "accel_max", "alpha_max"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+
+
+class Rover:
+    """The true (simulated) rover.
+
+    Parameters
+    ----------
+    state : RoverState
+        Initial state.
+    limits : RoverLimits
+        Actuator limits.
+    step_s : float
+        Largest integration sub-step (s); a call to :meth:`step` uses ``ceil(dt / step_s)`` equal
+        sub-steps.
+    """
+
+    __slots__ = ("_state", "limits", "step_s")
+
+    def __init__(self, state: RoverState, limits: RoverLimits | None = None, step_s: float = 0.01) -> None:
+        if not step_s > 0.0:
+            raise ValueError(f"step_s must be > 0 s, got {step_s!r}")
+        self._state = state
+        self.limits = limits if limits is not None else RoverLimits()
+        self.step_s = float(step_s)
+
+    @property
+    def state(self) -> RoverState:
+        """The current true state."""
+        return self._state
+
+    @property
+    def at_rest(self) -> bool:
+        """``v == 0`` and ``omega == 0`` exactly (the rate limiter lands on zero, it does not ring)."""
+        return self._state.v == 0.0 and self._state.omega == 0.0
+
+    def step(self, dt: float, command: Command) -> RoverState:
+        """Advance the rover by ``dt`` seconds under ``command``.
+
+        Parameters
+        ----------
+        dt : float
+            Duration (s), ``>= 0``.
+        command : Command
+            Held constant over ``dt``; clipped to the limits, then approached at bounded
+            acceleration.
+
+        Returns
+        -------
+        RoverState
+            The new state (also ``self.state``).
+        """
+        if dt < 0.0:
+            raise ValueError(f"dt must be >= 0 s, got {dt!r}")
+        if dt == 0.0:
+            return self._state
+        lim = self.limits
+        v_cmd = min(max(command.v, -lim.v_max), lim.v_max)
+        w_cmd = min(max(command.omega, -lim.omega_max), lim.omega_max)
+        n = max(1, math.ceil(dt / self.step_s - 1e-9))
+        h = dt / n
+        dv_max, dw_max = lim.accel_max * h, lim.alpha_max * h
+        s = self._state
+        x, y, th, v, w = s.x, s.y, s.theta, s.v, s.omega
+        # plain floats and math: a sub-step costs ~1 us this way, numpy would cost ~20x more
+        for _ in range(n):
+            v += min(max(v_cmd - v, -dv_max), dv_max)
+            w += min(max(w_cmd - w, -dw_max), dw_max)
+            dth = w * h
+            if abs(dth) < 1e-9:
+                x += v * h * math.cos(th)
+                y += v * h * math.sin(th)
+            else:
+                th_new = th + dth
+                x += (v / w) * (math.sin(th_new) - math.sin(th))
+                y -= (v / w) * (math.cos(th_new) - math.cos(th))
+            th += dth
+        self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=v, omega=w)
+        return self._state
+
+    def reset(self, state: RoverState) -> None:
+        """Place the rover at ``state`` (e.g. the start of a run)."""
+        self._state = state
+
+
+@dataclass(frozen=True, slots=True)
+class WaypointController:
+    """Drive a straight leg ``start -> goal`` and stop within ``tolerance`` of its end.
+
+    The controller follows the leg's line with a look-ahead point (pure pursuit on the line):
+    with ``s`` the along-track distance of the rover's projection on the leg and ``L`` the
+    look-ahead, the aim point is ``A + min(s + L, |B - A|) u`` and the heading command::
+
+        theta_d = atan2(aim - p),    e = wrap(theta_d - theta),    omega = clip(k_heading e)
+
+    Speed ramps down near the goal so that the rate-limited rover stops without overshoot::
+
+        v = clip(k_speed rho, v_min, v_cruise) * max(0, cos e) ,   0 if |e| > turn_in_place
+
+    where ``rho = |B - p|``; with ``|e|`` above ``turn_in_place`` the rover turns on the spot (it
+    does so at a checkpoint where the route turns). The command is :data:`STOP` once
+    ``rho <= stop_fraction * tolerance``, or once ``rho <= tolerance`` with the rover past the leg's
+    end (``s >= |B - A|``): it aims at the goal, not at the edge of the arrival circle.
+
+    Attributes
+    ----------
+    start, goal : tuple of float
+        Leg end points ``A``, ``B`` (m).
+    tolerance : float
+        Arrival radius (m).
+    v_cruise, v_min : float
+        Cruise and approach floor speed (m/s).
+    lookahead : float
+        Look-ahead ``L`` (m).
+    k_heading : float
+        Heading gain (1/s).
+    k_speed : float
+        Approach gain (1/s).
+    omega_max : float
+        Turn-rate command limit (rad/s).
+    turn_in_place : float
+        Heading error above which the rover turns on the spot (rad).
+    stop_fraction : float
+        Stop radius as a fraction of ``tolerance``, in ``(0, 1]``.
+    """
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    tolerance: float = 0.1
+    v_cruise: float = 0.5
+    v_min: float = 0.1
+    lookahead: float = 0.4
+    k_heading: float = 2.0
+    k_speed: float = 1.0
+    omega_max: float = 1.0
+    turn_in_place: float = 0.6
+    stop_fraction: float = 0.3
+
+    def __post_init__(self) -> None:
+        if not self.tolerance > 0.0:
+            raise ValueError(f"tolerance must be > 0 m, got {self.tolerance!r}")
+        if not 0.0 < self.v_min <= self.v_cruise:
+            raise ValueError(f"need 0 < v_min <= v_cruise, got v_min={self.v_min!r}, v_cruise={self.v_cruise!r}")
+        if not 0.0 < self.stop_fraction <= 1.0:
+            raise ValueError(f"stop_fraction must be in (0, 1], got {self.stop_fraction!r}")
+
+    @classmethod
+    def for_leg(cls, leg: Leg, tolerance: float = 0.1, **gains: float) -> WaypointController:
+        """A controller for a :class:`~gnc.runtime.world.Leg` (``gains``: any other attribute)."""
+        return cls((leg.start.x, leg.start.y), (leg.end.x, leg.end.y), tolerance, **gains)
+
+    def distance_to_goal(self, pose: np.ndarray | RoverState) -> float:
+        """``rho = |B - p|`` (m)."""
+        x, y, _ = _xyt(pose)
+        return math.hypot(self.goal[0] - x, self.goal[1] - y)
+
+    def arrived(self, pose: np.ndarray | RoverState) -> bool:
+        """``rho <= tolerance``."""
+        return self.distance_to_goal(pose) <= self.tolerance
+
+    def command(self, pose: np.ndarray | RoverState) -> Command:
+        """The command for the rover at ``pose`` (``[x, y, theta]`` or a RoverState)."""
+        x, y, th = _xyt(pose)
+        gx, gy = self.goal
+        rho = math.hypot(gx - x, gy - y)
+        if rho <= self.stop_fraction * self.tolerance:
+            return STOP
+        ax, ay = self.start
+        lx, ly = gx - ax, gy - ay
+        length = math.hypot(lx, ly)
+        if length > 0.0:
+            ux, uy = lx / length, ly / length
+            s = (x - ax) * ux + (y - ay) * uy
+            if rho <= self.tolerance and s >= length:
+                return STOP
+            along = min(max(s, 0.0) + self.lookahead, length)
+            aim_x, aim_y = ax + along * ux, ay + along * uy
+            if math.hypot(aim_x - x, aim_y - y) < 1e-6:
+                aim_x, aim_y = gx, gy
+        else:
+            aim_x, aim_y = gx, gy
+        err = wrap_angle(math.atan2(aim_y - y, aim_x - x) - th)
+        omega = min(max(self.k_heading * err, -self.omega_max), self.omega_max)
+        if abs(err) > self.turn_in_place:
+            return Command(0.0, omega)
+        v = min(max(self.k_speed * rho, self.v_min), self.v_cruise) * max(0.0, math.cos(err))
+        return Command(v, omega)
+
+
+def _xyt(pose: np.ndarray | RoverState) -> tuple[float, float, float]:
+    if isinstance(pose, RoverState):
+        return pose.x, pose.y, pose.theta
+    p = np.asarray(pose, dtype=float)
+    if p.shape != (3,):
+        raise ValueError(f"pose must be [x, y, theta] with shape (3,), got shape {p.shape}")
+    return float(p[0]), float(p[1]), float(p[2])
+
+
+def drive_leg(
+    rover: Rover, controller: WaypointController, dt: float = 0.05, timeout: float = 120.0
+) -> RoverState:
+    """Drive ``rover`` with ``controller`` on its true pose until it arrives and rests, or ``timeout``.
+
+    A convenience for tests and demos (the runtime driver closes the loop on the *estimated* pose).
+
+    Parameters
+    ----------
+    rover : Rover
+    controller : WaypointController
+    dt : float
+        Control period (s).
+    timeout : float
+        Simulated-time budget (s) for the leg.
+
+    Returns
+    -------
+    RoverState
+        The state at rest at the leg's end, or when the budget ran out.
+    """
+    t_end = rover.state.t + timeout
+    while rover.state.t < t_end:
+        cmd = controller.command(rover.state)
+        rover.step(dt, cmd)
+        if cmd is STOP and rover.at_rest:
+            break
+    return rover.state
+

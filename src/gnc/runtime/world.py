@@ -1,0 +1,428 @@
+"""The 2-D world of the simulated rover: obstacles, sites, legs with corridors, and ray casting.
+
+Geometry
+--------
+Obstacles are straight line segments ``P0 -> P1`` (polygons are closed chains of segments). They are
+stored as one ``(N, 4)`` array ``[x0, y0, x1, y1]`` (m) together with precomputed direction vectors
+``d = P1 - P0``, lengths and unit normals so that every query is a handful of vectorised numpy
+operations (the LADAR casts a fan of beams against all of them at 5 Hz).
+
+A *route* is a set of *legs* between named *sites*. Every leg carries a corridor half-width ``w``
+(m): the error bound the mission requires while the rover drives it. The deviation of a point ``p``
+from a leg ``A -> B`` is its Euclidean distance to the segment::
+
+    s = clip(((p - A) . (B - A)) / |B - A|^2, 0, 1),      dev(p) = |p - (A + s (B - A))|
+
+and the rover is inside the corridor while ``dev(p) <= w``.
+
+Factories
+---------
+:func:`paper_world` builds the route of Braman, Murray & Wagner (Section V.A): start ``(0, 0)``,
+checkpoint ``c1 = (6, 0)``, then either ``p1 = (6, 4)`` down a tighter corridor or ``p2 = (6, -4)``
+down a wider one. :func:`world_from_route` builds any route from sites and legs and furnishes it
+with walls and pillars (outside every corridor) so that a range sensor sees structure everywhere.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "Leg",
+    "Site",
+    "World",
+    "paper_world",
+    "polygon_segments",
+    "world_from_route",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Site:
+    """A named point of the route.
+
+    Attributes
+    ----------
+    name : str
+        The site's name, e.g. ``"c1"``.
+    x, y : float
+        Position in the world frame (m).
+    """
+
+    name: str
+    x: float
+    y: float
+
+    @property
+    def point(self) -> np.ndarray:
+        """``[x, y]`` (m), shape ``(2,)``."""
+        return np.array([self.x, self.y])
+
+
+@dataclass(frozen=True, slots=True)
+class Leg:
+    """A straight leg ``start -> end`` of the route with its corridor.
+
+    Attributes
+    ----------
+    start, end : Site
+        The leg's end points; they must differ.
+    half_width : float
+        Corridor half-width ``w`` (m): the largest allowed deviation from the leg.
+    """
+
+    start: Site
+    end: Site
+    half_width: float
+
+    def __post_init__(self) -> None:
+        if not self.half_width > 0.0:
+            raise ValueError(f"half_width must be > 0 m, got {self.half_width!r}")
+        if self.start.x == self.end.x and self.start.y == self.end.y:
+            raise ValueError(f"leg {self.start.name} -> {self.end.name} has zero length")
+
+    @property
+    def name(self) -> str:
+        """``"start->end"``, e.g. ``"c1->p1"``."""
+        return f"{self.start.name}->{self.end.name}"
+
+    @property
+    def length(self) -> float:
+        """``|B - A|`` (m)."""
+        return math.hypot(self.end.x - self.start.x, self.end.y - self.start.y)
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector ``(B - A) / |B - A|``, shape ``(2,)``."""
+        return (self.end.point - self.start.point) / self.length
+
+    @property
+    def heading(self) -> float:
+        """Heading of the leg, ``atan2(By - Ay, Bx - Ax)`` (rad)."""
+        return math.atan2(self.end.y - self.start.y, self.end.x - self.start.x)
+
+    def progress(self, p: np.ndarray) -> np.ndarray | float:
+        """Along-track fraction ``s = ((p - A) . (B - A)) / |B - A|^2``, unclipped (1).
+
+        Parameters
+        ----------
+        p : array_like, shape ``(..., 2)``
+            Point(s) in the world frame (m).
+        """
+        p = np.asarray(p, dtype=float)
+        ab = self.end.point - self.start.point
+        s = ((p - self.start.point) @ ab) / float(ab @ ab)
+        return float(s) if np.ndim(s) == 0 else s
+
+    def cross_track(self, p: np.ndarray) -> np.ndarray | float:
+        """Signed lateral offset from the leg's line, positive to the left of ``A -> B`` (m).
+
+        ``e = u x (p - A) = ux (py - Ay) - uy (px - Ax)`` with ``u`` the unit direction.
+        """
+        p = np.asarray(p, dtype=float)
+        u = self.direction
+        rel = p - self.start.point
+        e = u[0] * rel[..., 1] - u[1] * rel[..., 0]
+        return float(e) if np.ndim(e) == 0 else e
+
+    def deviation(self, p: np.ndarray) -> np.ndarray | float:
+        """Distance from the leg's segment, ``dev(p) = |p - (A + clip(s, 0, 1)(B - A))|`` (m).
+
+        Parameters
+        ----------
+        p : array_like, shape ``(..., 2)``
+            Point(s) in the world frame (m).
+        """
+        p = np.asarray(p, dtype=float)
+        ab = self.end.point - self.start.point
+        s = np.clip(((p - self.start.point) @ ab) / float(ab @ ab), 0.0, 1.0)
+        foot = self.start.point + np.multiply.outer(s, ab)
+        dev = np.linalg.norm(p - foot, axis=-1)
+        return float(dev) if np.ndim(dev) == 0 else dev
+
+    def in_corridor(self, p: np.ndarray) -> np.ndarray | bool:
+        """``dev(p) <= half_width``."""
+        inside = np.asarray(self.deviation(p)) <= self.half_width
+        return bool(inside) if inside.ndim == 0 else inside
+
+
+def polygon_segments(vertices: Sequence[tuple[float, float]], *, closed: bool = True) -> np.ndarray:
+    """Segments ``[x0, y0, x1, y1]`` (m) of a polygon or polyline.
+
+    Parameters
+    ----------
+    vertices : sequence of (x, y)
+        At least two vertices (m).
+    closed : bool
+        Join the last vertex back to the first (a polygon) when true.
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(K, 4)``
+    """
+    v = np.asarray(vertices, dtype=float)
+    if v.ndim != 2 or v.shape[1] != 2 or len(v) < 2:
+        raise ValueError(f"vertices must be a sequence of >= 2 (x, y) pairs, got shape {v.shape}")
+    ends = np.roll(v, -1, axis=0) if closed else v[1:]
+    starts = v if closed else v[:-1]
+    return np.hstack([starts, ends])
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class World:
+    """Obstacles, sites and legs.
+
+    Attributes
+    ----------
+    segments : numpy.ndarray, shape ``(N, 4)``
+        Obstacle segments ``[x0, y0, x1, y1]`` (m); zero-length segments are rejected.
+    sites : Mapping[str, Site]
+        The route's sites by name.
+    legs : tuple[Leg, ...]
+        The route's legs (a route may branch: the paper's has ``c1->p1`` and ``c1->p2``).
+    p0, d, lengths, normals : numpy.ndarray
+        Derived (not init arguments): segment start points ``(N, 2)``, direction vectors
+        ``d = P1 - P0`` ``(N, 2)``, lengths ``|d|`` ``(N,)`` and unit normals
+        ``n = (-dy, dx) / |d|`` ``(N, 2)``.
+    """
+
+    segments: np.ndarray
+    sites: Mapping[str, Site] = field(default_factory=dict)
+    legs: tuple[Leg, ...] = ()
+    p0: np.ndarray = field(init=False, repr=False)
+    d: np.ndarray = field(init=False, repr=False)
+    lengths: np.ndarray = field(init=False, repr=False)
+    normals: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        seg = np.array(self.segments, dtype=float).reshape(-1, 4)
+        d = seg[:, 2:] - seg[:, :2]
+        lengths = np.hypot(d[:, 0], d[:, 1])
+        if np.any(lengths <= 0.0):
+            raise ValueError("segments: zero-length obstacle segment")
+        seg.setflags(write=False)
+        object.__setattr__(self, "segments", seg)
+        object.__setattr__(self, "p0", seg[:, :2])
+        object.__setattr__(self, "d", d)
+        object.__setattr__(self, "lengths", lengths)
+        object.__setattr__(self, "normals", np.column_stack([-d[:, 1], d[:, 0]]) / lengths[:, None])
+        object.__setattr__(self, "sites", dict(self.sites))
+        object.__setattr__(self, "legs", tuple(self.legs))
+
+    def leg(self, start: str, end: str) -> Leg:
+        """The leg from site ``start`` to site ``end``.
+
+        Raises
+        ------
+        KeyError
+            When the route has no such leg (the message lists the legs it has).
+        """
+        for leg in self.legs:
+            if leg.start.name == start and leg.end.name == end:
+                return leg
+        raise KeyError(f"no leg {start}->{end}; legs are {[leg.name for leg in self.legs]}")
+
+    def cast_rays(self, origin: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
+        """Ranges from ``origin`` along world-frame ``angles`` to the nearest obstacle (m).
+
+        Each beam ``o + r u`` (``u = (cos a, sin a)``, ``r >= 0``) is intersected with each segment
+        ``P0 + s d`` (``0 <= s <= 1``). With ``w = P0 - o`` and ``a x b = ax by - ay bx``::
+
+            den = u x d,    r = (w x d) / den,    s = (w x u) / den
+
+        and the beam's range is the smallest ``r`` over segments with ``den != 0``, ``r >= 0`` and
+        ``0 <= s <= 1``; beams that hit nothing within ``max_range`` return ``inf``. Cost is
+        ``O(beams x segments)`` in a few vectorised operations.
+
+        Parameters
+        ----------
+        origin : array_like, shape ``(2,)``
+            Sensor position (m).
+        angles : array_like, shape ``(B,)``
+            Beam directions in the world frame (rad).
+        max_range : float
+            Largest range the sensor reports (m).
+
+        Returns
+        -------
+        numpy.ndarray, shape ``(B,)``
+            Range per beam (m), ``inf`` for no return.
+        """
+        angles = np.asarray(angles, dtype=float)
+        ux = np.cos(angles)[:, None]
+        uy = np.sin(angles)[:, None]
+        if len(self.segments) == 0:
+            return np.full(angles.shape, np.inf)
+        wx = self.p0[:, 0] - origin[0]
+        wy = self.p0[:, 1] - origin[1]
+        dx = self.d[:, 0]
+        dy = self.d[:, 1]
+        den = ux * dy - uy * dx
+        w_cross_d = wx * dy - wy * dx
+        w_cross_u = wx * uy - wy * ux
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / den
+            r = w_cross_d * inv
+            s = w_cross_u * inv
+        hit = (r >= 0.0) & (s >= 0.0) & (s <= 1.0) & (r <= max_range)
+        ranges = np.where(hit, r, np.inf).min(axis=1)
+        return ranges
+
+    def clearance(self, p: np.ndarray) -> np.ndarray | float:
+        """Distance from point(s) ``p`` (m, shape ``(..., 2)``) to the nearest obstacle segment (m)."""
+        p = np.asarray(p, dtype=float)
+        flat = p.reshape(-1, 2)
+        rel = flat[:, None, :] - self.p0[None, :, :]
+        s = np.clip((rel * self.d[None]).sum(-1) / self.lengths[None] ** 2, 0.0, 1.0)
+        gap = rel - s[..., None] * self.d[None]
+        dist = np.hypot(gap[..., 0], gap[..., 1]).min(axis=1).reshape(p.shape[:-1])
+        return float(dist) if dist.ndim == 0 else dist
+
+
+def _keepout_distance(points: np.ndarray, legs: Iterable[Leg], margin: float) -> np.ndarray:
+    """How far ``points`` are outside every leg's corridor inflated by ``margin`` (m, < 0 inside)."""
+    out = np.full(len(points), np.inf)
+    for leg in legs:
+        out = np.minimum(out, np.asarray(leg.deviation(points)) - (leg.half_width + margin))
+    return out
+
+
+def _clip_polyline(a: np.ndarray, b: np.ndarray, legs: Sequence[Leg], margin: float, step: float) -> list:
+    """Pieces of segment ``a -> b`` that stay outside every inflated corridor.
+
+    The segment is cut into pieces of about ``step`` (m); a piece survives when both its ends and its
+    midpoint are clear. Sampling is enough here: pieces are short compared with the margins.
+    """
+    n = max(1, math.ceil(float(np.linalg.norm(b - a)) / step))
+    t = np.linspace(0.0, 1.0, 2 * n + 1)
+    pts = a + np.outer(t, b - a)
+    clear = _keepout_distance(pts, legs, margin) > 0.0
+    pieces: list[np.ndarray] = []
+    run_start: int | None = None
+    for k in range(n):
+        ok = clear[2 * k] and clear[2 * k + 1] and clear[2 * k + 2]
+        if ok and run_start is None:
+            run_start = k
+        if (not ok or k == n - 1) and run_start is not None:
+            end = k + 1 if ok else k
+            if end > run_start:
+                pieces.append(np.concatenate([pts[2 * run_start], pts[2 * end]]))
+            run_start = None
+    return pieces
+
+
+def world_from_route(
+    sites: Mapping[str, tuple[float, float]] | Sequence[Site],
+    legs: Sequence[tuple[str, str, float]],
+    *,
+    wall_clearance: float = 1.0,
+    pillar_offset: float = 0.45,
+    pillar_size: float = 0.2,
+    pillar_spacing: tuple[float, ...] = (1.1, 1.6, 1.3),
+    extra_segments: np.ndarray | None = None,
+) -> World:
+    """Build a world for any route: walls along every leg and pillars between leg and wall.
+
+    Along each leg, walls run parallel on both sides at ``half_width + wall_clearance`` from the
+    centre line (extended by the same amount past a terminal site, one used by a single leg) and end
+    walls close the terminal sites; junction sites stay open; square
+    pillars of side ``pillar_size`` stand at ``half_width + pillar_offset`` with irregular spacing
+    (cycling through ``pillar_spacing``) so that scan matching is constrained along the leg too (a
+    plain corridor leaves the along-track direction unobservable). Every piece of obstacle that would
+    come within ``half_width + pillar_offset / 2`` of *any* leg is cut away, so junctions stay open.
+
+    Parameters
+    ----------
+    sites : mapping name -> (x, y), or sequence of Site
+        The route's sites (m).
+    legs : sequence of (start, end, half_width)
+        Legs by site name, each with its corridor half-width (m).
+    wall_clearance : float
+        Gap between corridor edge and wall (m).
+    pillar_offset : float
+        Gap between corridor edge and the near face of a pillar (m).
+    pillar_size : float
+        Side of a square pillar (m).
+    pillar_spacing : tuple of float
+        Successive distances between pillars along a leg (m).
+    extra_segments : numpy.ndarray, shape ``(K, 4)``, optional
+        Additional obstacles (m), used as given.
+
+    Returns
+    -------
+    World
+    """
+    if isinstance(sites, Mapping):
+        site_map = {name: Site(name, float(x), float(y)) for name, (x, y) in sites.items()}
+    else:
+        site_map = {s.name: s for s in sites}
+    leg_objs = []
+    for start, end, half_width in legs:
+        for name in (start, end):
+            if name not in site_map:
+                raise KeyError(f"leg {start}->{end}: unknown site {name!r}; sites are {sorted(site_map)}")
+        leg_objs.append(Leg(site_map[start], site_map[end], float(half_width)))
+    if not leg_objs:
+        raise ValueError("legs: a route needs at least one leg")
+    margin = 0.5 * pillar_offset
+    # a site shared by several legs is a junction: walls stop there and no end wall closes it
+    uses: dict[str, int] = {}
+    for leg in leg_objs:
+        for name in (leg.start.name, leg.end.name):
+            uses[name] = uses.get(name, 0) + 1
+    pieces: list[np.ndarray] = []
+    for leg in leg_objs:
+        a, b, u = leg.start.point, leg.end.point, leg.direction
+        nrm = np.array([-u[1], u[0]])
+        off = leg.half_width + wall_clearance
+        a_terminal, b_terminal = uses[leg.start.name] == 1, uses[leg.end.name] == 1
+        a_ext = a - off * u if a_terminal else a
+        b_ext = b + off * u if b_terminal else b
+        for side in (1.0, -1.0):
+            pieces += _clip_polyline(a_ext + side * off * nrm, b_ext + side * off * nrm, leg_objs, margin, 0.1)
+        for cap_centre, terminal in ((a_ext, a_terminal), (b_ext, b_terminal)):
+            if terminal:
+                pieces += _clip_polyline(cap_centre + off * nrm, cap_centre - off * nrm, leg_objs, margin, 0.1)
+        # pillars: along both sides, staggered so that the two sides do not mirror each other
+        for side, phase in ((1.0, 0.35), (-1.0, 0.9)):
+            along, k = phase, 0
+            while along <= leg.length:
+                centre = a + along * u + side * (leg.half_width + pillar_offset + 0.5 * pillar_size) * nrm
+                h = 0.5 * pillar_size
+                corners = [centre + h * (sx * u + sy * nrm) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+                sq = polygon_segments([tuple(c) for c in corners])
+                if np.all(_keepout_distance(sq[:, :2], leg_objs, margin) > 0.0):
+                    pieces += list(sq)
+                along += pillar_spacing[k % len(pillar_spacing)]
+                k += 1
+    segs = np.array(pieces, dtype=float).reshape(-1, 4)
+    if extra_segments is not None:
+        segs = np.vstack([segs, np.asarray(extra_segments, dtype=float).reshape(-1, 4)])
+    return World(segs, site_map, tuple(leg_objs))
+
+
+def paper_world(
+    *,
+    to_c1_half_width: float = 0.5,
+    to_p1_half_width: float = 0.3,
+    to_p2_half_width: float = 0.6,
+) -> World:
+    """The route of the paper's Section V.A with obstacles around it.
+
+    Sites ``start = (0, 0)``, ``c1 = (6, 0)``, ``p1 = (6, 4)``, ``p2 = (6, -4)`` (m); legs
+    ``start->c1``, ``c1->p1`` (the tighter corridor, for the more desirable point) and ``c1->p2`` (the
+    wider one, reachable with degraded sensing). The paper gives no numbers for the error bounds; the
+    defaults are 0.5 m, 0.3 m and 0.6 m.
+
+    Returns
+    -------
+    World
+    """
+    return world_from_route(
+        {"start": (0.0, 0.0), "c1": (6.0, 0.0), "p1": (6.0, 4.0), "p2": (6.0, -4.0)},
+        [("start", "c1", to_c1_half_width), ("c1", "p1", to_p1_half_width), ("c1", "p2", to_p2_half_width)],
+    )
