@@ -1,0 +1,411 @@
+"""Sensor health estimation by voting, and the derived (dependent) health of a rule table.
+
+Health levels
+-------------
+:class:`Health` is the ordered domain ``FAILED < POOR < FAIR < GOOD`` of the paper's health state
+variables. Estimated sensor healths only ever decrease ("once a sensor is failed, it is assumed to
+always be failed"; a degraded sensor is not trusted again either), which is also what the health
+automaton of the paper's Fig. 7 assumes.
+
+Voting (:class:`HealthMonitor`)
+-------------------------------
+The paper converts each sensor's output "to a measured position and velocity value" and compares it
+"to the other sensors' outputs", then votes. Here the conversion is done by the filter bank
+(:mod:`gnc.runtime.kalman`): the filter of a set of sensors *is* that set's implied position and
+velocity, with its covariance. The evidence is the bank's exponentially weighted mean normalised
+innovation squared per degree of freedom, ``q[k, j]`` (expected value 1 when filter ``k`` and
+sensor ``j`` agree with their noise models).
+
+For sensor ``s`` every filter ``c`` of other sensors that are all GOOD is a candidate voter. It
+votes when it is *internally consistent* (``q[c, o] <= fair_threshold`` for each of its sensors
+``o``: the reference itself is sound), and its statistic is
+
+.. math::
+
+    d(c, s) = \\max\\Big(\\max_{o \\in c \\cup \\{s\\}} q[c \\cup \\{s\\}, o],\\;
+                        q[c, s]\\ \\text{if } c \\text{ is informative for } s\\Big),
+
+i.e. how much adding ``s`` to a sound reference spoils it, and how far ``s``'s measurements lie from
+the reference's prediction. ``c`` is informative for ``s`` when the reference's uncertainty in ``s``'s
+measurement space is not much larger than ``s``'s own noise,
+``tr(H P_c H^T) <= informative_ratio * tr(R_s)`` (a dead-reckoned position cannot judge a GPS).
+A vote is GOOD for ``d <= fair_threshold``, FAIR for ``d <= poor_threshold`` and POOR above. The
+candidate level is the median vote (the upper one of an even count: two references that disagree
+do not condemn a sensor). A sensor is lowered to level ``L`` once the candidate has been ``<= L``
+continuously for ``hold_time`` seconds (hysteresis against single outliers and turn transients).
+A sensor whose output has been invalid or missing for ``fail_after`` seconds is FAILED.
+
+Degradations land in FAIR or POOR by their size: noise ``k`` times the advertised one gives
+``q`` of about ``k**2``, so with the default thresholds ``k`` about 2-3.5 reads FAIR and more
+reads POOR; a bias adds ``(b / sigma)**2`` per degree of freedom.
+
+Known limitation: with only two sensors of a kind observing position, a pure bias (without extra
+noise) of one of them is indistinguishable from the same bias of the other; the vote then splits
+and neither is lowered. The paper's degradations add noise, which the motion model exposes.
+
+Derived health (:func:`derived_health`)
+----------------------------------------
+The mission's dependent state variable is an ordered rule table: the first case whose condition
+holds gives the level, else the default. :data:`PAPER_SYSTEM_HEALTH` is the paper's rule.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Mapping, Union
+
+import numpy as np
+
+from gnc.runtime.kalman import KIND_STATE_INDICES, FilterBank
+from gnc.runtime.types import Measurement
+
+__all__ = [
+    "PAPER_SYSTEM_HEALTH",
+    "AllOf",
+    "AnyOf",
+    "Compare",
+    "Condition",
+    "Health",
+    "HealthChange",
+    "HealthConfig",
+    "HealthMonitor",
+    "Not",
+    "RuleTable",
+    "derived_health",
+    "healthy_set",
+]
+
+
+class Health(enum.IntEnum):
+    """Ordered health levels: ``FAILED < POOR < FAIR < GOOD``."""
+
+    FAILED = 0
+    POOR = 1
+    FAIR = 2
+    GOOD = 3
+
+
+# ---------------------------------------------------------------------------- rule tables
+
+_OPS = {
+    "==": lambda a, b: a == b,
+    "!=": lambda a, b: a != b,
+    ">=": lambda a, b: a >= b,
+    ">": lambda a, b: a > b,
+    "<=": lambda a, b: a <= b,
+    "<": lambda a, b: a < b,
+}
+
+
+@dataclass(frozen=True, slots=True)
+class Compare:
+    """``variable OP level``, e.g. ``Compare("gps", ">=", Health.FAIR)``."""
+
+    variable: str
+    op: str
+    level: Health
+
+    def __post_init__(self) -> None:
+        if self.op not in _OPS:
+            raise ValueError(f"Compare.op must be one of {sorted(_OPS)}, got {self.op!r}")
+        object.__setattr__(self, "level", Health(self.level))
+
+    def holds(self, healths: Mapping[str, Health]) -> bool:
+        try:
+            value = healths[self.variable]
+        except KeyError:
+            raise KeyError(f"rule refers to {self.variable!r}, not among {sorted(healths)}") from None
+        return _OPS[self.op](Health(value), self.level)
+
+
+@dataclass(frozen=True, slots=True)
+class AllOf:
+    """Conjunction of conditions (true when empty)."""
+
+    terms: tuple["Condition", ...]
+
+    def holds(self, healths: Mapping[str, Health]) -> bool:
+        return all(term.holds(healths) for term in self.terms)
+
+
+@dataclass(frozen=True, slots=True)
+class AnyOf:
+    """Disjunction of conditions (false when empty)."""
+
+    terms: tuple["Condition", ...]
+
+    def holds(self, healths: Mapping[str, Health]) -> bool:
+        return any(term.holds(healths) for term in self.terms)
+
+
+@dataclass(frozen=True, slots=True)
+class Not:
+    """Negation of a condition."""
+
+    term: "Condition"
+
+    def holds(self, healths: Mapping[str, Health]) -> bool:
+        return not self.term.holds(healths)
+
+
+Condition = Union[Compare, AllOf, AnyOf, Not]
+
+
+@dataclass(frozen=True, slots=True)
+class RuleTable:
+    """An ordered rule: ``cases[i] = (level, condition)``; the first that holds wins, else ``default``."""
+
+    cases: tuple[tuple[Health, Condition], ...]
+    default: Health
+
+    def variables(self) -> frozenset[str]:
+        """The health variables the rule reads."""
+        found: set[str] = set()
+
+        def walk(cond: Condition) -> None:
+            if isinstance(cond, Compare):
+                found.add(cond.variable)
+            elif isinstance(cond, (AllOf, AnyOf)):
+                for term in cond.terms:
+                    walk(term)
+            elif isinstance(cond, Not):
+                walk(cond.term)
+            else:
+                raise TypeError(f"not a condition: {cond!r}")
+
+        for _, cond in self.cases:
+            walk(cond)
+        return frozenset(found)
+
+
+def derived_health(rule: RuleTable, healths: Mapping[str, Health]) -> Health:
+    """Evaluate a rule table on the current healths: the level of the first case that holds.
+
+    Parameters
+    ----------
+    rule : RuleTable
+        The mission's rule for the dependent variable.
+    healths : mapping of str to Health
+        Current level of every variable the rule reads.
+
+    Raises
+    ------
+    KeyError
+        When the rule reads a variable missing from ``healths``.
+    """
+    for level, condition in rule.cases:
+        if condition.holds(healths):
+            return Health(level)
+    return Health(rule.default)
+
+
+#: The paper's system health: GOOD if gps == GOOD and (ladar >= FAIR or odometry >= FAIR);
+#: FAIR if ladar >= FAIR and odometry >= FAIR; POOR otherwise.
+PAPER_SYSTEM_HEALTH = RuleTable(
+    cases=(
+        (
+            Health.GOOD,
+            AllOf(
+                (
+                    Compare("gps", "==", Health.GOOD),
+                    AnyOf((Compare("ladar", ">=", Health.FAIR), Compare("odometry", ">=", Health.FAIR))),
+                )
+            ),
+        ),
+        (Health.FAIR, AllOf((Compare("ladar", ">=", Health.FAIR), Compare("odometry", ">=", Health.FAIR)))),
+    ),
+    default=Health.POOR,
+)
+
+
+def healthy_set(healths: Mapping[str, Health]) -> frozenset[str]:
+    """The sensors whose filter the estimate comes from.
+
+    The GOOD sensors; when none is GOOD, the best tier still available (FAIR, then POOR), so that a
+    degraded sensor is still preferred to pure dead reckoning; empty when every sensor has FAILED.
+    """
+    for tier in (Health.GOOD, Health.FAIR, Health.POOR):
+        chosen = frozenset(name for name, level in healths.items() if level >= tier)
+        if chosen:
+            return chosen
+    return frozenset()
+
+
+# ---------------------------------------------------------------------------- voting
+
+
+@dataclass(frozen=True, slots=True)
+class HealthConfig:
+    """Thresholds and times of the health vote.
+
+    Attributes
+    ----------
+    fair_threshold : float
+        Mean NIS per degree of freedom above which a vote is at most FAIR (and a reference filter
+        is not consistent enough to vote).
+    poor_threshold : float
+        Mean NIS per degree of freedom above which a vote is POOR.
+    informative_ratio : float
+        A reference filter judges a sensor's raw measurement only when
+        ``tr(H P H^T) <= informative_ratio * tr(R)``.
+    hold_time : float
+        Seconds the candidate level must persist before the health is lowered (s).
+    fail_after : float
+        Seconds without a valid output after which the sensor is FAILED (s).
+    warmup : float
+        Seconds from the start before any vote (filters converging from the initial covariance) (s).
+    min_samples : int
+        Valid measurements a sensor must have produced before it votes or is voted on.
+    """
+
+    fair_threshold: float = 4.0
+    poor_threshold: float = 16.0
+    informative_ratio: float = 10.0
+    hold_time: float = 1.0
+    fail_after: float = 1.0
+    warmup: float = 2.0
+    min_samples: int = 5
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.fair_threshold < self.poor_threshold:
+            raise ValueError("HealthConfig: need 0 < fair_threshold < poor_threshold")
+        for name in ("hold_time", "fail_after", "warmup", "informative_ratio"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"HealthConfig.{name} must be >= 0")
+
+
+@dataclass(frozen=True, slots=True)
+class HealthChange:
+    """A change of an estimated health (for the event log)."""
+
+    t: float
+    sensor: str
+    old: Health
+    new: Health
+    reason: str
+
+
+class HealthMonitor:
+    """Per-sensor health estimators voting on the statistics of a :class:`FilterBank`.
+
+    Parameters
+    ----------
+    bank : FilterBank
+        The bank whose statistics are read (its sensors are the ones estimated).
+    config : HealthConfig
+        Thresholds and times.
+    t0 : float
+        Start time (s): validity is counted from here.
+
+    Call :meth:`observe` with every measurement (valid or not), and :meth:`evaluate` periodically.
+    """
+
+    def __init__(self, bank: FilterBank, config: HealthConfig = HealthConfig(), t0: float = 0.0) -> None:
+        self.bank = bank
+        self.config = config
+        self.t0 = float(t0)
+        n = bank.n_sensors
+        self.names = bank.sensor_names
+        self._levels = [Health.GOOD] * n
+        self._last_valid = [float(t0)] * n
+        self._below_since: list[dict[Health, float | None]] = [
+            {Health.FAIR: None, Health.POOR: None} for _ in range(n)
+        ]
+        self.changes: list[HealthChange] = []
+        # Every (sensor s, reference c) pair with c a non-empty set of other sensors, flattened so
+        # that one vectorised pass evaluates all votes: pair_c | bit(s) is the joint filter.
+        pair_s, pair_c = [], []
+        for j in range(n):
+            for c in range(1, bank.n_rows):
+                if not c >> j & 1:
+                    pair_s.append(j)
+                    pair_c.append(c)
+        self._pair_s = np.array(pair_s, dtype=int)
+        self._pair_c = np.array(pair_c, dtype=int)
+        self._pair_joint = self._pair_c | (1 << self._pair_s)
+        # Selector of the state components each sensor observes: tr(H P H^T) = diag(P) @ sel.
+        sel = np.zeros((5, n))
+        for j, kind in enumerate(bank.sensor_kinds):
+            sel[list(KIND_STATE_INDICES[kind]), j] = 1.0
+        self._kind_selector = sel
+        self._trace_R = np.full(n, np.nan)
+
+    @property
+    def levels(self) -> dict[str, Health]:
+        """Current health of every sensor."""
+        return dict(zip(self.names, self._levels))
+
+    def observe(self, m: Measurement) -> None:
+        """Record a sensor output: a valid, finite one refreshes the sensor's validity clock."""
+        j = self.bank.sensor_index(m.sensor)
+        if m.valid and math.isfinite(float(np.sum(m.z))):
+            self._last_valid[j] = max(self._last_valid[j], float(m.t))
+            self._trace_R[j] = float(np.trace(m.R))
+
+    def _set(self, j: int, level: Health, t: float, reason: str) -> None:
+        old = self._levels[j]
+        if level < old:
+            self._levels[j] = level
+            self.changes.append(HealthChange(t, self.names[j], old, level, reason))
+
+    def votes(self) -> list[list[Health]]:
+        """The current votes of the reference filters on each sensor (an empty list: none can vote)."""
+        cfg = self.config
+        bank = self.bank
+        q = bank.nis_mean
+        good_mask = 0
+        for o, level in enumerate(self._levels):
+            if level == Health.GOOD and bank.nis_count[o] >= cfg.min_samples:
+                good_mask |= 1 << o
+        # Worst statistic of each filter's own sensors: its internal consistency.
+        own = np.where(bank.member, q, 0.0).max(axis=1)
+        pc, ps, pj = self._pair_c, self._pair_s, self._pair_joint
+        usable = ((pc & ~good_mask) == 0) & (own[pc] <= cfg.fair_threshold)
+        trace_hph = bank.P.diagonal(axis1=1, axis2=2) @ self._kind_selector  # (rows, n)
+        informative = trace_hph[pc, ps] <= cfg.informative_ratio * self._trace_R[ps]
+        d = np.where(informative, np.maximum(own[pj], q[pc, ps]), own[pj])
+        level = np.where(
+            d <= cfg.fair_threshold,
+            int(Health.GOOD),
+            np.where(d <= cfg.poor_threshold, int(Health.FAIR), int(Health.POOR)),
+        )
+        out: list[list[Health]] = [[] for _ in range(bank.n_sensors)]
+        for j, v in zip(ps[usable].tolist(), level[usable].tolist()):
+            out[j].append(Health(v))
+        return out
+
+    def evaluate(self, t: float) -> dict[str, Health]:
+        """Vote on every sensor at time ``t`` (s) and return the (never increasing) healths."""
+        cfg = self.config
+        t = float(t)
+        all_votes = self.votes() if t - self.t0 >= cfg.warmup else None
+        for j in range(self.bank.n_sensors):
+            if self._levels[j] == Health.FAILED:
+                continue
+            if t - self._last_valid[j] >= cfg.fail_after:
+                self._set(j, Health.FAILED, t, f"no valid output for {t - self._last_valid[j]:.2f} s")
+                continue
+            if all_votes is None or self.bank.nis_count[j] < cfg.min_samples:
+                continue
+            votes = all_votes[j]
+            below = self._below_since[j]
+            if not votes:
+                # No sound reference: no evidence either way, and a pending downgrade lapses.
+                below[Health.FAIR] = below[Health.POOR] = None
+                continue
+            ranked = sorted(votes, reverse=True)
+            candidate = ranked[(len(ranked) - 1) // 2]
+            for level in (Health.FAIR, Health.POOR):
+                if candidate <= level:
+                    if below[level] is None:
+                        below[level] = t
+                else:
+                    below[level] = None
+            for level in (Health.POOR, Health.FAIR):
+                since = below[level]
+                if since is not None and t - since >= cfg.hold_time:
+                    self._set(j, level, t, f"voted {level.name} by {len(votes)} reference filter(s)")
+                    break
+        return self.levels

@@ -1,0 +1,477 @@
+"""The bank of extended Kalman filters: one per combination of sensors (multiple-model estimation).
+
+The paper (Section III.B, after Drolet, Michaud and Côté) estimates the rover's pose with "different
+Kalman filters ... for each possible combination of sensors" and takes the estimate from the filter
+that matches the sensors currently believed healthy. :class:`FilterBank` runs all of them on the same
+measurement stream: filter ``k`` uses exactly the sensors whose bit is set in ``k`` (``k = 1 .. 2**n - 1``;
+7 filters for 3 sensors, 31 for 5). Row ``0`` (the empty combination) is the dead-reckoning filter:
+it receives no measurement and is re-seeded from the last selected estimate when the healthy set
+becomes empty.
+
+All filters share one time axis, so prediction and the measurement algebra are vectorised across
+the bank: the state array has shape ``(2**n, 5)`` and the covariance array ``(2**n, 5, 5)``.
+
+State and process model
+-----------------------
+The state is ``s = [x, y, theta, v, omega]`` (m, m, rad, m/s, rad/s): a unicycle with speed and
+turn rate as random walks (white acceleration noise). Over a step ``dt`` (forward Euler, accurate to
+``O(v * omega * dt**2)``, sub-millimetre for the rates used here)
+
+.. math::
+
+    x' = x + v \\cos\\theta\\,\\Delta t, \\quad y' = y + v \\sin\\theta\\,\\Delta t, \\quad
+    \\theta' = \\theta + \\omega\\,\\Delta t, \\quad v' = v, \\quad \\omega' = \\omega,
+
+with the Jacobian
+
+.. math::
+
+    F = \\begin{bmatrix}
+        1 & 0 & -v \\sin\\theta\\,\\Delta t & \\cos\\theta\\,\\Delta t & 0 \\\\
+        0 & 1 &  v \\cos\\theta\\,\\Delta t & \\sin\\theta\\,\\Delta t & 0 \\\\
+        0 & 0 & 1 & 0 & \\Delta t \\\\
+        0 & 0 & 0 & 1 & 0 \\\\
+        0 & 0 & 0 & 0 & 1
+    \\end{bmatrix},
+
+and ``P' = F P F^T + Q dt`` where ``Q = diag(q_xy, q_xy, q_theta, q_v, q_omega)`` is a spectral
+density (units of the state squared per second): ``q_v`` and ``q_omega`` absorb accelerations,
+``q_xy`` and ``q_theta`` wheel slip and model error.
+
+Measurements
+------------
+Every measurement kind is linear in the state, ``z = H s + w``, ``w ~ N(0, R)``, with ``H`` a row
+selector: ``position`` picks ``(x, y)``, ``pose`` ``(x, y, theta)``, ``velocity`` ``(v, omega)``. The
+update is the Joseph form, which keeps ``P`` symmetric positive definite in floating point:
+
+.. math::
+
+    \\nu = z - H s, \\quad S = H P H^T + R, \\quad K = P H^T S^{-1}, \\quad
+    s^+ = s + K \\nu, \\quad P^+ = (I - K H) P (I - K H)^T + K R K^T,
+
+with the heading component of ``nu`` wrapped to ``(-pi, pi]``. A filter rejects (gates) a
+measurement whose normalised innovation squared ``nu^T S^{-1} nu`` exceeds the chi-square quantile
+of ``gate_probability`` for ``len(z)`` degrees of freedom.
+
+Consistency statistics for health voting
+----------------------------------------
+For every measurement of sensor ``j``, the bank evaluates the NIS against *every* filter, also those
+that do not use ``j`` (a cross-check: how well does ``j`` agree with what the other sensors say),
+and keeps an exponentially weighted mean of ``NIS / len(z)`` per (filter, sensor) with time
+constant ``nis_time_constant``. Its expected value is 1 when the sensor and the filter are both
+consistent with their noise models; :mod:`gnc.runtime.health` reads these statistics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from gnc.runtime.types import MEASUREMENT_KINDS, Measurement
+
+__all__ = [
+    "KIND_STATE_INDICES",
+    "STATE_NAMES",
+    "Estimate",
+    "FilterBank",
+    "ProcessNoise",
+    "UpdateResult",
+    "wrap_angle",
+]
+
+#: State component names, in order.
+STATE_NAMES: tuple[str, ...] = ("x", "y", "theta", "v", "omega")
+
+#: Which state components each measurement kind observes (``H`` is the row selector).
+KIND_STATE_INDICES: dict[str, tuple[int, ...]] = {
+    "position": (0, 1),
+    "pose": (0, 1, 2),
+    "velocity": (3, 4),
+}
+
+_THETA = 2
+_NX = 5
+# The number of sensors is bounded because the bank grows as 2**n (4096 filters at 12 sensors).
+_MAX_SENSORS = 12
+
+
+def wrap_angle(a):
+    """Wrap an angle (rad), scalar or array, to ``(-pi, pi]``."""
+    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
+
+
+def _chi2_cdf(x: float, dof: int) -> float:
+    """Chi-square CDF, the regularised lower incomplete gamma ``P(dof / 2, x / 2)`` by its series."""
+    if x <= 0.0:
+        return 0.0
+    a, h = 0.5 * dof, 0.5 * x
+    term = total = 1.0 / a
+    k = 0
+    while term > 1e-17 * total and k < 10_000:
+        k += 1
+        term *= h / (a + k)
+        total += term
+    return min(1.0, math.exp(a * math.log(h) - h - math.lgamma(a)) * total)
+
+
+def _chi2_quantile(p: float, dof: int) -> float:
+    """The ``p`` quantile of the chi-square distribution with ``dof`` degrees of freedom.
+
+    Bisection on :func:`_chi2_cdf` (to 1e-10 relative); pure Python, because importing scipy for
+    one number would cost a third of a second at every start.
+    """
+    if dof == 2:
+        return -2.0 * math.log1p(-p)
+    lo, hi = 0.0, max(1.0, float(dof))
+    while _chi2_cdf(hi, dof) < p:
+        hi *= 2.0
+    while hi - lo > 1e-10 * hi:
+        mid = 0.5 * (lo + hi)
+        if _chi2_cdf(mid, dof) < p:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True, slots=True)
+class ProcessNoise:
+    """Spectral densities of the process noise (state units squared per second).
+
+    Attributes
+    ----------
+    q_xy : float
+        Position random walk (m^2/s): slip and model error.
+    q_theta : float
+        Heading random walk (rad^2/s).
+    q_v : float
+        Speed random walk, i.e. white acceleration noise (m^2/s^3).
+    q_omega : float
+        Turn-rate random walk (rad^2/s^3).
+    """
+
+    q_xy: float = 1e-4
+    q_theta: float = 1e-4
+    q_v: float = 0.5
+    q_omega: float = 0.5
+
+    def diag(self) -> np.ndarray:
+        """The diagonal of ``Q`` as an array of shape ``(5,)``."""
+        return np.array([self.q_xy, self.q_xy, self.q_theta, self.q_v, self.q_omega])
+
+
+@dataclass(frozen=True, slots=True)
+class Estimate:
+    """The bank's answer: the selected filter's state and covariance.
+
+    Attributes
+    ----------
+    t : float
+        Time of validity (s).
+    x : numpy.ndarray
+        State ``[x, y, theta, v, omega]``, shape ``(5,)`` (a copy).
+    P : numpy.ndarray
+        Covariance, shape ``(5, 5)`` (a copy).
+    index : int
+        The selected filter (its sensor bitmask; ``0`` is dead reckoning).
+    sensors : frozenset[str]
+        The sensors the selected filter uses.
+    dead_reckoning : bool
+        ``True`` when no sensor is healthy and the estimate is propagated without measurements.
+    """
+
+    t: float
+    x: np.ndarray
+    P: np.ndarray
+    index: int
+    sensors: frozenset[str]
+    dead_reckoning: bool
+
+
+@dataclass(frozen=True, slots=True)
+class UpdateResult:
+    """What one measurement did to the bank.
+
+    Attributes
+    ----------
+    sensor : int
+        Index of the sensor in the bank's sensor order.
+    nis : numpy.ndarray
+        Normalised innovation squared against every filter (before any update), shape ``(2**n,)``.
+    accepted : numpy.ndarray
+        Boolean, shape ``(2**n,)``: the filter uses the sensor and the measurement passed its gate.
+    """
+
+    sensor: int
+    nis: np.ndarray
+    accepted: np.ndarray
+
+
+class FilterBank:
+    """One extended Kalman filter per non-empty combination of ``n`` sensors, vectorised.
+
+    Parameters
+    ----------
+    sensors : sequence of (str, str)
+        ``(name, kind)`` of each sensor, in bit order: sensor ``j`` is bit ``1 << j`` of a filter's
+        index. Kinds are keys of :data:`KIND_STATE_INDICES`.
+    x0 : array_like, shape (5,)
+        Initial state ``[x, y, theta, v, omega]`` given to every filter.
+    P0 : array_like, shape (5, 5) or (5,)
+        Initial covariance (or its diagonal).
+    t0 : float
+        Time of ``x0`` (s).
+    noise : ProcessNoise
+        Process-noise spectral densities.
+    gate_probability : float
+        Innovation gate: a filter rejects a measurement beyond this chi-square quantile.
+    nis_time_constant : float
+        Time constant (s) of the exponentially weighted NIS statistics.
+    nis_clip : float
+        Each NIS sample (per degree of freedom) is clipped to this before averaging, so one outlier
+        cannot dominate the statistics for longer than a few time constants.
+
+    Attributes
+    ----------
+    x : numpy.ndarray, shape (2**n, 5)
+        States; row ``k`` is the filter using the sensors of bitmask ``k``.
+    P : numpy.ndarray, shape (2**n, 5, 5)
+        Covariances.
+    nis_mean : numpy.ndarray, shape (2**n, n)
+        Exponentially weighted mean NIS per degree of freedom of each sensor against each filter.
+    nis_count : numpy.ndarray, shape (n,)
+        Number of valid measurements of each sensor seen so far.
+    """
+
+    def __init__(
+        self,
+        sensors: Sequence[tuple[str, str]],
+        x0,
+        P0,
+        t0: float = 0.0,
+        noise: ProcessNoise = ProcessNoise(),
+        gate_probability: float = 0.9999,
+        nis_time_constant: float = 2.0,
+        nis_clip: float = 100.0,
+    ) -> None:
+        sensors = [(str(name), str(kind)) for name, kind in sensors]
+        n = len(sensors)
+        if not 1 <= n <= _MAX_SENSORS:
+            raise ValueError(f"sensors: need 1..{_MAX_SENSORS} sensors, got {n}")
+        names = [name for name, _ in sensors]
+        if len(set(names)) != n:
+            raise ValueError(f"sensors: names must be unique, got {names}")
+        for name, kind in sensors:
+            if kind not in KIND_STATE_INDICES:
+                raise ValueError(
+                    f"sensors: sensor {name!r} has kind {kind!r}; known kinds: {sorted(KIND_STATE_INDICES)}"
+                )
+        if not 0.0 < gate_probability < 1.0:
+            raise ValueError(f"gate_probability must be in (0, 1), got {gate_probability}")
+        if nis_time_constant <= 0.0:
+            raise ValueError(f"nis_time_constant must be positive, got {nis_time_constant}")
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape != (_NX,):
+            raise ValueError(f"x0: expected shape (5,), got {x0.shape}")
+        P0 = np.asarray(P0, dtype=float)
+        if P0.shape == (_NX,):
+            P0 = np.diag(P0)
+        if P0.shape != (_NX, _NX):
+            raise ValueError(f"P0: expected shape (5, 5) or (5,), got {P0.shape}")
+
+        self.sensor_names: tuple[str, ...] = tuple(names)
+        self.sensor_kinds: tuple[str, ...] = tuple(kind for _, kind in sensors)
+        self._sensor_index = {name: j for j, name in enumerate(names)}
+        self.n_sensors = n
+        self.n_rows = 1 << n
+        masks = np.arange(self.n_rows)
+        #: ``member[k, j]``: filter ``k`` uses sensor ``j``.
+        self.member: np.ndarray = ((masks[:, None] >> np.arange(n)) & 1).astype(bool)
+        self._users = [np.flatnonzero(self.member[:, j]) for j in range(n)]
+        self._users_bool = [self.member[:, j].copy() for j in range(n)]
+        self.noise = noise
+        self._qdiag = noise.diag()
+        self.nis_time_constant = float(nis_time_constant)
+        self.nis_clip = float(nis_clip)
+
+        # Per-kind constant pieces of the update, so the hot path only indexes.
+        self._kind_idx: dict[str, np.ndarray] = {}
+        self._gate: dict[str, float] = {}
+        self._kind_slice: dict[str, slice] = {}
+        for kind in set(self.sensor_kinds):
+            idx = np.array(KIND_STATE_INDICES[kind])
+            if len(idx) != MEASUREMENT_KINDS[kind]:
+                raise ValueError(f"kind {kind!r}: state indices disagree with MEASUREMENT_KINDS")
+            self._kind_idx[kind] = idx
+            if not np.array_equal(idx, np.arange(idx[0], idx[-1] + 1)):
+                raise ValueError(f"kind {kind!r}: observed state components must be contiguous")
+            self._kind_slice[kind] = slice(int(idx[0]), int(idx[-1]) + 1)
+            self._gate[kind] = _chi2_quantile(gate_probability, len(idx))
+
+        self.t = float(t0)
+        self.x = np.tile(x0, (self.n_rows, 1))
+        self.x[:, _THETA] = wrap_angle(self.x[:, _THETA])
+        self.P = np.tile(P0, (self.n_rows, 1, 1))
+        self.nis_mean = np.ones((self.n_rows, n))
+        self.nis_count = np.zeros(n, dtype=int)
+        self._last_meas_t = np.full(n, -np.inf)
+        self._last_R: list[np.ndarray | None] = [None] * n
+        self._selected = self.n_rows - 1
+        self._eye = np.eye(_NX)
+        self._F = np.tile(self._eye, (self.n_rows, 1, 1))
+        self._eye_stack = np.tile(self._eye, (self.n_rows, 1, 1))
+
+    # ------------------------------------------------------------------ queries
+
+    def sensor_index(self, name: str) -> int:
+        """The bit index of sensor ``name``."""
+        try:
+            return self._sensor_index[name]
+        except KeyError:
+            raise KeyError(f"unknown sensor {name!r}; the bank has {list(self.sensor_names)}") from None
+
+    def mask_of(self, names) -> int:
+        """The filter index (bitmask) of a set of sensor names."""
+        mask = 0
+        for name in names:
+            mask |= 1 << self.sensor_index(name)
+        return mask
+
+    def sensors_of(self, index: int) -> frozenset[str]:
+        """The sensor names of filter ``index``."""
+        return frozenset(self.sensor_names[j] for j in range(self.n_sensors) if index >> j & 1)
+
+    def last_R(self, sensor: int) -> np.ndarray | None:
+        """The advertised covariance of the last valid measurement of sensor ``sensor``."""
+        return self._last_R[sensor]
+
+    def last_measurement_time(self, sensor: int) -> float:
+        """Time (s) of the last valid measurement of sensor ``sensor`` (``-inf`` before the first)."""
+        return float(self._last_meas_t[sensor])
+
+    def projected_covariance(self, sensor: int) -> np.ndarray:
+        """``H P H^T`` of every filter for sensor ``sensor``'s measurement, shape ``(2**n, m, m)``."""
+        idx = self._kind_idx[self.sensor_kinds[sensor]]
+        return self.P[:, idx[:, None], idx]
+
+    @property
+    def selected(self) -> int:
+        """The index of the filter chosen by the last :meth:`select`."""
+        return self._selected
+
+    # ------------------------------------------------------------------ filtering
+
+    def predict(self, t: float) -> None:
+        """Propagate every filter to time ``t`` (s); a no-op when ``t`` is not after the bank's time.
+
+        Measurements that arrive slightly out of order (``t`` before the bank's time) are treated as
+        current: at the sensor rates of the simulation the error is far below the noise.
+        """
+        dt = float(t) - self.t
+        if dt <= 0.0:
+            return
+        x = self.x
+        theta = x[:, _THETA]
+        v = x[:, 3]
+        c = np.cos(theta)
+        s = np.sin(theta)
+        F = self._F
+        F[:, 0, 2] = -v * s * dt
+        F[:, 0, 3] = c * dt
+        F[:, 1, 2] = v * c * dt
+        F[:, 1, 3] = s * dt
+        F[:, 2, 4] = dt
+        x[:, 0] += v * c * dt
+        x[:, 1] += v * s * dt
+        x[:, _THETA] = wrap_angle(theta + x[:, 4] * dt)
+        P = F @ self.P @ F.transpose(0, 2, 1)
+        diag = P.reshape(self.n_rows, -1)[:, :: _NX + 1]
+        diag += self._qdiag * dt
+        self.P = P
+        self.t = float(t)
+
+    def update(self, m: Measurement) -> UpdateResult | None:
+        """Predict to ``m.t``, then apply measurement ``m`` to every filter that uses its sensor.
+
+        Returns ``None`` (and changes nothing but the time) for an invalid measurement: a sensor
+        that flags its output invalid contributes nothing; the health estimators count it.
+        """
+        j = self.sensor_index(m.sensor)
+        kind = self.sensor_kinds[j]
+        if m.kind != kind:
+            raise ValueError(f"measurement of {m.sensor!r} has kind {m.kind!r}, the bank expects {kind!r}")
+        self.predict(m.t)
+        if not m.valid:
+            return None
+        dim = len(self._kind_idx[kind])
+        z = np.asarray(m.z, dtype=float)
+        R = np.asarray(m.R, dtype=float)
+        if z.shape != (dim,) or R.shape != (dim, dim):
+            raise ValueError(
+                f"measurement of {m.sensor!r}: z has shape {z.shape}, R {R.shape}; expected ({dim},), ({dim}, {dim})"
+            )
+        if not (math.isfinite(float(z.sum())) and math.isfinite(float(R.sum()))):
+            # A sensor that claims validity but returns NaN is treated as invalid, not propagated.
+            return None
+
+        P = self.P
+        sl = self._kind_slice[kind]
+        nu = z - self.x[:, sl]
+        if kind == "pose":
+            nu[:, 2] = wrap_angle(nu[:, 2])
+        PHt = P[:, :, sl]  # (N, 5, m), a view: H selects contiguous components
+        S = P[:, sl, sl] + R  # (N, m, m)
+        Sinv = np.linalg.inv(S)
+        Sinv_nu = (Sinv @ nu[:, :, None])[:, :, 0]
+        nis = (nu * Sinv_nu).sum(axis=1)
+
+        # Consistency statistics against every filter (also those not using the sensor).
+        dt_meas = m.t - self._last_meas_t[j]
+        alpha = 1.0 if not math.isfinite(dt_meas) else -math.expm1(-max(dt_meas, 0.0) / self.nis_time_constant)
+        col = self.nis_mean[:, j]
+        col += alpha * (np.minimum(nis * (1.0 / dim), self.nis_clip) - col)
+        self.nis_count[j] += 1
+        self._last_meas_t[j] = m.t
+        self._last_R[j] = R
+
+        accepted = self._users_bool[j] & (nis <= self._gate[kind])
+        # Every row is updated with its gain zeroed where the measurement is not used: for those
+        # rows K = 0 makes the Joseph form the identity, and full-array operations are cheaper
+        # than gathering and scattering the few rows that differ.
+        K = PHt @ Sinv
+        K *= accepted[:, None, None]
+        self.x += (K @ nu[:, :, None])[:, :, 0]
+        if kind == "pose":
+            self.x[:, _THETA] = wrap_angle(self.x[:, _THETA])
+        A = self._eye_stack.copy()
+        A[:, :, sl] -= K
+        self.P = A @ P @ A.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
+        return UpdateResult(sensor=j, nis=nis, accepted=accepted)
+
+    # ------------------------------------------------------------------ selection
+
+    def select(self, healthy) -> Estimate:
+        """The estimate of the filter whose sensor set equals ``healthy`` (names or a bitmask).
+
+        When ``healthy`` is empty, the dead-reckoning row ``0`` is used: on entering that state it is
+        re-seeded from the previously selected filter, then propagated without measurements, and the
+        estimate is flagged ``dead_reckoning``.
+        """
+        index = int(healthy) if isinstance(healthy, (int, np.integer)) else self.mask_of(healthy)
+        if not 0 <= index < self.n_rows:
+            raise ValueError(f"healthy: bitmask {index} out of range for {self.n_sensors} sensors")
+        if index == 0 and self._selected != 0:
+            self.x[0] = self.x[self._selected]
+            self.P[0] = self.P[self._selected]
+        self._selected = index
+        return Estimate(
+            t=self.t,
+            x=self.x[index].copy(),
+            P=self.P[index].copy(),
+            index=index,
+            sensors=self.sensors_of(index),
+            dead_reckoning=index == 0,
+        )
