@@ -17,7 +17,7 @@ innovation squared per degree of freedom, ``q[k, j]`` (expected value 1 when fil
 sensor ``j`` agree with their noise models).
 
 For sensor ``s`` every filter ``c`` of other sensors that are all GOOD is a candidate voter. It
-votes when it is *internally consistent* (``q[c, o] <= fair_threshold`` for each of its sensors
+votes when it is *internally consistent* (``q[c, o] <= sound_threshold`` for each of its sensors
 ``o``: the reference itself is sound), and its statistic is
 
 .. math::
@@ -247,6 +247,10 @@ class HealthConfig:
         is not consistent enough to vote).
     poor_threshold : float
         Mean NIS per degree of freedom above which a vote is POOR.
+    sound_threshold : float
+        A reference filter votes only while the statistics of its own sensors are all below this
+        (stricter than ``fair_threshold``, so that a reference that is itself drifting towards a
+        fault does not condemn the sensor it is compared with).
     informative_ratio : float
         A reference filter judges a sensor's raw measurement only when
         ``tr(H P H^T) <= informative_ratio * tr(R)``.
@@ -262,6 +266,7 @@ class HealthConfig:
 
     fair_threshold: float = 4.0
     poor_threshold: float = 16.0
+    sound_threshold: float = 2.5
     informative_ratio: float = 10.0
     hold_time: float = 1.0
     fail_after: float = 1.0
@@ -269,8 +274,8 @@ class HealthConfig:
     min_samples: int = 5
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.fair_threshold < self.poor_threshold:
-            raise ValueError("HealthConfig: need 0 < fair_threshold < poor_threshold")
+        if not 0.0 < self.sound_threshold <= self.fair_threshold < self.poor_threshold:
+            raise ValueError("HealthConfig: need 0 < sound_threshold <= fair_threshold < poor_threshold")
         for name in ("hold_time", "fail_after", "warmup", "informative_ratio"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"HealthConfig.{name} must be >= 0")
@@ -362,7 +367,7 @@ class HealthMonitor:
         # Worst statistic of each filter's own sensors: its internal consistency.
         own = np.where(bank.member, q, 0.0).max(axis=1)
         pc, ps, pj = self._pair_c, self._pair_s, self._pair_joint
-        usable = ((pc & ~good_mask) == 0) & (own[pc] <= cfg.fair_threshold)
+        usable = ((pc & ~good_mask) == 0) & (own[pc] <= cfg.sound_threshold)
         trace_hph = bank.P.diagonal(axis1=1, axis2=2) @ self._kind_selector  # (rows, n)
         informative = trace_hph[pc, ps] <= cfg.informative_ratio * self._trace_R[ps]
         d = np.where(informative, np.maximum(own[pj], q[pc, ps]), own[pj])

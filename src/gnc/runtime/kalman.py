@@ -34,7 +34,11 @@ with the Jacobian
         0 & 0 & 0 & 0 & 1
     \\end{bmatrix},
 
-and ``P' = F P F^T + Q dt`` where ``Q = diag(q_xy, q_xy, q_theta, q_v, q_omega)`` is a spectral
+When the commanded speed and turn rate ``(v_c, omega_c)`` are known (:meth:`FilterBank.set_control`,
+as the flight software knows its own commands), ``v`` and ``omega`` follow them at bounded rate
+instead of staying constant: ``v' = v + clip(v_c - v, -a dt, a dt)`` (the rover's actuator model),
+whose Jacobian entry ``d v' / d v`` is 1 while the limit binds and 0 once the command is reached.
+Either way ``P' = F P F^T + Q dt`` where ``Q = diag(q_xy, q_xy, q_theta, q_v, q_omega)`` is a spectral
 density (units of the state squared per second): ``q_v`` and ``q_omega`` absorb accelerations,
 ``q_xy`` and ``q_theta`` wheel slip and model error.
 
@@ -141,6 +145,10 @@ def _chi2_quantile(p: float, dof: int) -> float:
 class ProcessNoise:
     """Spectral densities of the process noise (state units squared per second).
 
+    The defaults suit command-aware prediction (:meth:`FilterBank.set_control`), where ``q_v`` and
+    ``q_omega`` only cover disturbances; for random-walk speed and turn rate (no commands) they must
+    cover the rover's accelerations, e.g. ``q_v = q_omega = 0.5``.
+
     Attributes
     ----------
     q_xy : float
@@ -155,8 +163,8 @@ class ProcessNoise:
 
     q_xy: float = 1e-4
     q_theta: float = 1e-4
-    q_v: float = 0.5
-    q_omega: float = 0.5
+    q_v: float = 0.01
+    q_omega: float = 0.02
 
     def diag(self) -> np.ndarray:
         """The diagonal of ``Q`` as an array of shape ``(5,)``."""
@@ -233,6 +241,10 @@ class FilterBank:
     nis_clip : float
         Each NIS sample (per degree of freedom) is clipped to this before averaging, so one outlier
         cannot dominate the statistics for longer than a few time constants.
+    rate_limits : (float, float), optional
+        ``(accel_max, alpha_max)`` (m/s^2, rad/s^2) of the rover's actuators. With them, and a
+        command given by :meth:`set_control`, speed and turn rate follow the command (see there);
+        otherwise they are random walks.
 
     Attributes
     ----------
@@ -256,6 +268,7 @@ class FilterBank:
         gate_probability: float = 0.9999,
         nis_time_constant: float = 2.0,
         nis_clip: float = 100.0,
+        rate_limits: tuple[float, float] | None = None,
     ) -> None:
         sensors = [(str(name), str(kind)) for name, kind in sensors]
         n = len(sensors)
@@ -296,6 +309,13 @@ class FilterBank:
         self._qdiag = noise.diag()
         self.nis_time_constant = float(nis_time_constant)
         self.nis_clip = float(nis_clip)
+        if rate_limits is not None:
+            rate_limits = np.array([float(r) for r in rate_limits])
+            if rate_limits.shape != (2,) or not np.all(rate_limits > 0.0):
+                raise ValueError(f"rate_limits must be (accel_max, alpha_max) > 0, got {rate_limits}")
+        self._rate_limits = rate_limits
+        self._u: np.ndarray | None = None
+        self._diag2 = np.eye(2)
 
         # Per-kind constant pieces of the update, so the hot path only indexes.
         self._kind_idx: dict[str, np.ndarray] = {}
@@ -322,6 +342,8 @@ class FilterBank:
         self._selected = self.n_rows - 1
         self._eye = np.eye(_NX)
         self._F = np.tile(self._eye, (self.n_rows, 1, 1))
+        self._F_T = self._F.transpose(0, 2, 1)  # a view: follows the in-place writes to _F
+        self._Q = np.diag(self._qdiag)
         self._eye_stack = np.tile(self._eye, (self.n_rows, 1, 1))
 
     # ------------------------------------------------------------------ queries
@@ -373,25 +395,46 @@ class FilterBank:
         dt = float(t) - self.t
         if dt <= 0.0:
             return
+        # Written for few numpy calls: at 7-31 filters the cost is call overhead, not arithmetic.
         x = self.x
-        theta = x[:, _THETA]
-        v = x[:, 3]
-        c = np.cos(theta)
-        s = np.sin(theta)
+        cdt = np.cos(x[:, _THETA]) * dt
+        sdt = np.sin(x[:, _THETA]) * dt
+        vcdt = x[:, 3] * cdt
+        vsdt = x[:, 3] * sdt
         F = self._F
-        F[:, 0, 2] = -v * s * dt
-        F[:, 0, 3] = c * dt
-        F[:, 1, 2] = v * c * dt
-        F[:, 1, 3] = s * dt
+        np.negative(vsdt, out=F[:, 0, 2])
+        F[:, 1, 2] = vcdt
+        F[:, 0, 3] = cdt
+        F[:, 1, 3] = sdt
         F[:, 2, 4] = dt
-        x[:, 0] += v * c * dt
-        x[:, 1] += v * s * dt
-        x[:, _THETA] = wrap_angle(theta + x[:, 4] * dt)
-        P = F @ self.P @ F.transpose(0, 2, 1)
-        diag = P.reshape(self.n_rows, -1)[:, :: _NX + 1]
-        diag += self._qdiag * dt
+        x[:, 0] += vcdt
+        x[:, 1] += vsdt
+        # Heading is left unwrapped here; innovations and outputs wrap it.
+        x[:, _THETA] += x[:, 4] * dt
+        if self._u is not None:
+            step = self._rate_limits * dt
+            du = self._u - x[:, 3:5]
+            # d(v')/dv is 1 while the rate limit binds (v' = v +- a dt) and 0 once v' reaches
+            # the command (v' = u): the Jacobian of the clipped step.
+            F[:, 3:5, 3:5] = self._diag2 * (np.abs(du) > step)[:, None, :]
+            x[:, 3:5] += np.clip(du, -step, step)
+        P = F @ self.P @ self._F_T
+        P += self._Q * dt
         self.P = P
         self.t = float(t)
+
+    def set_control(self, t: float, v: float, omega: float) -> None:
+        """Command-aware prediction: from time ``t`` (s) the rover is commanded speed ``v`` (m/s) and
+        turn rate ``omega`` (rad/s).
+
+        The bank first predicts to ``t`` under the previous command. Afterwards, until the next call,
+        speed and turn rate follow the command at bounded rate (the rover's actuator model,
+        ``rate_limits``), ``v' = v + clip(v_c - v, -a dt, a dt)``, and ``q_v``, ``q_omega`` only
+        cover disturbances. Without ``rate_limits`` (or before the first call) they are random walks.
+        """
+        self.predict(t)
+        if self._rate_limits is not None:
+            self._u = np.array([float(v), float(omega)])
 
     def update(self, m: Measurement) -> UpdateResult | None:
         """Predict to ``m.t``, then apply measurement ``m`` to every filter that uses its sensor.
@@ -467,9 +510,11 @@ class FilterBank:
             self.x[0] = self.x[self._selected]
             self.P[0] = self.P[self._selected]
         self._selected = index
+        x = self.x[index].copy()
+        x[_THETA] = wrap_angle(x[_THETA])
         return Estimate(
             t=self.t,
-            x=self.x[index].copy(),
+            x=x,
             P=self.P[index].copy(),
             index=index,
             sensors=self.sensors_of(index),

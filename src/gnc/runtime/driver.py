@@ -1,0 +1,621 @@
+"""Drive the simulated rover along a route with sensors, the filter bank and health voting.
+
+This is the runtime library's own driver, usable before (and by) the goal executive: given a world,
+a route (a sequence of site names) and fault injections, it drives the rover leg by leg with the
+waypoint controller closing the loop on the **selected filter's estimate** (never on the truth),
+and records a trace.
+
+Loop
+----
+The simulation is event driven on exact multiples of each period (no accumulated floating-point
+drift): sensors at their ``rate_hz``, the controller every ``control_period``, the health vote every
+``health_period``, the trace every ``record_period``. At one instant the order is: every due sensor
+measures the true state (its measurement goes to the health monitor and the bank, in sensor order);
+the health vote, the derived health and the filter selection; the controller command (also given
+to the bank for command-aware prediction); the trace row. Then the rover is integrated to the next
+instant. A leg ends when the controller commands STOP and the rover is at rest, or at its timeout.
+
+Injections
+----------
+``SENSOR_MODE@t=T``, e.g. ``gps_fail@t=40`` or ``ladar_degrade@t=12.5`` (what ``gnc run --inject``
+takes): :func:`parse_injection` turns the text into an :class:`Injection` or raises
+:class:`~gnc.diagnostics.GncError` with a stable ``RT0xx`` code.
+
+=======  =====================================================
+code     meaning
+=======  =====================================================
+RT001    malformed injection (not ``SENSOR_MODE@t=T``)
+RT002    unknown fault mode
+RT003    injection time not a finite number of seconds >= 0
+RT004    unknown sensor
+RT005    unknown site or leg in the route
+=======  =====================================================
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import re
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from gnc.diagnostics import Diagnostic, GncError, did_you_mean
+from gnc.output import write_atomic
+from gnc.runtime.health import (
+    PAPER_SYSTEM_HEALTH,
+    Health,
+    HealthChange,
+    HealthConfig,
+    HealthMonitor,
+    RuleTable,
+    derived_health,
+    healthy_set,
+)
+from gnc.runtime.kalman import STATE_NAMES, FilterBank, ProcessNoise
+from gnc.runtime.rover import STOP, Rover, RoverLimits, WaypointController
+from gnc.runtime.types import FAULT_MODES, RoverState, Sensor
+from gnc.runtime.world import Leg, World
+
+__all__ = [
+    "DriveResult",
+    "DriverConfig",
+    "Injection",
+    "LegOutcome",
+    "Trace",
+    "drive",
+    "parse_injection",
+    "parse_injections",
+    "plot_health",
+    "plot_position",
+    "validate_injections",
+]
+
+
+# ---------------------------------------------------------------------------- injections
+
+
+@dataclass(frozen=True, slots=True)
+class Injection:
+    """A fault injection: sensor ``sensor`` enters ``mode`` at time ``t`` (s)."""
+
+    sensor: str
+    mode: str
+    t: float
+
+    def __str__(self) -> str:
+        return f"{self.sensor}_{self.mode}@t={self.t:g}"
+
+
+_INJECTION = re.compile(r"^(?P<head>[A-Za-z][A-Za-z0-9_]*)@t=(?P<t>\S+)$")
+
+
+def _rt_error(code: str, message: str, help: str | None = None) -> GncError:
+    return GncError(Diagnostic(code, message, help=help))
+
+
+def parse_injection(text: str) -> Injection:
+    """Parse ``SENSOR_MODE@t=T`` (``gps_fail@t=40``, ``ladar_degrade@t=12.5``).
+
+    The mode is the part after the last underscore, so sensor names may contain underscores
+    (``gps_2_fail@t=3``).
+
+    Raises
+    ------
+    GncError
+        ``RT001`` malformed, ``RT002`` unknown mode, ``RT003`` bad time.
+    """
+    raw = text
+    text = text.strip()
+    match = _INJECTION.match(text)
+    if match is None:
+        raise _rt_error(
+            "RT001",
+            f"malformed fault injection {raw!r}",
+            help="write SENSOR_MODE@t=SECONDS, e.g. gps_fail@t=40 or ladar_degrade@t=12.5",
+        )
+    sensor, sep, mode = match["head"].rpartition("_")
+    if not sep or not sensor:
+        raise _rt_error(
+            "RT001",
+            f"malformed fault injection {raw!r}: no fault mode after the sensor name",
+            help=f"modes are {', '.join(sorted(FAULT_MODES))}, e.g. {match['head']}_fail@t={match['t']}",
+        )
+    if mode not in FAULT_MODES:
+        hint = did_you_mean(mode, FAULT_MODES)
+        raise _rt_error(
+            "RT002",
+            f"unknown fault mode {mode!r} in {raw!r}",
+            help=hint or f"modes are {', '.join(sorted(FAULT_MODES))}",
+        )
+    try:
+        t = float(match["t"])
+    except ValueError:
+        t = math.nan
+    if not math.isfinite(t) or t < 0.0:
+        raise _rt_error(
+            "RT003", f"injection time {match['t']!r} in {raw!r} is not a finite number of seconds >= 0"
+        )
+    return Injection(sensor, mode, t)
+
+
+def parse_injections(texts: Iterable[str], sensors: Iterable[str] | None = None) -> tuple[Injection, ...]:
+    """Parse several injections, collecting every error; check sensor names when ``sensors`` is given."""
+    out: list[Injection] = []
+    problems: list[Diagnostic] = []
+    for text in texts:
+        try:
+            out.append(parse_injection(text))
+        except GncError as err:
+            problems.extend(err.diagnostics)
+    if sensors is not None:
+        try:
+            validate_injections(out, sensors)
+        except GncError as err:
+            problems.extend(err.diagnostics)
+    if problems:
+        raise GncError(problems)
+    return tuple(out)
+
+
+def validate_injections(injections: Iterable[Injection], sensors: Iterable[str]) -> None:
+    """Raise ``RT004`` for every injection naming a sensor not in ``sensors``."""
+    names = list(sensors)
+    problems = [
+        Diagnostic(
+            "RT004",
+            f"fault injection {str(inj)!r} names unknown sensor {inj.sensor!r}",
+            help=did_you_mean(inj.sensor, names) or f"sensors are {', '.join(names)}",
+        )
+        for inj in injections
+        if inj.sensor not in names
+    ]
+    if problems:
+        raise GncError(problems)
+
+
+# ---------------------------------------------------------------------------- configuration and results
+
+
+@dataclass(frozen=True, slots=True)
+class DriverConfig:
+    """Rates, tolerances and estimator settings of a drive.
+
+    Attributes
+    ----------
+    control_period : float
+        Controller period (s).
+    health_period : float
+        Health vote period (s).
+    record_period : float
+        Trace row period (s).
+    tolerance : float
+        Arrival radius at the end of each leg (m).
+    leg_timeout : float
+        Simulated-time budget of one leg (s).
+    initial_sigma : tuple of float
+        Standard deviations of the initial estimate ``(x, y, theta, v, omega)``.
+    noise : ProcessNoise
+        Process noise of the filters.
+    health : HealthConfig
+        Health vote settings.
+    rule : RuleTable
+        The derived (system) health rule; the paper's by default. Its variables must be sensors.
+    limits : RoverLimits
+        The rover's actuator limits (also the filters' command model).
+    """
+
+    control_period: float = 0.05
+    health_period: float = 0.1
+    record_period: float = 0.1
+    tolerance: float = 0.1
+    leg_timeout: float = 120.0
+    initial_sigma: tuple[float, float, float, float, float] = (0.05, 0.05, 0.02, 0.02, 0.02)
+    noise: ProcessNoise = ProcessNoise()
+    health: HealthConfig = HealthConfig()
+    rule: RuleTable = PAPER_SYSTEM_HEALTH
+    limits: RoverLimits = RoverLimits()
+
+    def __post_init__(self) -> None:
+        for name in ("control_period", "health_period", "record_period", "tolerance", "leg_timeout"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"DriverConfig.{name} must be > 0, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class LegOutcome:
+    """How one leg went.
+
+    Attributes
+    ----------
+    leg : str
+        ``"start->end"``.
+    arrived : bool
+        The controller stopped at the leg's end (on its estimate) before the timeout.
+    t_start, t_end : float
+        Times (s).
+    final_error : float
+        True distance from the leg's end when the leg ended (m).
+    max_deviation : float
+        Largest true deviation from the leg (m).
+    left_corridor : bool
+        ``max_deviation > half_width``.
+    """
+
+    leg: str
+    arrived: bool
+    t_start: float
+    t_end: float
+    final_error: float
+    max_deviation: float
+    left_corridor: bool
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Trace:
+    """Columns of a drive's trace (one row per ``record_period``).
+
+    Attributes
+    ----------
+    columns : dict of str to numpy.ndarray
+        ``t``; ``true_x .. true_omega``; for every filter ``k`` (named by its sensors joined with
+        ``+``) ``f{k}_x .. f{k}_omega`` and ``f{k}_var_x .. f{k}_var_omega`` (covariance diagonal);
+        ``selected`` (filter index, 0 = dead reckoning), ``dead_reckoning``; ``est_x .. est_omega``
+        (the selected estimate); ``health_<sensor>`` and ``system_health`` (``Health`` values);
+        ``leg`` (index into ``legs``) and ``deviation`` (true deviation from the current leg, m).
+    filters : tuple of str
+        Name of filter ``k`` at position ``k - 1``.
+    sensors : tuple of str
+    legs : tuple of str
+    """
+
+    columns: dict[str, np.ndarray]
+    filters: tuple[str, ...]
+    sensors: tuple[str, ...]
+    legs: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.columns["t"])
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Write the trace as CSV (atomically; header row, full float precision)."""
+        names = list(self.columns)
+        data = [self.columns[name] for name in names]
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(names)
+        for row in zip(*(col.tolist() for col in data)):
+            writer.writerow([repr(v) if isinstance(v, float) else v for v in row])
+        write_atomic(path, buf.getvalue())
+
+    def to_parquet(self, path: str | os.PathLike) -> None:
+        """Write the trace as Parquet (needs pyarrow, imported here)."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.table({name: col for name, col in self.columns.items()})
+        sink = pa.BufferOutputStream()
+        pq.write_table(table, sink)
+        write_atomic(path, sink.getvalue().to_pybytes())
+
+    def write(self, path: str | os.PathLike) -> None:
+        """Write CSV or Parquet by the file's suffix (``.parquet``/``.pq`` is Parquet)."""
+        if str(path).lower().endswith((".parquet", ".pq")):
+            self.to_parquet(path)
+        else:
+            self.to_csv(path)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class DriveResult:
+    """A finished drive: per-leg outcomes, health changes and the trace."""
+
+    legs: tuple[LegOutcome, ...]
+    changes: tuple[HealthChange, ...]
+    trace: Trace
+    final_state: RoverState
+    final_health: dict[str, Health]
+    final_system_health: Health
+
+    @property
+    def completed(self) -> bool:
+        """Every leg arrived and the true rover never left a corridor."""
+        return all(leg.arrived and not leg.left_corridor for leg in self.legs)
+
+
+# ---------------------------------------------------------------------------- the loop
+
+
+class _Schedule:
+    """Instants ``k * period`` (exact multiples, so rates never drift)."""
+
+    __slots__ = ("period", "k", "next")
+
+    def __init__(self, period: float, t0: float) -> None:
+        self.period = period
+        self.k = math.ceil(t0 / period - 1e-9)
+        self.next = self.k * period
+
+    def due(self, t: float) -> bool:
+        return self.next <= t + 1e-9
+
+    def advance(self) -> None:
+        self.k += 1
+        self.next = self.k * self.period
+
+
+def _route_legs(world: World, route: Sequence[str]) -> list[Leg]:
+    if len(route) < 2:
+        raise _rt_error("RT005", f"route {list(route)} needs at least two sites")
+    legs = []
+    for a, b in zip(route[:-1], route[1:]):
+        for name in (a, b):
+            if name not in world.sites:
+                raise _rt_error(
+                    "RT005",
+                    f"route names unknown site {name!r}",
+                    help=did_you_mean(name, world.sites) or f"sites are {', '.join(world.sites)}",
+                )
+        try:
+            legs.append(world.leg(a, b))
+        except KeyError:
+            raise _rt_error(
+                "RT005",
+                f"the world has no leg {a}->{b}",
+                help=f"legs are {', '.join(leg.name for leg in world.legs)}",
+            ) from None
+    return legs
+
+
+def drive(
+    world: World,
+    route: Sequence[str],
+    sensors: Sequence[Sensor],
+    injections: Iterable[Injection] = (),
+    seed: int = 0,
+    config: DriverConfig = DriverConfig(),
+) -> DriveResult:
+    """Drive ``route`` (site names, e.g. ``["start", "c1", "p1"]``) closing the loop on the estimate.
+
+    Parameters
+    ----------
+    world : World
+        Obstacles, sites and legs.
+    route : sequence of str
+        Sites to visit in order; consecutive sites must be a leg of ``world``. The rover starts at
+        rest at the first site, heading along the first leg.
+    sensors : sequence of Sensor
+        The sensors (fresh instances: injections are applied to them).
+    injections : iterable of Injection
+        Faults to inject; each sensor's :meth:`~gnc.runtime.types.Sensor.inject` is called up front.
+    seed : int
+        Seeds one independent generator per sensor (``numpy.random.SeedSequence(seed).spawn``), so
+        the same seed gives the same trace.
+    config : DriverConfig
+
+    Returns
+    -------
+    DriveResult
+    """
+    legs = _route_legs(world, route)
+    names = [s.name for s in sensors]
+    injections = tuple(injections)
+    validate_injections(injections, names)
+    for inj in injections:
+        sensors[names.index(inj.sensor)].inject(inj.mode, inj.t)
+    rngs = [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(len(sensors))]
+
+    start = legs[0].start
+    state0 = RoverState(t=0.0, x=start.x, y=start.y, theta=legs[0].heading, v=0.0, omega=0.0)
+    rover = Rover(state0, config.limits)
+    x0 = np.array([state0.x, state0.y, state0.theta, 0.0, 0.0])
+    bank = FilterBank(
+        [(s.name, s.kind) for s in sensors],
+        x0,
+        np.square(np.asarray(config.initial_sigma, dtype=float)),
+        noise=config.noise,
+        rate_limits=(config.limits.accel_max, config.limits.alpha_max),
+    )
+    monitor = HealthMonitor(bank, config.health)
+    levels = monitor.levels
+    system = derived_health(config.rule, levels)
+    estimate = bank.select(healthy_set(levels))
+
+    sensor_sched = [_Schedule(1.0 / s.rate_hz, 0.0) for s in sensors]
+    control_sched = _Schedule(config.control_period, 0.0)
+    health_sched = _Schedule(config.health_period, 0.0)
+    record_sched = _Schedule(config.record_period, 0.0)
+    recorder = _Recorder(bank, names, len(legs))
+
+    outcomes: list[LegOutcome] = []
+    command = STOP
+    for leg_index, leg in enumerate(legs):
+        controller = WaypointController.for_leg(leg, tolerance=config.tolerance)
+        t_start = rover.state.t
+        t_limit = t_start + config.leg_timeout
+        max_dev = 0.0
+        arrived = False
+        leg_geom = (leg.start.x, leg.start.y, leg.end.x - leg.start.x, leg.end.y - leg.start.y)
+        while True:
+            state = rover.state
+            t = state.t
+            for sensor, sched, rng in zip(sensors, sensor_sched, rngs):
+                if sched.due(t):
+                    sched.advance()
+                    m = sensor.measure(state, world, rng)
+                    if m is not None:
+                        monitor.observe(m)
+                        bank.update(m)
+            if health_sched.due(t):
+                health_sched.advance()
+                levels = monitor.evaluate(t)
+                system = derived_health(config.rule, levels)
+                estimate = bank.select(healthy_set(levels))
+            if control_sched.due(t):
+                control_sched.advance()
+                bank.predict(t)
+                estimate = bank.select(estimate.index)
+                command = controller.command(estimate.x[:3])
+                bank.set_control(t, command.v, command.omega)
+                if command is STOP and rover.at_rest:
+                    arrived = True
+            dev = _deviation(leg_geom, state.x, state.y)
+            if dev > max_dev:
+                max_dev = dev
+            if record_sched.due(t):
+                record_sched.advance()
+                recorder.add(state, estimate, levels, system, leg_index, dev)
+            if arrived or t >= t_limit:
+                break
+            t_next = min(
+                min(s.next for s in sensor_sched), control_sched.next, health_sched.next, record_sched.next
+            )
+            rover.step(max(t_next - t, 0.0), command)
+        end = rover.state
+        outcomes.append(
+            LegOutcome(
+                leg=leg.name,
+                arrived=arrived,
+                t_start=t_start,
+                t_end=end.t,
+                final_error=math.hypot(end.x - leg.end.x, end.y - leg.end.y),
+                max_deviation=max_dev,
+                left_corridor=max_dev > leg.half_width,
+            )
+        )
+        if not arrived:
+            break
+    return DriveResult(
+        legs=tuple(outcomes),
+        changes=tuple(monitor.changes),
+        trace=recorder.finish(tuple(leg.name for leg in legs)),
+        final_state=rover.state,
+        final_health=dict(levels),
+        final_system_health=system,
+    )
+
+
+def _deviation(geom: tuple[float, float, float, float], x: float, y: float) -> float:
+    """:meth:`Leg.deviation` of one point in plain floats (called at every event)."""
+    ax, ay, dx, dy = geom
+    s = ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)
+    s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+    return math.hypot(x - ax - s * dx, y - ay - s * dy)
+
+
+class _Recorder:
+    """Accumulates trace rows in preallocated blocks (row appends would dominate a fast run)."""
+
+    def __init__(self, bank: FilterBank, sensors: Sequence[str], n_legs: int) -> None:
+        self.bank = bank
+        self.sensors = tuple(sensors)
+        self.rows: list[np.ndarray] = []
+        nf = bank.n_rows - 1
+        self.filter_names = tuple("+".join(sorted(bank.sensors_of(k), key=sensors.index)) for k in range(1, nf + 1))
+        self.names = (
+            ["t"]
+            + [f"true_{c}" for c in STATE_NAMES]
+            + [f"f{k}_{c}" for k in range(1, nf + 1) for c in STATE_NAMES]
+            + [f"f{k}_var_{c}" for k in range(1, nf + 1) for c in STATE_NAMES]
+            + ["selected", "dead_reckoning"]
+            + [f"est_{c}" for c in STATE_NAMES]
+            + [f"health_{s}" for s in sensors]
+            + ["system_health", "leg", "deviation"]
+        )
+        self._int_columns = {"selected", "dead_reckoning", "system_health", "leg"} | {
+            f"health_{s}" for s in sensors
+        }
+
+    def add(self, state: RoverState, est, levels, system: Health, leg: int, dev: float) -> None:
+        bank = self.bank
+        x = bank.x[1:].copy()
+        x[:, 2] = np.pi - np.mod(np.pi - x[:, 2], 2.0 * np.pi)
+        var = bank.P[1:].diagonal(axis1=1, axis2=2)
+        head = [state.t, state.x, state.y, state.theta, state.v, state.omega]
+        tail = [est.index, float(est.dead_reckoning), *est.x.tolist()]
+        tail += [int(levels[s]) for s in self.sensors] + [int(system), leg, dev]
+        self.rows.append(np.concatenate([head, x.ravel(), var.ravel(), tail]))
+
+    def finish(self, legs: tuple[str, ...]) -> Trace:
+        data = np.vstack(self.rows) if self.rows else np.empty((0, len(self.names)))
+        columns = {}
+        for i, name in enumerate(self.names):
+            col = data[:, i]
+            columns[name] = col.astype(np.int64) if name in self._int_columns else col.copy()
+        return Trace(columns=columns, filters=self.filter_names, sensors=self.sensors, legs=legs)
+
+
+# ---------------------------------------------------------------------------- plots
+
+
+def plot_position(result: DriveResult, world: World, path: str | os.PathLike, title: str | None = None) -> None:
+    """Draw the route with its corridors, the obstacles, and the true and estimated paths (PNG).
+
+    Like the paper's Figs. 4a and 5: what the rover believed and where it really went.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    cols = result.trace.columns
+    fig, ax = plt.subplots(figsize=(6.5, 6.5))
+    try:
+        for seg in world.segments:
+            ax.plot([seg[0], seg[2]], [seg[1], seg[3]], color="0.55", lw=1.0)
+        for leg in world.legs:
+            u = leg.direction
+            nrm = np.array([-u[1], u[0]]) * leg.half_width
+            a, b = leg.start.point, leg.end.point
+            corners = [a + nrm, b + nrm, b - nrm, a - nrm]
+            ax.add_patch(Polygon(corners, closed=True, fc="tab:green", alpha=0.15, ec="tab:green", lw=0.8))
+            ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:green", lw=0.8, ls="--")
+        for site in world.sites.values():
+            ax.plot(site.x, site.y, "k^", ms=6)
+            ax.annotate(site.name, (site.x, site.y), textcoords="offset points", xytext=(6, 4))
+        ax.plot(cols["true_x"], cols["true_y"], color="tab:blue", lw=1.6, label="true")
+        ax.plot(cols["est_x"], cols["est_y"], color="tab:red", lw=1.0, ls="-", alpha=0.8, label="estimate (selected filter)")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_title(title or "Position: route corridors, true and estimated paths")
+        ax.legend(loc="best", fontsize=8)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())
+
+
+def plot_health(result: DriveResult, path: str | os.PathLike, title: str | None = None) -> None:
+    """Draw sensor healths and the system health over time (PNG), like the paper's Fig. 4b."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    trace = result.trace
+    cols = trace.columns
+    names = [f"health_{s}" for s in trace.sensors] + ["system_health"]
+    fig, axes = plt.subplots(len(names), 1, figsize=(7.0, 1.3 * len(names) + 0.6), sharex=True)
+    axes = np.atleast_1d(axes)
+    try:
+        for ax, name in zip(axes, names):
+            ax.step(cols["t"], cols[name], where="post", color="tab:purple" if name == "system_health" else "tab:blue")
+            ax.set_ylim(-0.3, 3.3)
+            ax.set_yticks([int(h) for h in Health])
+            ax.set_yticklabels([h.name for h in Health], fontsize=7)
+            ax.set_ylabel(name.removeprefix("health_"), fontsize=8)
+            ax.grid(True, axis="y", alpha=0.3)
+        axes[-1].set_xlabel("t (s)")
+        axes[0].set_title(title or "Health variables")
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())
