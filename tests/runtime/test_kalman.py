@@ -1,0 +1,158 @@
+"""The Kalman filter bank: one step against a hand computation, structure, gating, and accuracy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gnc.runtime.kalman import FilterBank, ProcessNoise, _chi2_quantile, wrap_angle
+from gnc.runtime.types import Measurement
+
+GPS_LADAR_ODO = [("gps", "position"), ("ladar", "pose"), ("odometry", "velocity")]
+
+
+def _meas(sensor, kind, t, z, R, valid=True):
+    return Measurement(sensor, kind, t, np.asarray(z, float), np.asarray(R, float), valid)
+
+
+def test_predict_and_update_match_a_hand_computed_step():
+    # One position sensor: filter 1 is a plain EKF. Heading 0, v = 1 m/s, dt = 0.1 s.
+    noise = ProcessNoise(q_xy=0.01, q_theta=0.02, q_v=0.1, q_omega=0.2)
+    P0 = np.diag([0.04, 0.04, 0.01, 0.09, 0.01])
+    bank = FilterBank([("gps", "position")], [0.0, 0.0, 0.0, 1.0, 0.0], P0, noise=noise)
+    bank.predict(0.1)
+    # x' = x + v cos(theta) dt = 0.1; y' = 0; theta' = theta + omega dt = 0.
+    np.testing.assert_allclose(bank.x[1], [0.1, 0.0, 0.0, 1.0, 0.0], atol=1e-15)
+    # F = I except F[0,3] = cos(0) dt = 0.1, F[1,2] = v cos(0) dt = 0.1, F[2,4] = dt = 0.1.
+    # P'[0,0] = 0.04 + 0.1^2 * 0.09 + q_xy dt = 0.04 + 0.0009 + 0.001 = 0.0419
+    # P'[0,3] = 0.1 * 0.09 = 0.009;  P'[1,1] = 0.04 + 0.1^2 * 0.01 + 0.001 = 0.0411
+    # P'[1,2] = 0.1 * 0.01 = 0.001;  P'[2,2] = 0.01 + 0.1^2 * 0.01 + 0.002 = 0.0121
+    # P'[2,4] = 0.1 * 0.01 = 0.001;  P'[3,3] = 0.09 + 0.01 = 0.1;  P'[4,4] = 0.01 + 0.02 = 0.03
+    expected_P = np.array(
+        [
+            [0.0419, 0.0, 0.0, 0.009, 0.0],
+            [0.0, 0.0411, 0.001, 0.0, 0.0],
+            [0.0, 0.001, 0.0121, 0.0, 0.001],
+            [0.009, 0.0, 0.0, 0.1, 0.0],
+            [0.0, 0.0, 0.001, 0.0, 0.03],
+        ]
+    )
+    np.testing.assert_allclose(bank.P[1], expected_P, atol=1e-15)
+
+    # Update with z = [0.2, -0.1], R = diag(0.0081, 0.0089): S = diag(0.05, 0.05).
+    result = bank.update(_meas("gps", "position", 0.1, [0.2, -0.1], np.diag([0.0081, 0.0089])))
+    # nu = [0.1, -0.1]; NIS = (0.01 + 0.01) / 0.05 = 0.4.
+    assert result.nis[1] == pytest.approx(0.4)
+    # K = P H^T S^-1 = columns 0 and 1 of P' divided by 0.05.
+    K = expected_P[:, :2] / 0.05
+    x_expected = np.array([0.1, 0.0, 0.0, 1.0, 0.0]) + K @ [0.1, -0.1]
+    # By hand: x = 0.1 + 0.838 * 0.1 = 0.1838; y = -0.822 * 0.1 = -0.0822;
+    # theta = -0.02 * 0.1 = -0.002; v = 1 + 0.18 * 0.1 = 1.018; omega = 0.
+    np.testing.assert_allclose(x_expected, [0.1838, -0.0822, -0.002, 1.018, 0.0], atol=1e-12)
+    np.testing.assert_allclose(bank.x[1], x_expected, atol=1e-12)
+    H = np.zeros((2, 5))
+    H[0, 0] = H[1, 1] = 1.0
+    A = np.eye(5) - K @ H
+    P_joseph = A @ expected_P @ A.T + K @ np.diag([0.0081, 0.0089]) @ K.T
+    np.testing.assert_allclose(bank.P[1], P_joseph, atol=1e-14)
+    # With the optimal gain the Joseph form equals the textbook (I - K H) P.
+    np.testing.assert_allclose(bank.P[1], A @ expected_P, atol=1e-14)
+    # Diagonal of the hand result: P[0,0] = 0.0419 (1 - 0.838) = 0.0067878.
+    assert bank.P[1][0, 0] == pytest.approx(0.0419 * (1 - 0.838))
+
+
+def test_bank_has_one_filter_per_nonempty_subset_and_each_uses_only_its_sensors():
+    for n in (1, 3, 5):
+        kinds = ["position", "pose", "velocity", "position", "velocity"][:n]
+        bank = FilterBank([(f"s{j}", k) for j, k in enumerate(kinds)], np.zeros(5), np.eye(5))
+        assert bank.n_rows - 1 == 2**n - 1
+        subsets = {bank.sensors_of(k) for k in range(1, bank.n_rows)}
+        assert len(subsets) == 2**n - 1 and frozenset() not in subsets
+    bank = FilterBank(GPS_LADAR_ODO, np.zeros(5), np.eye(5) * 0.1)
+    before = bank.x.copy(), bank.P.copy()
+    res = bank.update(_meas("gps", "position", 0.0, [0.3, 0.1], np.eye(2) * 1e-3))
+    for k in range(1, 8):
+        uses = "gps" in bank.sensors_of(k)
+        assert res.accepted[k] == uses
+        assert np.array_equal(bank.x[k], before[0][k]) != uses
+        assert np.array_equal(bank.P[k], before[1][k]) != uses
+
+
+def test_bank_filter_equals_the_same_filter_run_alone():
+    # Filter {gps, odometry} of the 3-sensor bank must equal a bank built of those two sensors only.
+    rng = np.random.default_rng(3)
+    big = FilterBank(GPS_LADAR_ODO, [0, 0, 0.3, 0.5, 0.1], np.eye(5) * 0.05, rate_limits=(1.0, 3.0))
+    small = FilterBank([GPS_LADAR_ODO[0], GPS_LADAR_ODO[2]], [0, 0, 0.3, 0.5, 0.1], np.eye(5) * 0.05, rate_limits=(1.0, 3.0))
+    for bank in (big, small):
+        bank.set_control(0.0, 0.6, 0.2)
+    t = 0.0
+    for step in range(200):
+        t += 0.05
+        ms = [_meas("odometry", "velocity", t, [0.6, 0.2] + rng.normal(0, 0.02, 2), np.diag([4e-4, 1e-4]))]
+        if step % 4 == 0:
+            ms.append(_meas("gps", "position", t, rng.normal(0, 0.03, 2) + [0.6 * t, 0.0], np.eye(2) * 9e-4))
+            ms.append(_meas("ladar", "pose", t, rng.normal(0, 0.05, 3), np.eye(3) * 2.5e-3))
+        for m in ms:
+            big.update(m)
+            if m.sensor != "ladar":
+                small.update(m)
+    np.testing.assert_allclose(big.x[big.mask_of({"gps", "odometry"})], small.x[3], atol=1e-12)
+    np.testing.assert_allclose(big.P[big.mask_of({"gps", "odometry"})], small.P[3], atol=1e-12)
+
+
+def test_heading_innovation_is_wrapped():
+    bank = FilterBank([("ladar", "pose")], [0.0, 0.0, math.pi - 0.01, 0.0, 0.0], np.eye(5) * 0.01)
+    res = bank.update(_meas("ladar", "pose", 0.0, [0.0, 0.0, -math.pi + 0.01], np.eye(3) * 0.01))
+    # The innovation is +0.02 rad, not -2 pi + 0.02: small NIS, heading moves across +pi.
+    assert res.nis[1] == pytest.approx(0.02**2 / 0.02)
+    est = bank.select({"ladar"})
+    assert abs(wrap_angle(est.x[2] - math.pi)) < 0.02
+    assert -math.pi < est.x[2] <= math.pi
+
+
+def test_gate_rejects_outliers_and_invalid_measurements_change_nothing():
+    bank = FilterBank([("gps", "position")], np.zeros(5), np.eye(5) * 0.01)
+    x_before = bank.x.copy()
+    res = bank.update(_meas("gps", "position", 0.0, [5.0, 5.0], np.eye(2) * 1e-3))
+    assert res.nis[1] > _chi2_quantile(0.9999, 2) and not res.accepted[1]
+    np.testing.assert_array_equal(bank.x, x_before)
+    assert bank.update(_meas("gps", "position", 0.0, [0.0, 0.0], np.eye(2), valid=False)) is None
+    assert bank.update(_meas("gps", "position", 0.0, [np.nan, 0.0], np.eye(2))) is None
+    np.testing.assert_array_equal(bank.x, x_before)
+
+
+def test_empty_healthy_set_dead_reckons_from_the_last_estimate():
+    bank = FilterBank(GPS_LADAR_ODO, [1.0, 2.0, 0.0, 0.5, 0.0], np.eye(5) * 0.01)
+    full = bank.select({"gps", "ladar", "odometry"})
+    assert not full.dead_reckoning and full.index == 7
+    bank.x[0] = 99.0  # whatever row 0 held before is overwritten at the transition
+    dr = bank.select(set())
+    assert dr.dead_reckoning and dr.index == 0 and dr.sensors == frozenset()
+    np.testing.assert_allclose(dr.x, full.x)
+    bank.predict(2.0)
+    later = bank.select(0)
+    assert later.x[0] == pytest.approx(1.0 + 0.5 * 2.0)
+    assert later.P[0, 0] > dr.P[0, 0]
+
+
+def test_chi2_quantile_matches_known_values():
+    # Tabulated chi-square quantiles.
+    assert _chi2_quantile(0.95, 1) == pytest.approx(3.841459, rel=1e-6)
+    assert _chi2_quantile(0.99, 3) == pytest.approx(11.344867, rel=1e-6)
+    assert _chi2_quantile(0.9999, 2) == pytest.approx(18.420681, rel=1e-6)
+
+
+def test_bad_construction_names_the_argument():
+    with pytest.raises(ValueError, match="kind"):
+        FilterBank([("gps", "altitude")], np.zeros(5), np.eye(5))
+    with pytest.raises(ValueError, match="unique"):
+        FilterBank([("gps", "position"), ("gps", "pose")], np.zeros(5), np.eye(5))
+    with pytest.raises(ValueError, match="x0"):
+        FilterBank([("gps", "position")], np.zeros(4), np.eye(5))
+    bank = FilterBank([("gps", "position")], np.zeros(5), np.eye(5))
+    with pytest.raises(ValueError, match="kind"):
+        bank.update(_meas("gps", "pose", 0.0, [0, 0, 0], np.eye(3)))
+    with pytest.raises(KeyError, match="unknown sensor"):
+        bank.update(_meas("ladar", "pose", 0.0, [0, 0, 0], np.eye(3)))
