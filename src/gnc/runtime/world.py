@@ -28,8 +28,12 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from gnc.runtime.scanmatch import MapModel
 
 __all__ = [
     "Leg",
@@ -197,6 +201,7 @@ class World:
     d: np.ndarray = field(init=False, repr=False)
     lengths: np.ndarray = field(init=False, repr=False)
     normals: np.ndarray = field(init=False, repr=False)
+    _cache: dict = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         seg = np.array(self.segments, dtype=float).reshape(-1, 4)
@@ -212,6 +217,23 @@ class World:
         object.__setattr__(self, "normals", np.column_stack([-d[:, 1], d[:, 0]]) / lengths[:, None])
         object.__setattr__(self, "sites", dict(self.sites))
         object.__setattr__(self, "legs", tuple(self.legs))
+
+    def map_model(self, resolution: float = 0.05) -> MapModel:
+        """The obstacles prepared for scan matching (built once per world and resolution, then cached).
+
+        Parameters
+        ----------
+        resolution : float
+            Lookup-grid cell size (m).
+        """
+        from gnc.runtime.scanmatch import MapModel
+
+        key = ("map_model", float(resolution))
+        model = self._cache.get(key)
+        if model is None:
+            model = MapModel(self.segments, resolution=resolution)
+            self._cache[key] = model
+        return model
 
     def leg(self, start: str, end: str) -> Leg:
         """The leg from site ``start`` to site ``end``.

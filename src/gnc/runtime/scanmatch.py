@@ -1,0 +1,682 @@
+"""2-D scan matching in the spirit of Lu & Milios (1997): correspondences + closed-form rigid alignment.
+
+Both matchers alternate two steps until the pose stops changing:
+
+1. **Correspondences.** Every scan point ``p_i`` (sensor frame), moved by the current pose guess
+   ``(theta, t)`` to ``q_i = R(theta) p_i + t``, is paired with a reference point ``c_i``:
+
+   * *closest-point rule*: ``c_i`` is the nearest reference point to ``q_i`` (for a map, the foot of
+     the perpendicular on the nearest obstacle segment, found through a KD-tree of densely sampled
+     map points and refined exactly on that segment);
+   * *matching-range-point rule* (scan-to-scan only): ``c_i`` is the reference point whose bearing
+     lies within ``+- B`` of the bearing of ``q_i`` and whose range is closest to ``|q_i|``. Lu &
+     Milios show this rule estimates the *rotation* well while the closest-point rule estimates the
+     *translation* well; their *iterative dual correspondence* (IDC) takes the rotation from the
+     first and the translation from the second, as :func:`match_scans` does.
+
+   Pairs farther apart than a threshold (``max(3 median distance, floor)``, capped) are rejected as
+   outliers (points on obstacles the reference does not contain, or wrong pairings).
+
+2. **Closed-form alignment.** The rigid motion minimising ``sum_i |R p_i + t - c_i|^2`` is, with
+   centroids ``pbar``, ``cbar`` and centred ``p'_i = p_i - pbar``, ``c'_i = c_i - cbar``
+   (Lu & Milios eq. (9); the 2-D case of the SVD/Procrustes solution, without its reflection
+   case)::
+
+       theta = atan2( sum_i (p'_x c'_y - p'_y c'_x),  sum_i (p'_x c'_x + p'_y c'_y) )
+       t     = cbar - R(theta) pbar
+
+Covariance
+----------
+Near the optimum the residual of point ``i`` along the reference normal ``n_i`` is
+``e_i = n_i . (R p_i + t - c_i)`` with Jacobian ``J_i = [n_ix, n_iy, n_i . (J R p_i)]`` w.r.t.
+``(t_x, t_y, theta)`` (``J`` the 90-degree rotation). With range noise ``sigma`` (m) the pose
+covariance is the Gauss-Newton one::
+
+    Sigma = sigma^2 (sum_i J_i^T J_i)^-1                       (m^2, m^2 rad, rad^2)
+
+which grows without bound in the directions the geometry leaves unobserved (a featureless corridor).
+For scan-to-scan matching ``n_i`` is unknown; both coordinates count (``J_i`` is 2x3) and ``sigma^2``
+doubles because both scans are noisy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "MapModel",
+    "MatchResult",
+    "Scan",
+    "compose",
+    "invert",
+    "match_scans",
+    "match_to_map",
+    "rigid_align",
+]
+
+
+def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """SE(2) composition ``a (+) b``: the pose ``b``, given in frame ``a``, in ``a``'s parent frame.
+
+    ``[ax + cos(at) bx - sin(at) by,  ay + sin(at) bx + cos(at) by,  wrap(at + bt)]`` (m, m, rad).
+    """
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return np.array([a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], _wrap(a[2] + b[2])])
+
+
+def invert(a: np.ndarray) -> np.ndarray:
+    """SE(2) inverse ``(-)a``, so that ``compose(a, invert(a)) == [0, 0, 0]``."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return np.array([-c * a[0] - s * a[1], s * a[0] - c * a[1], _wrap(-a[2])])
+
+
+def _wrap(a: float) -> float:
+    w = math.remainder(a, math.tau)
+    return math.pi if w == -math.pi else w
+
+
+def rigid_align(p: np.ndarray, c: np.ndarray) -> tuple[float, np.ndarray]:
+    """Closed-form rigid motion ``(theta, t)`` minimising ``sum_i |R(theta) p_i + t - c_i|^2``.
+
+    Parameters
+    ----------
+    p, c : numpy.ndarray, shape ``(M, 2)``
+        Paired points, ``M >= 2`` (m).
+
+    Returns
+    -------
+    theta : float
+        Rotation (rad).
+    t : numpy.ndarray, shape ``(2,)``
+        Translation (m).
+    """
+    p = np.asarray(p, dtype=float)
+    c = np.asarray(c, dtype=float)
+    if p.shape != c.shape or p.ndim != 2 or p.shape[1] != 2 or len(p) < 2:
+        raise ValueError(f"p and c must both have shape (M >= 2, 2); got {p.shape} and {c.shape}")
+    pbar = p.mean(axis=0)
+    cbar = c.mean(axis=0)
+    pc = p - pbar
+    cc = c - cbar
+    theta = math.atan2(
+        float(pc[:, 0] @ cc[:, 1] - pc[:, 1] @ cc[:, 0]), float(pc[:, 0] @ cc[:, 0] + pc[:, 1] @ cc[:, 1])
+    )
+    co, si = math.cos(theta), math.sin(theta)
+    t = cbar - np.array([co * pbar[0] - si * pbar[1], si * pbar[0] + co * pbar[1]])
+    return theta, t
+
+
+@dataclass(frozen=True, slots=True)
+class Scan:
+    """A range scan from a regular fan of beams.
+
+    Attributes
+    ----------
+    angle_min : float
+        Bearing of beam 0 in the sensor frame (rad).
+    angle_increment : float
+        Bearing step between beams (rad), ``> 0``.
+    ranges : numpy.ndarray, shape ``(B,)``
+        Range per beam (m); ``inf`` (or nan) where the beam returned nothing.
+    """
+
+    angle_min: float
+    angle_increment: float
+    ranges: np.ndarray
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Bearing of every beam (rad), shape ``(B,)``."""
+        return self.angle_min + self.angle_increment * np.arange(len(self.ranges))
+
+    @property
+    def full_circle(self) -> bool:
+        """The fan covers 360 degrees (beam indices wrap around)."""
+        return abs(self.angle_increment * len(self.ranges) - math.tau) < 1e-9
+
+    def points(self) -> np.ndarray:
+        """The returns as points ``r (cos a, sin a)`` in the sensor frame (m), shape ``(M, 2)``."""
+        ok = np.isfinite(self.ranges)
+        a = self.angles[ok]
+        r = self.ranges[ok]
+        return np.column_stack([r * np.cos(a), r * np.sin(a)])
+
+
+@dataclass(frozen=True, slots=True)
+class MatchResult:
+    """Outcome of a scan match.
+
+    Attributes
+    ----------
+    pose : numpy.ndarray, shape ``(3,)``
+        ``[x, y, theta]`` (m, m, rad): for :func:`match_to_map` the sensor pose in the world; for
+        :func:`match_scans` the pose of the current scan's frame in the reference scan's frame.
+    covariance : numpy.ndarray, shape ``(3, 3)``
+        Gauss-Newton covariance of ``pose`` (module docstring).
+    iterations : int
+        Iterations used.
+    converged : bool
+        The last update was below the tolerances before ``max_iterations``.
+    rms : float
+        Root-mean-square distance of the inlier pairs at the end (m).
+    inliers : int
+        Number of pairs used in the last alignment.
+    """
+
+    pose: np.ndarray
+    covariance: np.ndarray
+    iterations: int
+    converged: bool
+    rms: float
+    inliers: int
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class MapModel:
+    """Obstacle segments prepared for fast closest-point queries.
+
+    The map's bounding box (padded by ``pad``) is rasterised at ``resolution``; every cell stores the
+    index of the segment nearest to its centre (computed once, exactly). A query looks up the cell
+    of each point and uses that segment::
+
+        s = clip(((q - P0) . d) / |d|^2, 0, 1),   c = P0 + s d,   n = (-dy, dx) / |d|,   e = n . q - n . P0
+
+    (``c`` the foot of the perpendicular, ``e`` the signed distance to the segment's line). The
+    answer is exact except within about a cell of a point equidistant from two segments (a scan
+    point within ~``resolution`` of a corner); a query costs O(M) arithmetic for ``M`` points,
+    independent of the number of segments (~10 us for 90 points, where a KD-tree lookup costs
+    ~40 us). Points outside the box are clamped to its border cells; they are far from every
+    obstacle and get rejected as outliers. Building costs O(cells x segments), tens of ms for the
+    paper's world: build once per world (:meth:`gnc.runtime.world.World.map_model` caches it).
+
+    Attributes
+    ----------
+    segments : numpy.ndarray, shape ``(N, 4)``
+        ``[x0, y0, x1, y1]`` (m).
+    resolution : float
+        Cell size (m).
+    pad : float
+        Margin around the segments' bounding box (m).
+    """
+
+    segments: np.ndarray
+    resolution: float = 0.05
+    pad: float = 1.0
+    _p0: np.ndarray = field(init=False, repr=False)
+    _d: np.ndarray = field(init=False, repr=False)
+    _len2: np.ndarray = field(init=False, repr=False)
+    _normals: np.ndarray = field(init=False, repr=False)
+    _offsets: np.ndarray = field(init=False, repr=False)
+    _origin: tuple[float, float] = field(init=False, repr=False)
+    _shape: tuple[int, int] = field(init=False, repr=False)
+    _nearest: np.ndarray = field(init=False, repr=False)
+    _lines: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        seg = np.asarray(self.segments, dtype=float).reshape(-1, 4)
+        if len(seg) == 0:
+            raise ValueError("segments: a map model needs at least one segment")
+        if not self.resolution > 0.0:
+            raise ValueError(f"resolution must be > 0 m, got {self.resolution!r}")
+        p0 = seg[:, :2]
+        d = seg[:, 2:] - p0
+        len2 = d[:, 0] ** 2 + d[:, 1] ** 2
+        if np.any(len2 <= 0.0):
+            raise ValueError("segments: zero-length segment")
+        lo = np.minimum(seg[:, :2], seg[:, 2:]).min(axis=0) - self.pad
+        hi = np.maximum(seg[:, :2], seg[:, 2:]).max(axis=0) + self.pad
+        nx, ny = (np.ceil((hi - lo) / self.resolution).astype(int) + 1).tolist()
+        cx = lo[0] + self.resolution * (np.arange(nx) + 0.5)
+        cy = lo[1] + self.resolution * (np.arange(ny) + 0.5)
+        gx_all = np.tile(cx, ny)  # row-major cells: index = iy * nx + ix
+        gy_all = np.repeat(cy, nx)
+        best = np.full(gx_all.shape, np.inf)
+        nearest = np.zeros(gx_all.shape, dtype=np.int32)
+        # one pass per segment keeps the temporaries at cell count (not cells x segments)
+        for k in range(len(seg)):
+            rx = gx_all - p0[k, 0]
+            ry = gy_all - p0[k, 1]
+            sk = np.clip((rx * d[k, 0] + ry * d[k, 1]) / len2[k], 0.0, 1.0)
+            rx -= sk * d[k, 0]
+            ry -= sk * d[k, 1]
+            dist2 = rx * rx + ry * ry
+            closer = dist2 < best
+            best[closer] = dist2[closer]
+            nearest[closer] = k
+        normals = np.column_stack([-d[:, 1], d[:, 0]]) / np.sqrt(len2)[:, None]
+        object.__setattr__(self, "segments", seg)
+        object.__setattr__(self, "_p0", p0)
+        object.__setattr__(self, "_d", d)
+        object.__setattr__(self, "_len2", len2)
+        object.__setattr__(self, "_normals", normals)
+        object.__setattr__(self, "_offsets", (normals * p0).sum(axis=1))
+        object.__setattr__(self, "_origin", (float(lo[0]), float(lo[1])))
+        object.__setattr__(self, "_shape", (int(ny), int(nx)))
+        object.__setattr__(self, "_nearest", nearest)
+        object.__setattr__(self, "_lines", np.column_stack([normals, (normals * p0).sum(axis=1)]))
+
+    def segment_of(self, q: np.ndarray) -> np.ndarray:
+        """Index of the segment used for each point of ``q`` (m, shape ``(M, 2)``), shape ``(M,)``."""
+        return self._segment_of(q[:, 0], q[:, 1])
+
+    def _segment_of(self, qx: np.ndarray, qy: np.ndarray) -> np.ndarray:
+        nx = self._shape[1]
+        inv = 1.0 / self.resolution
+        ix = (qx * inv - self._origin[0] * inv).astype(np.intp)
+        iy = (qy * inv - self._origin[1] * inv).astype(np.intp)
+        iy *= nx
+        iy += ix
+        # no per-axis clamping (np.clip costs ~5 us): the flat index is clipped by take(mode="clip"),
+        # and a point off the grid gets some far segment, a large residual and rejection as an
+        # outlier. Scan points lie on obstacles, so this only happens for a wildly wrong guess.
+        return np.take(self._nearest, iy, mode="clip")
+
+    def _line_terms(self, qx: np.ndarray, qy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        g = np.take(self._lines, self._segment_of(qx, qy), axis=0)
+        nxv = g[:, 0]
+        nyv = g[:, 1]
+        return nxv, nyv, nxv * qx + nyv * qy - g[:, 2]
+
+    def closest(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Closest map points to ``q``.
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape ``(M, 2)``
+            Query points in the world frame (m).
+
+        Returns
+        -------
+        foot : numpy.ndarray, shape ``(M, 2)``
+            Closest point on the cell's segment (m).
+        normal : numpy.ndarray, shape ``(M, 2)``
+            That segment's unit normal.
+        dist : numpy.ndarray, shape ``(M,)``
+            ``|q - foot|`` (m).
+        """
+        k = self.segment_of(q)
+        p0 = self._p0[k]
+        d = self._d[k]
+        rel = q - p0
+        s = np.clip((rel[:, 0] * d[:, 0] + rel[:, 1] * d[:, 1]) / self._len2[k], 0.0, 1.0)
+        foot = p0 + s[:, None] * d
+        gap = q - foot
+        return foot, self._normals[k], np.hypot(gap[:, 0], gap[:, 1])
+
+    def line_residuals(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distances ``e = n . q - n . P0`` of ``q`` to their segments' lines, and the normals.
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape ``(M, 2)``
+            Query points in the world frame (m).
+
+        Returns
+        -------
+        normal : numpy.ndarray, shape ``(M, 2)``
+        e : numpy.ndarray, shape ``(M,)``
+            (m).
+        """
+        nxv, nyv, e = self._line_terms(q[:, 0], q[:, 1])
+        return np.column_stack([nxv, nyv]), e
+
+
+def _threshold(dist: np.ndarray, floor: float, cap: float) -> float:
+    return min(max(3.0 * float(np.median(dist)), floor), cap)
+
+
+def _covariance(jac: np.ndarray, sigma2: float) -> np.ndarray:
+    info = jac.T @ jac
+    # an unobservable direction (e.g. along a bare corridor) gives a singular information matrix;
+    # a tiny ridge keeps the inverse finite and reports the direction as very uncertain
+    info = info + np.eye(3) * 1e-9 * max(1.0, float(np.trace(info)))
+    return sigma2 * np.linalg.inv(info)
+
+
+_METHODS = ("point-to-line", "point-to-point")
+
+
+def match_to_map(
+    points: np.ndarray,
+    model: MapModel,
+    initial_pose: np.ndarray,
+    *,
+    method: str = "point-to-line",
+    sigma: float = 0.01,
+    max_iterations: int = 10,
+    tol_xy: float = 1e-4,
+    tol_theta: float = 1e-4,
+    reject_floor: float = 0.05,
+    reject_cap: float = 0.5,
+    min_inliers: int = 10,
+) -> MatchResult:
+    """Pose of a scan in a known map by closest-point ICP.
+
+    Correspondences follow the closest-point rule against the map's segments (module docstring).
+    The alignment of each iteration is closed-form, in one of two ways:
+
+    ``"point-to-point"``
+        Lu & Milios' closed form (:func:`rigid_align`) of the scan points onto their feet of the
+        perpendicular. Exact for the pairs, but it converges only linearly where the scan slides
+        along a wall (the feet move with the guess): ~15 iterations for cm-level accuracy here.
+    ``"point-to-line"`` (default)
+        Minimises the distances along the segments' normals, ``sum_i (n_i . (R p_i + t) - o_i)^2``
+        with ``o_i = n_i . P0_i``, linearised in the rotation increment: one 3x3 normal-equation
+        solve ``(J^T J) delta = -J^T e`` per iteration with ``J_i = [n_ix, n_iy, n_i . (J R p_i)]``
+        (the Gauss-Newton step, exact for straight walls). It converges in 2-4 iterations from a
+        warm start, which is what makes 5 Hz matching cheap.
+
+    Pairs farther than ``clip(3 rms, reject_floor, reject_cap)`` (the previous iteration's inlier
+    RMS; ``reject_cap`` at the first iteration) are dropped as outliers.
+
+    Parameters
+    ----------
+    points : numpy.ndarray, shape ``(M, 2)``
+        Scan returns in the sensor frame (m).
+    model : MapModel
+        The map.
+    initial_pose : array_like, shape ``(3,)``
+        Warm start ``[x, y, theta]`` (m, m, rad), e.g. the predicted pose; ICP converges to the
+        nearest local optimum, so the guess must be within a fraction of the feature spacing
+        (here tens of centimetres and ~0.1 rad).
+    method : {"point-to-line", "point-to-point"}
+        The alignment step (above).
+    sigma : float
+        Range noise used for the covariance (m).
+    max_iterations : int
+        Iteration cap.
+    tol_xy, tol_theta : float
+        Convergence when an update moves less than ``tol_xy`` (m) and turns less than ``tol_theta``
+        (rad).
+    reject_floor, reject_cap : float
+        Bounds of the outlier threshold (m).
+    min_inliers : int
+        Fewer inlier pairs than this ends the match as not converged.
+
+    Returns
+    -------
+    MatchResult
+        ``pose`` is the sensor pose in the world frame.
+    """
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points must have shape (M, 2), got {pts.shape}")
+    px = pts[:, 0]
+    py = pts[:, 1]
+    x, y, th = (float(v) for v in np.asarray(initial_pose, dtype=float).reshape(3))
+    need = max(min_inliers, 3)
+    converged = False
+    it = 0
+    rms = math.inf
+    thr = reject_cap
+    n_in = 0
+    jac = None
+    info: list = []
+    for it in range(1, max_iterations + 1):
+        co, si = math.cos(th), math.sin(th)
+        rpx = co * px - si * py
+        rpy = si * px + co * py
+        if method == "point-to-line":
+            nxv, nyv, e = model._line_terms(rpx + x, rpy + y)
+            w = np.abs(e) <= thr
+            n_in = int(np.count_nonzero(w))
+            if n_in < need:
+                break
+            jac_t = np.stack([nxv, nyv, nyv * rpx - nxv * rpy])
+            jw = jac_t * w
+            info = (jw @ jac_t.T).tolist()
+            grad = (jw @ e).tolist()
+            rms = math.sqrt(float((e * e) @ w) / n_in)
+            dx, dy, dth = _solve3(info, grad)
+            x += dx
+            y += dy
+            th += dth
+            jac = None
+        else:
+            foot, n, dist = model.closest(np.column_stack([rpx + x, rpy + y]))
+            inl = dist <= thr
+            n_in = int(np.count_nonzero(inl))
+            if n_in < need:
+                break
+            rms = math.sqrt(float(dist[inl] @ dist[inl]) / n_in)
+            theta, t = rigid_align(pts[inl], foot[inl])
+            dx, dy, dth = float(t[0]) - x, float(t[1]) - y, _wrap(theta - th)
+            x, y, th = float(t[0]), float(t[1]), theta
+            nn = n[inl]
+            jac = np.column_stack([nn[:, 0], nn[:, 1], nn[:, 1] * rpx[inl] - nn[:, 0] * rpy[inl]])
+        thr = min(max(3.0 * rms, reject_floor), reject_cap)
+        if math.hypot(dx, dy) < tol_xy and abs(dth) < tol_theta:
+            converged = True
+            break
+    pose = np.array([x, y, _wrap(th)])
+    if n_in < need:
+        return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
+    if jac is None:
+        # information of the last point-to-line step: one step from the optimum, close enough
+        cov = _covariance_from_info(info, sigma**2)
+    else:
+        cov = _covariance(jac, sigma**2)
+    return MatchResult(pose, cov, it, converged, rms, n_in)
+
+
+def _covariance_from_info(info: list, sigma2: float) -> np.ndarray:
+    """``sigma2 info^-1`` for a symmetric 3x3 ``info`` (nested lists) by the adjugate."""
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = info
+    ridge = 1e-9 * max(1.0, a00 + a11 + a22)
+    a00 += ridge
+    a11 += ridge
+    a22 += ridge
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    f = sigma2 / (a00 * c00 + a01 * c01 + a02 * c02)
+    return np.array([[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]]) * f
+
+
+def _solve3(a: list, b: list) -> tuple[float, float, float]:
+    """``-a^-1 b`` for a symmetric 3x3 ``a`` by the adjugate (plain floats: ~2 us, numpy ~7 us)."""
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = a
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if abs(det) < 1e-300:
+        return 0.0, 0.0, 0.0
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    b0, b1, b2 = b
+    inv = -1.0 / det
+    return (
+        inv * (c00 * b0 + c01 * b1 + c02 * b2),
+        inv * (c01 * b0 + c11 * b1 + c12 * b2),
+        inv * (c02 * b0 + c12 * b1 + c22 * b2),
+    )
+
+
+def match_scans(
+    reference: Scan,
+    current: Scan,
+    initial: np.ndarray | None = None,
+    *,
+    sigma: float = 0.01,
+    max_iterations: int = 30,
+    tol_xy: float = 1e-4,
+    tol_theta: float = 1e-4,
+    window: float = 0.15,
+    reject_floor: float = 0.05,
+    reject_cap: float = 0.5,
+    min_inliers: int = 10,
+    link_max: float = 0.2,
+    rule: str = "idc",
+) -> MatchResult:
+    """Pose of ``current``'s frame in ``reference``'s frame by Lu & Milios' iterative dual correspondence.
+
+    Each iteration pairs every current point (moved by the guess into the reference frame) twice:
+    with its closest reference point, and with the reference point of most similar range among
+    those whose bearing is within ``+- window`` of its own (the matching-range-point rule). The
+    closed-form alignment of the first pairing gives the translation, of the second the rotation.
+
+    Parameters
+    ----------
+    reference, current : Scan
+        Consecutive scans from the same fan geometry (m, rad).
+    initial : array_like, shape ``(3,)``, optional
+        Guess of the increment ``[dx, dy, dtheta]`` (m, m, rad), e.g. from odometry; zeros if not
+        given.
+    sigma : float
+        Range noise of one scan (m), for the covariance.
+    max_iterations : int
+        Iteration cap.
+    tol_xy, tol_theta : float
+        Convergence tolerances on the update (m, rad).
+    window : float
+        Bearing window ``B`` of the matching-range-point rule (rad); it shrinks geometrically to
+        two beam spacings as the iterations proceed.
+    reject_floor, reject_cap : float
+        Outlier threshold ``min(max(3 median, floor), cap)`` (m).
+    min_inliers : int
+        Fewer inlier pairs than this ends the match as not converged.
+    link_max : float
+        Returns of adjacent beams whose ranges differ by at most this (m) are joined into the
+        reference polyline the closest-point rule projects onto.
+
+    Returns
+    -------
+    MatchResult
+        ``pose`` is the increment: ``compose(pose_reference, result.pose) = pose_current``.
+    """
+    from scipy.spatial import cKDTree
+
+    if abs(reference.angle_increment - current.angle_increment) > 1e-12 or len(reference.ranges) != len(
+        current.ranges
+    ):
+        raise ValueError("reference and current must come from the same fan (angle_increment, beam count)")
+    ref_ok = np.isfinite(reference.ranges)
+    ref_pts = reference.points()
+    pts = current.points()
+    if len(ref_pts) < max(min_inliers, 2) or len(pts) < max(min_inliers, 2):
+        return MatchResult(np.zeros(3), np.eye(3) * 1e6, 0, False, math.inf, 0)
+    tree = cKDTree(ref_pts)
+    # consecutive returns of adjacent beams at similar range lie on one surface: link them
+    beam = np.flatnonzero(ref_ok)
+    adjacent = np.diff(beam) == 1
+    rr_ok = reference.ranges[beam]
+    link = adjacent & (np.abs(np.diff(rr_ok)) <= link_max)
+    ref_r = np.where(ref_ok, reference.ranges, np.inf)
+    n_beams = len(ref_r)
+    inc = reference.angle_increment
+    wraps = reference.full_circle
+    pose = np.zeros(3) if initial is None else np.array(initial, dtype=float).reshape(3)
+    converged = False
+    it = 0
+    rms = math.inf
+    n_in = 0
+    win = float(window)
+    for it in range(1, max_iterations + 1):
+        co, si = math.cos(pose[2]), math.sin(pose[2])
+        q = np.column_stack([co * pts[:, 0] - si * pts[:, 1] + pose[0], si * pts[:, 0] + co * pts[:, 1] + pose[1]])
+        # closest-point rule, on the reference scan as a polyline (Lu & Milios interpolate between
+        # reference points: with beams degrees apart, the nearest *sample* is centimetres off)
+        _, i_cp = tree.query(q)
+        c_cp, d_cp = _closest_on_polyline(q, ref_pts, link, i_cp)
+        in_cp = d_cp <= _threshold(d_cp, reject_floor, reject_cap)
+        # matching-range-point rule: candidates are the beams within +- win of the point's bearing
+        r_q = np.hypot(q[:, 0], q[:, 1])
+        f = (np.arctan2(q[:, 1], q[:, 0]) - reference.angle_min) / inc
+        if wraps:
+            f = np.mod(f, n_beams)
+        k = max(1, math.ceil(win / inc))
+        cand = np.rint(f).astype(int)[:, None] + np.arange(-k, k + 1)[None, :]
+        if wraps:
+            cand %= n_beams
+            usable = np.ones(cand.shape, dtype=bool)
+        else:
+            usable = (cand >= 0) & (cand < n_beams)
+            cand = np.clip(cand, 0, n_beams - 1)
+        rr = np.where(usable, ref_r[cand], np.inf)
+        best = np.argmin(np.abs(rr - r_q[:, None]), axis=1)
+        j = cand[np.arange(len(q)), best]
+        r_mr = rr[np.arange(len(q)), best]
+        a_mr = reference.angle_min + inc * j
+        c_mr = np.column_stack([r_mr * np.cos(a_mr), r_mr * np.sin(a_mr)])
+        dr = np.abs(r_mr - r_q)
+        finite = np.isfinite(dr)
+        in_mr = finite & (dr <= _threshold(dr[finite], reject_floor, reject_cap) if finite.any() else finite)
+        n_in = int(in_cp.sum())
+        if n_in < max(min_inliers, 2) or int(in_mr.sum()) < max(min_inliers, 2):
+            break
+        rms = float(np.sqrt(np.mean(d_cp[in_cp] ** 2)))
+        if rule == "idc":
+            theta_mr, _ = rigid_align(pts[in_mr], c_mr[in_mr])
+        else:
+            theta_mr, _ = rigid_align(pts[in_cp], c_cp[in_cp])
+        # translation from the closest-point pairs, solved for the IDC rotation: the optimal t for
+        # a fixed rotation is t = cbar - R(theta) pbar (Lu & Milios take the closest-point
+        # solution's t, whose own rotation differs slightly; re-solving keeps the pair consistent)
+        pbar = pts[in_cp].mean(axis=0)
+        cbar = c_cp[in_cp].mean(axis=0)
+        co, si = math.cos(theta_mr), math.sin(theta_mr)
+        t = cbar - np.array([co * pbar[0] - si * pbar[1], si * pbar[0] + co * pbar[1]])
+        new = np.array([t[0], t[1], theta_mr])
+        step = new - pose
+        step[2] = _wrap(step[2])
+        pose = new
+        win = max(0.7 * win, 2.0 * inc)
+        if math.hypot(step[0], step[1]) < tol_xy and abs(step[2]) < tol_theta:
+            converged = True
+            break
+    pose[2] = _wrap(pose[2])
+    if n_in < max(min_inliers, 2):
+        return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
+    co, si = math.cos(pose[2]), math.sin(pose[2])
+    q = np.column_stack([co * pts[:, 0] - si * pts[:, 1] + pose[0], si * pts[:, 0] + co * pts[:, 1] + pose[1]])
+    _, i_cp = tree.query(q)
+    _, d_cp = _closest_on_polyline(q, ref_pts, link, i_cp)
+    inl = d_cp <= _threshold(d_cp, reject_floor, reject_cap)
+    rp = q[inl] - pose[:2]
+    m = int(inl.sum())
+    jac = np.zeros((2 * m, 3))
+    jac[0::2, 0] = 1.0
+    jac[1::2, 1] = 1.0
+    jac[0::2, 2] = -rp[:, 1]
+    jac[1::2, 2] = rp[:, 0]
+    return MatchResult(pose, _covariance(jac, 2.0 * sigma**2), it, converged, rms, m)
+
+
+def _closest_on_polyline(
+    q: np.ndarray, ref: np.ndarray, link: np.ndarray, i: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Closest points to ``q`` on the reference polyline pieces next to reference point ``i``.
+
+    ``link[j]`` says that ``ref[j]`` and ``ref[j + 1]`` are joined. For each query the candidates
+    are the point ``ref[i]`` and the feet on the linked pieces ``(i - 1, i)`` and ``(i, i + 1)``.
+    """
+    last = len(ref) - 1
+    best = ref[i]
+    gap = q - best
+    best_d2 = gap[:, 0] ** 2 + gap[:, 1] ** 2
+    for lo in (i - 1, i):
+        ok = (lo >= 0) & (lo < last)
+        lo_c = np.clip(lo, 0, max(last - 1, 0))
+        ok &= link[lo_c] if len(link) else False
+        a = ref[lo_c]
+        b = ref[np.minimum(lo_c + 1, last)]
+        ab = b - a
+        len2 = np.maximum(ab[:, 0] ** 2 + ab[:, 1] ** 2, 1e-18)
+        s = np.clip(((q - a) * ab).sum(axis=1) / len2, 0.0, 1.0)
+        foot = a + s[:, None] * ab
+        g = q - foot
+        d2 = g[:, 0] ** 2 + g[:, 1] ** 2
+        better = ok & (d2 < best_d2)
+        best = np.where(better[:, None], foot, best)
+        best_d2 = np.where(better, d2, best_d2)
+    return best, np.sqrt(best_d2)

@@ -1,0 +1,429 @@
+"""Simulated DGPS, LADAR and odometry with injectable faults.
+
+Every sensor implements :class:`gnc.runtime.types.Sensor`: ``measure(state, world, rng)`` turns
+the true :class:`~gnc.runtime.types.RoverState` into a :class:`~gnc.runtime.types.Measurement`
+(time of validity ``state.t``) and ``inject(mode, t)`` schedules a fault. The driver calls
+``measure`` every ``1 / rate_hz`` seconds; random numbers come only from the ``rng`` it passes, so a
+run is reproducible from its seed.
+
+Sensors (:func:`default_sensors`)
+---------------------------------
+========== ============ ======= ====================================================================
+name       kind         rate    nominal model
+========== ============ ======= ====================================================================
+gps        position     5 Hz    ``z = p + n``, ``n ~ N(0, sigma^2 I)``, ``sigma = 0.02`` m (DGPS)
+ladar      pose         5 Hz    90-beam 360-degree scan, 10 m range, ``sigma_r = 0.01`` m; pose
+                                by scan matching against the map (:mod:`gnc.runtime.scanmatch`)
+odometry   velocity     20 Hz   ``z = [v, omega] + b(t) + n``; white ``n`` (0.02 m/s, 0.02 rad/s)
+                                and a slow Gauss-Markov drift ``b`` (tau 60 s; 0.01 m/s, 0.005 rad/s)
+========== ============ ======= ====================================================================
+
+Faults (the paper's method: intercept the measurement)
+-------------------------------------------------------
+``fail``
+    From time ``t`` on, the output is garbage (uniform over a wide box) flagged ``valid=False``.
+    A failure is permanent.
+``degrade``
+    From time ``t`` on, the noise standard deviation is multiplied by ``noise_scale`` (default 5)
+    and a constant ``bias`` is added to ``z`` (LADAR: also the range noise grows). The advertised
+    ``R`` stays nominal: detecting the mismatch is the health estimators' job. ``severity`` scales
+    the degradation (``noise_scale -> 1 + severity (noise_scale - 1)``, ``bias -> severity bias``)
+    so that small and large degradations can be scheduled.
+
+A later injection overrides an earlier one from its own time on, except that nothing overrides a
+``fail`` that has taken effect.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gnc.runtime.scanmatch import MapModel, MatchResult, Scan, compose, match_scans, match_to_map
+from gnc.runtime.types import FAULT_MODES, Measurement, RoverState
+from gnc.runtime.world import World
+
+__all__ = [
+    "DGPS",
+    "Degradation",
+    "FaultSchedule",
+    "Ladar",
+    "Odometry",
+    "default_sensors",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Degradation:
+    """How a ``degrade`` fault changes a sensor's output.
+
+    Attributes
+    ----------
+    noise_scale : float
+        Factor on the noise standard deviation (>= 1).
+    bias : tuple of float
+        Constant offset added to ``z``, in ``z``'s units.
+    """
+
+    noise_scale: float = 5.0
+    bias: tuple[float, ...] = ()
+
+    def scaled(self, severity: float) -> Degradation:
+        """``noise_scale -> 1 + severity (noise_scale - 1)``, ``bias -> severity bias``."""
+        return Degradation(1.0 + severity * (self.noise_scale - 1.0), tuple(severity * b for b in self.bias))
+
+
+@dataclass(slots=True)
+class FaultSchedule:
+    """The injected faults of one sensor, in injection order.
+
+    Attributes
+    ----------
+    events : list of (t, mode, Degradation or None)
+        ``(time (s), "fail" | "degrade", its degradation)``.
+    """
+
+    events: list[tuple[float, str, Degradation | None]] = field(default_factory=list)
+
+    def add(self, mode: str, t: float, degradation: Degradation | None) -> None:
+        """Schedule ``mode`` from time ``t`` (s)."""
+        if mode not in FAULT_MODES:
+            raise ValueError(f"mode must be one of {sorted(FAULT_MODES)}, got {mode!r}")
+        if not math.isfinite(t):
+            raise ValueError(f"t must be a finite time (s), got {t!r}")
+        self.events.append((float(t), mode, degradation))
+
+    def active(self, t: float) -> tuple[str | None, Degradation | None]:
+        """The fault in effect at time ``t``: ``(None, None)``, ``("fail", None)`` or ``("degrade", d)``.
+
+        A ``fail`` in effect wins; otherwise the latest-starting ``degrade`` in effect (ties: the
+        later injection).
+        """
+        mode: str | None = None
+        deg: Degradation | None = None
+        start = -math.inf
+        for t0, m, d in self.events:
+            if t0 > t:
+                continue
+            if m == "fail":
+                return "fail", None
+            if t0 >= start:
+                mode, deg, start = m, d, t0
+        return mode, deg
+
+
+def _garbage(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
+    return rng.uniform(-scale, scale, n)
+
+
+class DGPS:
+    """Differential GPS: position with a few centimetres of white noise.
+
+    ``z = [x, y] + n``, ``n ~ N(0, sigma^2 I)``; advertised ``R = sigma^2 I`` (m^2). Degraded:
+    ``z = [x, y] + b + k n``.
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    rate_hz : float
+        Output rate (Hz).
+    sigma : float
+        Noise standard deviation per axis (m).
+    degradation : Degradation
+        The ``degrade`` fault (default ``k = 5``, ``b = (0.25, -0.15)`` m).
+    """
+
+    kind = "position"
+
+    def __init__(
+        self,
+        name: str = "gps",
+        rate_hz: float = 5.0,
+        sigma: float = 0.02,
+        degradation: Degradation | None = None,
+    ) -> None:
+        if not rate_hz > 0.0 or not sigma > 0.0:
+            raise ValueError(f"rate_hz and sigma must be > 0, got rate_hz={rate_hz!r}, sigma={sigma!r}")
+        self.name = name
+        self.rate_hz = float(rate_hz)
+        self.sigma = float(sigma)
+        self.degradation = degradation if degradation is not None else Degradation(5.0, (0.25, -0.15))
+        self.faults = FaultSchedule()
+        self._R = np.eye(2) * self.sigma**2
+
+    def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
+        """Schedule fault ``mode`` (``"fail"`` or ``"degrade"``) from time ``t`` (s)."""
+        self.faults.add(mode, t, self.degradation.scaled(severity) if mode == "degrade" else None)
+
+    def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement:
+        """One position fix at ``state.t``."""
+        mode, deg = self.faults.active(state.t)
+        if mode == "fail":
+            return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 100.0), self._R.copy(), False)
+        noise = rng.standard_normal(2) * self.sigma
+        z = np.array([state.x, state.y]) + noise
+        if deg is not None:
+            z = z + (deg.noise_scale - 1.0) * noise + np.asarray(deg.bias, dtype=float)
+        return Measurement(self.name, self.kind, state.t, z, self._R.copy(), True)
+
+
+class Odometry:
+    """Wheel-encoder speed and turn rate with white noise and a slow drift.
+
+    ``z = [v, omega] + b(t) + n``, ``n ~ N(0, diag(sigma_v^2, sigma_w^2))``. The drift ``b`` is a
+    first-order Gauss-Markov process with correlation time ``tau`` and stationary standard
+    deviations ``drift``, sampled exactly between calls ``dt`` apart::
+
+        b <- exp(-dt / tau) b + sqrt(1 - exp(-2 dt / tau)) drift * w,    w ~ N(0, I)
+
+    (``b = 0`` at the first call: the encoders are calibrated at the start). Advertised
+    ``R = diag(sigma_v^2 + drift_v^2, sigma_w^2 + drift_w^2)``. Degraded: ``z = [v, omega] + b +
+    bias + k n``.
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    rate_hz : float
+        Output rate (Hz).
+    sigma : tuple of float
+        ``(sigma_v (m/s), sigma_w (rad/s))``.
+    drift : tuple of float
+        Stationary drift standard deviations ``(m/s, rad/s)``.
+    tau : float
+        Drift correlation time (s).
+    degradation : Degradation
+        The ``degrade`` fault (default ``k = 5``, ``bias = (0.1 m/s, 0.05 rad/s)``).
+    """
+
+    kind = "velocity"
+
+    def __init__(
+        self,
+        name: str = "odometry",
+        rate_hz: float = 20.0,
+        sigma: tuple[float, float] = (0.02, 0.02),
+        drift: tuple[float, float] = (0.01, 0.005),
+        tau: float = 60.0,
+        degradation: Degradation | None = None,
+    ) -> None:
+        if not rate_hz > 0.0 or not tau > 0.0 or min(sigma) <= 0.0 or min(drift) < 0.0:
+            raise ValueError("rate_hz, tau and sigma must be > 0 and drift >= 0")
+        self.name = name
+        self.rate_hz = float(rate_hz)
+        self.sigma = np.array(sigma, dtype=float)
+        self.drift = np.array(drift, dtype=float)
+        self.tau = float(tau)
+        self.degradation = degradation if degradation is not None else Degradation(5.0, (0.1, 0.05))
+        self.faults = FaultSchedule()
+        self._R = np.diag(self.sigma**2 + self.drift**2)
+        self._bias = np.zeros(2)
+        self._last_t: float | None = None
+
+    def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
+        """Schedule fault ``mode`` (``"fail"`` or ``"degrade"``) from time ``t`` (s)."""
+        self.faults.add(mode, t, self.degradation.scaled(severity) if mode == "degrade" else None)
+
+    def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement:
+        """Speed and turn rate at ``state.t``."""
+        if self._last_t is not None:
+            dt = max(0.0, state.t - self._last_t)
+            phi = math.exp(-dt / self.tau)
+            self._bias = phi * self._bias + math.sqrt(1.0 - phi * phi) * self.drift * rng.standard_normal(2)
+        self._last_t = state.t
+        mode, deg = self.faults.active(state.t)
+        if mode == "fail":
+            return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 10.0), self._R.copy(), False)
+        noise = rng.standard_normal(2) * self.sigma
+        z = np.array([state.v, state.omega]) + self._bias + noise
+        if deg is not None:
+            z = z + (deg.noise_scale - 1.0) * noise + np.asarray(deg.bias, dtype=float)
+        return Measurement(self.name, self.kind, state.t, z, self._R.copy(), True)
+
+
+class Ladar:
+    """A scanning laser range finder whose output is a pose from scan matching.
+
+    Each call casts ``beams`` rays over ``fov`` (centred on the heading) against the world's
+    obstacles (:meth:`gnc.runtime.world.World.cast_rays`), adds range noise ``N(0, sigma_r^2)``,
+    drops beams without a return within ``max_range``, and matches the scan:
+
+    ``mode="map"`` (default)
+        Point-to-line ICP against the map (:func:`gnc.runtime.scanmatch.match_to_map`): an
+        absolute pose, no drift.
+    ``mode="scan"``
+        Lu & Milios IDC against the previous scan (:func:`gnc.runtime.scanmatch.match_scans`),
+        increments accumulated onto the previous pose: a relative sensor that drifts slowly.
+
+    The match is warm-started from the sensor's own prediction: the last matched pose moved by
+    the last increment rescaled to the elapsed time (constant velocity), or the pose given to
+    :meth:`set_prior` (e.g. the filter's prediction) when the driver supplies one. The very first
+    scan starts from the true pose (the rover starts at a surveyed site). A match that fails
+    (too few inliers, or no convergence with an RMS residual above ``5 sigma_r``) yields ``None``:
+    nothing to report; the prediction carries on.
+
+    Advertised ``R`` is the match's Gauss-Newton covariance computed with the *nominal*
+    ``sigma_r`` (so it reflects the geometry, not the fault) plus ``diag(R_floor^2)``. Degraded:
+    range noise ``k sigma_r`` and ``z = pose + bias``.
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    rate_hz : float
+        Scan rate (Hz).
+    beams : int
+        Beams per scan.
+    fov : float
+        Field of view (rad), ``2 pi`` for a full circle.
+    max_range : float
+        Largest range (m).
+    sigma_r : float
+        Range noise standard deviation (m).
+    mode : {"map", "scan"}
+        Scan-matching reference (above).
+    R_floor : tuple of float
+        Standard deviations ``(m, m, rad)`` added in quadrature to the advertised ones; they cover what the
+        Gauss-Newton covariance omits (correspondence errors near corners, linearisation).
+    degradation : Degradation
+        The ``degrade`` fault (default ``k = 5``, bias ``(0.2 m, -0.15 m, 0.03 rad)``).
+    max_iterations : int
+        Scan-matching iteration cap.
+    """
+
+    kind = "pose"
+
+    def __init__(
+        self,
+        name: str = "ladar",
+        rate_hz: float = 5.0,
+        beams: int = 90,
+        fov: float = 2.0 * math.pi,
+        max_range: float = 10.0,
+        sigma_r: float = 0.01,
+        mode: str = "map",
+        R_floor: tuple[float, float, float] = (0.005, 0.005, 0.003),
+        degradation: Degradation | None = None,
+        max_iterations: int = 8,
+    ) -> None:
+        if mode not in ("map", "scan"):
+            raise ValueError(f"mode must be 'map' or 'scan', got {mode!r}")
+        if beams < 10 or not 0.0 < fov <= 2.0 * math.pi or not max_range > 0.0 or not sigma_r > 0.0:
+            raise ValueError("need beams >= 10, 0 < fov <= 2 pi, max_range > 0 and sigma_r > 0")
+        self.name = name
+        self.rate_hz = float(rate_hz)
+        self.max_range = float(max_range)
+        self.sigma_r = float(sigma_r)
+        self.mode = mode
+        self.max_iterations = int(max_iterations)
+        self.degradation = degradation if degradation is not None else Degradation(5.0, (0.2, -0.15, 0.03))
+        self.faults = FaultSchedule()
+        full = abs(fov - 2.0 * math.pi) < 1e-12
+        self.angle_increment = fov / beams if full else fov / (beams - 1)
+        self.angle_min = -math.pi if full else -0.5 * fov
+        self.beam_angles = self.angle_min + self.angle_increment * np.arange(beams)
+        self._R_floor2 = np.array(R_floor, dtype=float) ** 2
+        self._model: MapModel | None = None
+        self._model_world: World | None = None
+        self._pose: np.ndarray | None = None
+        self._t: float | None = None
+        self._rate = np.zeros(3)
+        self._prior: np.ndarray | None = None
+        self._last_scan: Scan | None = None
+        #: The last match (for diagnostics and benchmarks); ``None`` before the first scan.
+        self.last_match: MatchResult | None = None
+
+    def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
+        """Schedule fault ``mode`` (``"fail"`` or ``"degrade"``) from time ``t`` (s)."""
+        self.faults.add(mode, t, self.degradation.scaled(severity) if mode == "degrade" else None)
+
+    def set_prior(self, pose: np.ndarray) -> None:
+        """Warm-start the next match from ``pose`` ``[x, y, theta]`` (m, m, rad) instead of the
+        sensor's own constant-velocity prediction (used once)."""
+        p = np.asarray(pose, dtype=float)
+        if p.shape != (3,):
+            raise ValueError(f"pose must have shape (3,), got {p.shape}")
+        self._prior = p.copy()
+
+    def scan(self, state: RoverState, world: World, rng: np.random.Generator, noise_scale: float = 1.0) -> Scan:
+        """A noisy range scan from the true ``state`` (m); beams without a return are ``inf``."""
+        ranges = world.cast_rays((state.x, state.y), self.beam_angles + state.theta, self.max_range)
+        ranges = ranges + rng.standard_normal(len(ranges)) * (self.sigma_r * noise_scale)
+        ranges[ranges <= 0.0] = np.inf
+        return Scan(self.angle_min, self.angle_increment, ranges)
+
+    def _map_model(self, world: World) -> MapModel:
+        if self._model is None or self._model_world is not world:
+            self._model = world.map_model()
+            self._model_world = world
+        return self._model
+
+    def _predict(self, state: RoverState) -> np.ndarray:
+        if self._prior is not None:
+            guess, self._prior = self._prior, None
+            return guess
+        if self._pose is None or self._t is None:
+            return np.array([state.x, state.y, state.theta])
+        return self._pose + self._rate * (state.t - self._t)
+
+    def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement | None:
+        """One scan-matched pose at ``state.t``, or ``None`` when the match fails."""
+        mode, deg = self.faults.active(state.t)
+        if mode == "fail":
+            return Measurement(
+                self.name, self.kind, state.t, _garbage(rng, 3, 100.0), np.diag(self._R_floor2), False
+            )
+        scan = self.scan(state, world, rng, deg.noise_scale if deg is not None else 1.0)
+        guess = self._predict(state)
+        if self.mode == "map":
+            result = match_to_map(
+                scan.points(), self._map_model(world), guess, sigma=self.sigma_r, max_iterations=self.max_iterations,
+                tol_xy=2e-4, tol_theta=2e-4,
+            )
+            pose = result.pose
+        else:
+            if self._last_scan is None or self._pose is None:
+                result = MatchResult(guess, np.diag(self._R_floor2), 0, True, 0.0, len(scan.points()))
+                pose = guess
+            else:
+                result = match_scans(self._last_scan, scan, _relative(self._pose, guess), sigma=self.sigma_r)
+                pose = compose(self._pose, result.pose)
+            self._last_scan = scan
+        self.last_match = result
+        ok = result.inliers >= 10 and (result.converged or result.rms <= 5.0 * self.sigma_r * (1 if deg is None else deg.noise_scale))
+        if not ok:
+            return None
+        if self._pose is not None and self._t is not None and state.t > self._t:
+            step = pose - self._pose
+            step[2] = math.remainder(step[2], math.tau)
+            self._rate = step / (state.t - self._t)
+        self._pose = pose.copy()
+        self._t = state.t
+        R = result.covariance + np.diag(self._R_floor2)
+        z = pose.copy()
+        if deg is not None:
+            z = z + np.asarray(deg.bias, dtype=float)
+            z[2] = math.remainder(z[2], math.tau)
+        return Measurement(self.name, self.kind, state.t, z, R, True)
+
+
+def _rot(theta: float) -> np.ndarray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def _relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``b`` in the frame of ``a``: ``(-)a (+) b``."""
+    d = _rot(a[2]).T @ (np.asarray(b[:2]) - np.asarray(a[:2]))
+    return np.array([d[0], d[1], math.remainder(b[2] - a[2], math.tau)])
+
+
+def default_sensors() -> list[DGPS | Ladar | Odometry]:
+    """Fresh instances of the paper's three sensors: ``[DGPS "gps", Ladar "ladar", Odometry "odometry"]``.
+
+    Rates: gps 5 Hz, ladar 5 Hz, odometry 20 Hz (module docstring for the noise models).
+    """
+    return [DGPS(), Ladar(), Odometry()]
