@@ -303,7 +303,7 @@ class FilterBank:
         masks = np.arange(self.n_rows)
         #: ``member[k, j]``: filter ``k`` uses sensor ``j``.
         self.member: np.ndarray = ((masks[:, None] >> np.arange(n)) & 1).astype(bool)
-        self._users = [np.flatnonzero(self.member[:, j]) for j in range(n)]
+        self._subsets = tuple(frozenset(names[j] for j in range(n) if k >> j & 1) for k in range(self.n_rows))
         self._users_bool = [self.member[:, j].copy() for j in range(n)]
         self.noise = noise
         self._qdiag = noise.diag()
@@ -364,7 +364,7 @@ class FilterBank:
 
     def sensors_of(self, index: int) -> frozenset[str]:
         """The sensor names of filter ``index``."""
-        return frozenset(self.sensor_names[j] for j in range(self.n_sensors) if index >> j & 1)
+        return self._subsets[index]
 
     def last_R(self, sensor: int) -> np.ndarray | None:
         """The advertised covariance of the last valid measurement of sensor ``sensor``."""
@@ -456,7 +456,7 @@ class FilterBank:
             raise ValueError(
                 f"measurement of {m.sensor!r}: z has shape {z.shape}, R {R.shape}; expected ({dim},), ({dim}, {dim})"
             )
-        if not (math.isfinite(float(z.sum())) and math.isfinite(float(R.sum()))):
+        if not math.isfinite(float(z.sum())):
             # A sensor that claims validity but returns NaN is treated as invalid, not propagated.
             return None
 
