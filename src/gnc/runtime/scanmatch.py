@@ -214,6 +214,8 @@ class MapModel:
     _shape: tuple[int, int] = field(init=False, repr=False)
     _nearest: np.ndarray = field(init=False, repr=False)
     _lines: np.ndarray = field(init=False, repr=False)
+    _cnormals: np.ndarray = field(init=False, repr=False)
+    _line_offsets: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         seg = np.asarray(self.segments, dtype=float).reshape(-1, 4)
@@ -257,6 +259,9 @@ class MapModel:
         object.__setattr__(self, "_shape", (int(ny), int(nx)))
         object.__setattr__(self, "_nearest", nearest)
         object.__setattr__(self, "_lines", np.column_stack([normals, (normals * p0).sum(axis=1)]))
+        # conj(n) as a complex number: conj(n) q = (n . q) + i (n x q) for q = qx + i qy
+        object.__setattr__(self, "_cnormals", normals[:, 0] - 1j * normals[:, 1])
+        object.__setattr__(self, "_line_offsets", (normals * p0).sum(axis=1))
 
     def segment_of(self, q: np.ndarray) -> np.ndarray:
         """Index of the segment used for each point of ``q`` (m, shape ``(M, 2)``), shape ``(M,)``."""
@@ -305,6 +310,19 @@ class MapModel:
         foot = p0 + s[:, None] * d
         gap = q - foot
         return foot, self._normals[k], np.hypot(gap[:, 0], gap[:, 1])
+
+    def _line_terms_complex(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(conj(n), e)`` for complex points ``q = qx + i qy`` (the fast path of point-to-line ICP)."""
+        nx = self._shape[1]
+        inv = 1.0 / self.resolution
+        g = q * inv - complex(self._origin[0] * inv, self._origin[1] * inv)
+        ix = g.real.astype(np.intp)
+        iy = g.imag.astype(np.intp)
+        iy *= nx
+        iy += ix
+        k = self._nearest.take(iy, mode="clip")
+        nc = self._cnormals.take(k)
+        return nc, (nc * q).real - self._line_offsets.take(k)
 
     def line_residuals(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances ``e = n . q - n . P0`` of ``q`` to their segments' lines, and the normals.
@@ -408,6 +426,9 @@ def match_to_map(
         raise ValueError(f"points must have shape (M, 2), got {pts.shape}")
     px = pts[:, 0]
     py = pts[:, 1]
+    pc = px + 1j * py
+    jac_t = np.empty((3, len(pts)))
+    jw = np.empty((3, len(pts)))
     x, y, th = (float(v) for v in np.asarray(initial_pose, dtype=float).reshape(3))
     need = max(min_inliers, 3)
     converged = False
@@ -419,16 +440,18 @@ def match_to_map(
     info: list = []
     for it in range(1, max_iterations + 1):
         co, si = math.cos(th), math.sin(th)
-        rpx = co * px - si * py
-        rpy = si * px + co * py
         if method == "point-to-line":
-            nxv, nyv, e = model._line_terms(rpx + x, rpy + y)
+            # complex arithmetic: a rotation is one multiply, a point-to-line residual one more
+            rp = pc * complex(co, si)
+            nc, e = model._line_terms_complex(rp + complex(x, y))
             w = np.abs(e) <= thr
             n_in = int(np.count_nonzero(w))
             if n_in < need:
                 break
-            jac_t = np.stack([nxv, nyv, nyv * rpx - nxv * rpy])
-            jw = jac_t * w
+            jac_t[0] = nc.real
+            np.negative(nc.imag, out=jac_t[1])
+            np.negative((nc * rp).imag, out=jac_t[2])
+            np.multiply(jac_t, w, out=jw)
             info = (jw @ jac_t.T).tolist()
             grad = (jw @ e).tolist()
             rms = math.sqrt(float((e * e) @ w) / n_in)
@@ -438,6 +461,8 @@ def match_to_map(
             th += dth
             jac = None
         else:
+            rpx = co * px - si * py
+            rpy = si * px + co * py
             foot, n, dist = model.closest(np.column_stack([rpx + x, rpy + y]))
             inl = dist <= thr
             n_in = int(np.count_nonzero(inl))

@@ -325,6 +325,8 @@ class Ladar:
         self.angle_increment = fov / beams if full else fov / (beams - 1)
         self.angle_min = -math.pi if full else -0.5 * fov
         self.beam_angles = self.angle_min + self.angle_increment * np.arange(beams)
+        self._cos = np.cos(self.beam_angles)
+        self._sin = np.sin(self.beam_angles)
         self._R_floor2 = np.array(R_floor, dtype=float) ** 2
         self._model: MapModel | None = None
         self._model_world: World | None = None
@@ -349,8 +351,14 @@ class Ladar:
         self._prior = p.copy()
 
     def scan(self, state: RoverState, world: World, rng: np.random.Generator, noise_scale: float = 1.0) -> Scan:
-        """A noisy range scan from the true ``state`` (m); beams without a return are ``inf``."""
-        ranges = world.cast_rays((state.x, state.y), self.beam_angles + state.theta, self.max_range)
+        """A noisy range scan from the true ``state`` (m); beams without a return are ``inf``.
+
+        Ray casting uses :meth:`gnc.runtime.world.World.cast_fan`; the noise is
+        ``N(0, (noise_scale sigma_r)^2)`` per beam, and a range pushed to ``<= 0`` reads as no return.
+        """
+        ranges = world.cast_fan(
+            (state.x, state.y), self.angle_min + state.theta, self.angle_increment, len(self.beam_angles), self.max_range
+        )
         ranges = ranges + rng.standard_normal(len(ranges)) * (self.sigma_r * noise_scale)
         ranges[ranges <= 0.0] = np.inf
         return Scan(self.angle_min, self.angle_increment, ranges)
@@ -379,9 +387,12 @@ class Ladar:
         scan = self.scan(state, world, rng, deg.noise_scale if deg is not None else 1.0)
         guess = self._predict(state)
         if self.mode == "map":
+            hit = np.isfinite(scan.ranges)
+            r = scan.ranges[hit]
+            points = np.column_stack([r * self._cos[hit], r * self._sin[hit]])
             result = match_to_map(
-                scan.points(), self._map_model(world), guess, sigma=self.sigma_r, max_iterations=self.max_iterations,
-                tol_xy=2e-4, tol_theta=2e-4,
+                points, self._map_model(world), guess, sigma=self.sigma_r, max_iterations=self.max_iterations,
+                tol_xy=1e-3, tol_theta=1e-3,
             )
             pose = result.pose
         else:

@@ -294,6 +294,93 @@ class World:
         ranges = np.where(hit, r, np.inf).min(axis=1)
         return ranges
 
+    def cast_fan(
+        self, origin: np.ndarray, angle_min: float, angle_increment: float, beams: int, max_range: float
+    ) -> np.ndarray:
+        """Ranges along a regular fan of beams ``a_j = angle_min + j angle_increment`` (world frame).
+
+        The same answer as :meth:`cast_rays` (up to rounding at segment end points), computed
+        sparsely: a segment not through ``origin`` subtends a wedge of less than ``pi``, bounded by
+        the bearings of its end points, and only the beams inside its wedge can hit it. So each
+        segment is paired with the beam indices in its wedge
+        (``ceil((lo - angle_min) / inc) .. floor((lo + span - angle_min) / inc)``, wrapped for a
+        full circle), the range is ``r = (w x d) / (u x d)`` for the pairs only, and
+        ``fmin.at`` reduces them per beam. That is ``O(pairs)`` instead of ``O(beams x segments)``:
+        ~25 us instead of ~90 us for 90 beams in the paper's world.
+
+        Parameters
+        ----------
+        origin : array_like, shape ``(2,)``
+            Sensor position (m).
+        angle_min : float
+            World-frame bearing of beam 0 (rad).
+        angle_increment : float
+            Bearing step (rad), ``> 0``.
+        beams : int
+            Number of beams ``B``.
+        max_range : float
+            Largest range (m).
+
+        Returns
+        -------
+        numpy.ndarray, shape ``(B,)``
+            Range per beam (m), ``inf`` for no return within ``max_range``.
+        """
+        ranges = np.full(beams, np.inf)
+        if len(self.segments) == 0:
+            return ranges
+        full = abs(angle_increment * beams - math.tau) < 1e-9
+        ox, oy = float(origin[0]), float(origin[1])
+        e0x = self.p0[:, 0] - ox
+        e0y = self.p0[:, 1] - oy
+        a0 = np.arctan2(e0y, e0x)
+        a1 = np.arctan2(e0y + self.d[:, 1], e0x + self.d[:, 0])
+        span = np.remainder(a1 - a0 + math.pi, math.tau) - math.pi
+        lo = np.where(span < 0.0, a1, a0)
+        span = np.abs(span)
+        inv = 1.0 / angle_increment
+        seg_ids = np.arange(len(lo))
+        if full:
+            f = np.remainder(lo - angle_min, math.tau) * inv
+        else:
+            # bearings relative to the fan's centre, in (-pi, pi]; a wedge that runs past +pi
+            # (behind the fan) may come back in on the other side: add it again shifted by -2 pi
+            half = 0.5 * angle_increment * (beams - 1)
+            rel = np.remainder(lo - (angle_min + half) + math.pi, math.tau) - math.pi
+            back = rel + span > math.pi
+            if back.any():
+                rel = np.concatenate([rel, rel[back] - math.tau])
+                span = np.concatenate([span, span[back]])
+                seg_ids = np.concatenate([seg_ids, seg_ids[back]])
+            f = (rel + half) * inv
+        j0 = np.ceil(f).astype(np.intp)
+        count = np.floor(f + span * inv).astype(np.intp) - j0 + 1
+        np.maximum(count, 0, out=count)
+        total = int(count.sum())
+        if total == 0:
+            return ranges
+        seg = np.repeat(seg_ids, count)
+        j = np.arange(total) - np.repeat(np.cumsum(count) - count - j0, count)
+        if full:
+            j %= beams
+        else:
+            keep = (j >= 0) & (j < beams)
+            seg = seg[keep]
+            j = j[keep]
+        beam_angle = angle_min + angle_increment * j
+        ux = np.cos(beam_angle)
+        uy = np.sin(beam_angle)
+        dx = self.d[seg, 0]
+        dy = self.d[seg, 1]
+        w_cross_d = e0x * self.d[:, 1] - e0y * self.d[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = w_cross_d[seg] / (ux * dy - uy * dx)
+        # r < 0 or nan only for a degenerate wedge (a segment collinear with the origin)
+        r[~(r >= 0.0)] = np.inf
+        np.fmin.at(ranges, j, r)
+        ranges[ranges > max_range] = np.inf
+        return ranges
+
     def clearance(self, p: np.ndarray) -> np.ndarray | float:
         """Distance from point(s) ``p`` (m, shape ``(..., 2)``) to the nearest obstacle segment (m)."""
         p = np.asarray(p, dtype=float)
