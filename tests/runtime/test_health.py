@@ -84,7 +84,6 @@ def test_invalid_output_for_fail_after_seconds_is_failed_forever():
         for name in ("a", "b"):
             valid = not (name == "a" and 3.0 <= t < 6.0)
             m = _position(name, t, rng.normal(0, 0.03, 2), valid)
-            mon.observe(m)
             bank.update(m)
         levels_seen.append(mon.evaluate(t)["a"])
     # Last valid output of "a" at 2.9 s: FAILED at 3.9 s, and it stays FAILED after "a" recovers.

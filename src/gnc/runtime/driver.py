@@ -209,8 +209,8 @@ class DriverConfig:
         The rover's actuator limits (also the filters' command model).
     """
 
-    control_period: float = 0.05
-    health_period: float = 0.1
+    control_period: float = 0.1
+    health_period: float = 0.2
     record_period: float = 0.1
     tolerance: float = 0.1
     leg_timeout: float = 120.0
@@ -330,24 +330,6 @@ class DriveResult:
 # ---------------------------------------------------------------------------- the loop
 
 
-class _Schedule:
-    """Instants ``k * period`` (exact multiples, so rates never drift)."""
-
-    __slots__ = ("period", "k", "next")
-
-    def __init__(self, period: float, t0: float) -> None:
-        self.period = period
-        self.k = math.ceil(t0 / period - 1e-9)
-        self.next = self.k * period
-
-    def due(self, t: float) -> bool:
-        return self.next <= t + 1e-9
-
-    def advance(self) -> None:
-        self.k += 1
-        self.next = self.k * self.period
-
-
 def _route_legs(world: World, route: Sequence[str]) -> list[Leg]:
     if len(route) < 2:
         raise _rt_error("RT005", f"route {list(route)} needs at least two sites")
@@ -425,11 +407,14 @@ def drive(
     system = derived_health(config.rule, levels)
     estimate = bank.select(healthy_set(levels))
 
-    sensor_sched = [_Schedule(1.0 / s.rate_hz, 0.0) for s in sensors]
-    control_sched = _Schedule(config.control_period, 0.0)
-    health_sched = _Schedule(config.health_period, 0.0)
-    record_sched = _Schedule(config.record_period, 0.0)
+    # Event times are exact multiples k * period of each period: [sensors..., control, health, record].
+    n_s = len(sensors)
+    periods = [1.0 / s.rate_hz for s in sensors] + [config.control_period, config.health_period, config.record_period]
+    ks = [0] * len(periods)
+    nxt = [0.0] * len(periods)
+    i_ctrl, i_health, i_rec = n_s, n_s + 1, n_s + 2
     recorder = _Recorder(bank, names, len(legs))
+    selected = estimate.index
 
     outcomes: list[LegOutcome] = []
     command = STOP
@@ -443,38 +428,39 @@ def drive(
         while True:
             state = rover.state
             t = state.t
-            for sensor, sched, rng in zip(sensors, sensor_sched, rngs):
-                if sched.due(t):
-                    sched.advance()
-                    m = sensor.measure(state, world, rng)
+            due_t = t + 1e-9
+            for i in range(n_s):
+                if nxt[i] <= due_t:
+                    ks[i] += 1
+                    nxt[i] = ks[i] * periods[i]
+                    m = sensors[i].measure(state, world, rngs[i])
                     if m is not None:
-                        monitor.observe(m)
                         bank.update(m)
-            if health_sched.due(t):
-                health_sched.advance()
+            if nxt[i_health] <= due_t:
+                ks[i_health] += 1
+                nxt[i_health] = ks[i_health] * periods[i_health]
                 levels = monitor.evaluate(t)
                 system = derived_health(config.rule, levels)
-                estimate = bank.select(healthy_set(levels))
-            if control_sched.due(t):
-                control_sched.advance()
+                selected = bank.select(healthy_set(levels)).index
+            if nxt[i_ctrl] <= due_t:
+                ks[i_ctrl] += 1
+                nxt[i_ctrl] = ks[i_ctrl] * periods[i_ctrl]
                 bank.predict(t)
-                estimate = bank.select(estimate.index)
-                command = controller.command(estimate.x[:3])
+                # The heading may be unwrapped in the bank; the controller wraps its heading error.
+                command = controller.command(bank.x[selected, :3])
                 bank.set_control(t, command.v, command.omega)
                 if command is STOP and rover.at_rest:
                     arrived = True
             dev = _deviation(leg_geom, state.x, state.y)
             if dev > max_dev:
                 max_dev = dev
-            if record_sched.due(t):
-                record_sched.advance()
-                recorder.add(state, estimate, levels, system, leg_index, dev)
+            if nxt[i_rec] <= due_t:
+                ks[i_rec] += 1
+                nxt[i_rec] = ks[i_rec] * periods[i_rec]
+                recorder.add(state, selected, levels, system, leg_index, dev)
             if arrived or t >= t_limit:
                 break
-            t_next = min(
-                min(s.next for s in sensor_sched), control_sched.next, health_sched.next, record_sched.next
-            )
-            rover.step(max(t_next - t, 0.0), command)
+            rover.step(max(min(nxt) - t, 0.0), command)
         end = rover.state
         outcomes.append(
             LegOutcome(
@@ -530,15 +516,15 @@ class _Recorder:
             f"health_{s}" for s in sensors
         }
 
-    def add(self, state: RoverState, est, levels, system: Health, leg: int, dev: float) -> None:
+    def add(self, state: RoverState, selected: int, levels, system: Health, leg: int, dev: float) -> None:
         bank = self.bank
-        x = bank.x[1:].copy()
+        x = bank.x.copy()
         x[:, 2] = np.pi - np.mod(np.pi - x[:, 2], 2.0 * np.pi)
         var = bank.P[1:].diagonal(axis1=1, axis2=2)
         head = [state.t, state.x, state.y, state.theta, state.v, state.omega]
-        tail = [est.index, float(est.dead_reckoning), *est.x.tolist()]
+        tail = [selected, float(selected == 0), *x[selected].tolist()]
         tail += [int(levels[s]) for s in self.sensors] + [int(system), leg, dev]
-        self.rows.append(np.concatenate([head, x.ravel(), var.ravel(), tail]))
+        self.rows.append(np.concatenate([head, x[1:].ravel(), var.ravel(), tail]))
 
     def finish(self, legs: tuple[str, ...]) -> Trace:
         data = np.vstack(self.rows) if self.rows else np.empty((0, len(self.names)))

@@ -52,14 +52,12 @@ holds gives the level, else the default. :data:`PAPER_SYSTEM_HEALTH` is the pape
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass
 from typing import Mapping, Union
 
 import numpy as np
 
 from gnc.runtime.kalman import KIND_STATE_INDICES, FilterBank
-from gnc.runtime.types import Measurement
 
 __all__ = [
     "PAPER_SYSTEM_HEALTH",
@@ -304,7 +302,9 @@ class HealthMonitor:
     t0 : float
         Start time (s): validity is counted from here.
 
-    Call :meth:`observe` with every measurement (valid or not), and :meth:`evaluate` periodically.
+    Call :meth:`evaluate` periodically. Everything it needs it reads from the bank: the NIS
+    statistics, the covariances, and the time of each sensor's last valid measurement (an invalid
+    or non-finite output, or none at all, leaves that clock where it was).
     """
 
     def __init__(self, bank: FilterBank, config: HealthConfig = HealthConfig(), t0: float = 0.0) -> None:
@@ -314,7 +314,6 @@ class HealthMonitor:
         n = bank.n_sensors
         self.names = bank.sensor_names
         self._levels = [Health.GOOD] * n
-        self._last_valid = [float(t0)] * n
         self._below_since: list[dict[Health, float | None]] = [
             {Health.FAIR: None, Health.POOR: None} for _ in range(n)
         ]
@@ -335,19 +334,11 @@ class HealthMonitor:
         for j, kind in enumerate(bank.sensor_kinds):
             sel[list(KIND_STATE_INDICES[kind]), j] = 1.0
         self._kind_selector = sel
-        self._trace_R = np.full(n, np.nan)
 
     @property
     def levels(self) -> dict[str, Health]:
         """Current health of every sensor."""
         return dict(zip(self.names, self._levels))
-
-    def observe(self, m: Measurement) -> None:
-        """Record a sensor output: a valid, finite one refreshes the sensor's validity clock."""
-        j = self.bank.sensor_index(m.sensor)
-        if m.valid and math.isfinite(float(np.sum(m.z))):
-            self._last_valid[j] = max(self._last_valid[j], float(m.t))
-            self._trace_R[j] = float(np.trace(m.R))
 
     def _set(self, j: int, level: Health, t: float, reason: str) -> None:
         old = self._levels[j]
@@ -369,7 +360,8 @@ class HealthMonitor:
         pc, ps, pj = self._pair_c, self._pair_s, self._pair_joint
         usable = ((pc & ~good_mask) == 0) & (own[pc] <= cfg.sound_threshold)
         trace_hph = bank.P.diagonal(axis1=1, axis2=2) @ self._kind_selector  # (rows, n)
-        informative = trace_hph[pc, ps] <= cfg.informative_ratio * self._trace_R[ps]
+        trace_R = np.array([np.trace(R) if R is not None else np.nan for R in map(bank.last_R, range(bank.n_sensors))])
+        informative = trace_hph[pc, ps] <= cfg.informative_ratio * trace_R[ps]
         d = np.where(informative, np.maximum(own[pj], q[pc, ps]), own[pj])
         level = np.where(
             d <= cfg.fair_threshold,
@@ -389,8 +381,9 @@ class HealthMonitor:
         for j in range(self.bank.n_sensors):
             if self._levels[j] == Health.FAILED:
                 continue
-            if t - self._last_valid[j] >= cfg.fail_after:
-                self._set(j, Health.FAILED, t, f"no valid output for {t - self._last_valid[j]:.2f} s")
+            last_valid = max(self.t0, self.bank.last_measurement_time(j))
+            if t - last_valid >= cfg.fail_after:
+                self._set(j, Health.FAILED, t, f"no valid output for {t - last_valid:.2f} s")
                 continue
             if all_votes is None or self.bank.nis_count[j] < cfg.min_samples:
                 continue

@@ -97,6 +97,7 @@ KIND_STATE_INDICES: dict[str, tuple[int, ...]] = {
 }
 
 _THETA = 2
+_TWO_PI = 2.0 * math.pi
 _NX = 5
 # The number of sensors is bounded because the bank grows as 2**n (4096 filters at 12 sensors).
 _MAX_SENSORS = 12
@@ -254,7 +255,7 @@ class FilterBank:
         Covariances.
     nis_mean : numpy.ndarray, shape (2**n, n)
         Exponentially weighted mean NIS per degree of freedom of each sensor against each filter.
-    nis_count : numpy.ndarray, shape (n,)
+    nis_count : list of int, length n
         Number of valid measurements of each sensor seen so far.
     """
 
@@ -321,11 +322,13 @@ class FilterBank:
         self._kind_idx: dict[str, np.ndarray] = {}
         self._gate: dict[str, float] = {}
         self._kind_slice: dict[str, slice] = {}
+        self._kind_dim: dict[str, int] = {}
         for kind in set(self.sensor_kinds):
             idx = np.array(KIND_STATE_INDICES[kind])
             if len(idx) != MEASUREMENT_KINDS[kind]:
                 raise ValueError(f"kind {kind!r}: state indices disagree with MEASUREMENT_KINDS")
             self._kind_idx[kind] = idx
+            self._kind_dim[kind] = len(idx)
             if not np.array_equal(idx, np.arange(idx[0], idx[-1] + 1)):
                 raise ValueError(f"kind {kind!r}: observed state components must be contiguous")
             self._kind_slice[kind] = slice(int(idx[0]), int(idx[-1]) + 1)
@@ -336,8 +339,9 @@ class FilterBank:
         self.x[:, _THETA] = wrap_angle(self.x[:, _THETA])
         self.P = np.tile(P0, (self.n_rows, 1, 1))
         self.nis_mean = np.ones((self.n_rows, n))
-        self.nis_count = np.zeros(n, dtype=int)
-        self._last_meas_t = np.full(n, -np.inf)
+        # Plain lists: per-measurement scalar bookkeeping is cheaper outside numpy.
+        self.nis_count = [0] * n
+        self._last_meas_t = [-math.inf] * n
         self._last_R: list[np.ndarray | None] = [None] * n
         self._selected = self.n_rows - 1
         self._eye = np.eye(_NX)
@@ -442,14 +446,16 @@ class FilterBank:
         Returns ``None`` (and changes nothing but the time) for an invalid measurement: a sensor
         that flags its output invalid contributes nothing; the health estimators count it.
         """
-        j = self.sensor_index(m.sensor)
+        j = self._sensor_index.get(m.sensor)
+        if j is None:
+            self.sensor_index(m.sensor)  # raises the KeyError naming the sensors
         kind = self.sensor_kinds[j]
         if m.kind != kind:
             raise ValueError(f"measurement of {m.sensor!r} has kind {m.kind!r}, the bank expects {kind!r}")
         self.predict(m.t)
         if not m.valid:
             return None
-        dim = len(self._kind_idx[kind])
+        dim = self._kind_dim[kind]
         z = np.asarray(m.z, dtype=float)
         R = np.asarray(m.R, dtype=float)
         if z.shape != (dim,) or R.shape != (dim, dim):
@@ -464,20 +470,24 @@ class FilterBank:
         sl = self._kind_slice[kind]
         nu = z - self.x[:, sl]
         if kind == "pose":
-            nu[:, 2] = wrap_angle(nu[:, 2])
+            # Heading innovation to (-pi, pi] (the state's heading itself may be unwrapped).
+            h = nu[:, 2]
+            h -= _TWO_PI * np.round(h * (1.0 / _TWO_PI))
         PHt = P[:, :, sl]  # (N, 5, m), a view: H selects contiguous components
         S = P[:, sl, sl] + R  # (N, m, m)
         Sinv = np.linalg.inv(S)
-        Sinv_nu = (Sinv @ nu[:, :, None])[:, :, 0]
-        nis = (nu * Sinv_nu).sum(axis=1)
+        Sinv_nu = Sinv @ nu[:, :, None]  # (N, m, 1)
+        nis = (nu * Sinv_nu[:, :, 0]).sum(axis=1)
 
         # Consistency statistics against every filter (also those not using the sensor).
-        dt_meas = m.t - self._last_meas_t[j]
-        alpha = 1.0 if not math.isfinite(dt_meas) else -math.expm1(-max(dt_meas, 0.0) / self.nis_time_constant)
+        t_meas = float(m.t)
+        dt_meas = t_meas - self._last_meas_t[j]
+        alpha = 1.0 if dt_meas == math.inf else -math.expm1(-max(dt_meas, 0.0) / self.nis_time_constant)
         col = self.nis_mean[:, j]
-        col += alpha * (np.minimum(nis * (1.0 / dim), self.nis_clip) - col)
+        col *= 1.0 - alpha
+        col += (alpha / dim) * np.minimum(nis, self.nis_clip * dim)
         self.nis_count[j] += 1
-        self._last_meas_t[j] = m.t
+        self._last_meas_t[j] = t_meas
         self._last_R[j] = R
 
         accepted = self._users_bool[j] & (nis <= self._gate[kind])
@@ -487,8 +497,6 @@ class FilterBank:
         K = PHt @ Sinv
         K *= accepted[:, None, None]
         self.x += (K @ nu[:, :, None])[:, :, 0]
-        if kind == "pose":
-            self.x[:, _THETA] = wrap_angle(self.x[:, _THETA])
         A = self._eye_stack.copy()
         A[:, :, sl] -= K
         self.P = A @ P @ A.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
