@@ -100,3 +100,74 @@ def test_config_is_checked():
         HealthConfig(fair_threshold=20.0, poor_threshold=10.0)
     with pytest.raises(ValueError):
         HealthConfig(hold_time=-1.0)
+
+
+# ---------------------------------------------------------------------------- fault scenarios in closed loop
+
+from gnc.runtime.driver import DriverConfig, Injection, drive  # noqa: E402
+from gnc.runtime.sensors import default_sensors  # noqa: E402
+from gnc.runtime.world import paper_world  # noqa: E402
+
+WORLD = paper_world()
+ROUTE = ["start", "c1", "p1"]
+CONFIG = DriverConfig()
+# Detection latency of a failure: the vote needs fail_after seconds without valid output, counted
+# from the last valid sample (up to one GPS period before the injection), and runs every
+# health_period: FAILED within fail_after + health_period of the injection.
+FAIL_LATENCY = CONFIG.health.fail_after + CONFIG.health_period
+# A degradation (noise x5 plus bias) shows in the NIS statistics within a fraction of their 2 s
+# time constant, then needs hold_time: measured ~1.0-1.2 s; bound 2.5 s.
+DEGRADE_LATENCY = 2.5
+
+
+def _run(sensor, mode, t, seed):
+    return drive(WORLD, ROUTE, default_sensors(), [Injection(sensor, mode, t)], seed=seed, config=CONFIG)
+
+
+def _first_change(result, sensor):
+    return next(c for c in result.changes if c.sensor == sensor)
+
+
+@pytest.mark.parametrize("t_inject", [5.0, 17.0])
+def test_gps_failure_is_voted_failed_within_latency_and_never_comes_back(t_inject):
+    for seed in (0, 1):
+        result = _run("gps", "fail", t_inject, seed)
+        change = _first_change(result, "gps")
+        assert change.new == X
+        assert t_inject < change.t <= t_inject + FAIL_LATENCY + 1e-9
+        cols = result.trace.columns
+        after = cols["t"] >= change.t
+        assert np.all(cols["health_gps"][after] == X)
+        assert np.all(cols["health_ladar"] == G) and np.all(cols["health_odometry"] == G)
+        # GPS failed, LADAR and odometry good: the paper's rule gives FAIR.
+        assert result.final_system_health == F
+        assert np.all(cols["selected"][after] == 6)  # the LADAR + odometry filter
+
+
+@pytest.mark.parametrize("t_inject", [5.0, 17.0])
+def test_gps_degradation_is_voted_fair_or_poor_not_failed(t_inject):
+    for seed in (0, 1):
+        result = _run("gps", "degrade", t_inject, seed)
+        change = _first_change(result, "gps")
+        assert t_inject < change.t <= t_inject + DEGRADE_LATENCY
+        cols = result.trace.columns
+        assert result.final_health["gps"] in (F, P)
+        assert not np.any(cols["health_gps"] == X)
+        assert np.all(cols["health_ladar"] == G) and np.all(cols["health_odometry"] == G)
+
+
+@pytest.mark.parametrize("sensor", ["ladar", "odometry"])
+@pytest.mark.parametrize("mode", ["fail", "degrade"])
+def test_ladar_or_odometry_fault_keeps_the_estimate_in_the_corridor(sensor, mode):
+    for t_inject in (5.0, 17.0):
+        result = _run(sensor, mode, t_inject, seed=0)
+        assert result.completed, result.legs
+        cols = result.trace.columns
+        half_widths = np.array([WORLD.leg(a, b).half_width for a, b in zip(ROUTE[:-1], ROUTE[1:])])
+        est_error = np.hypot(cols["est_x"] - cols["true_x"], cols["est_y"] - cols["true_y"])
+        assert np.all(est_error < half_widths[cols["leg"]])
+        assert np.all(cols["deviation"] < half_widths[cols["leg"]])
+        # The fault is noticed, and only that sensor is blamed.
+        assert _first_change(result, sensor).new <= (X if mode == "fail" else F)
+        assert {c.sensor for c in result.changes} == {sensor}
+        assert result.final_state.y == pytest.approx(4.0, abs=0.15)  # reached p1, as in the paper

@@ -156,3 +156,44 @@ def test_bad_construction_names_the_argument():
         bank.update(_meas("gps", "pose", 0.0, [0, 0, 0], np.eye(3)))
     with pytest.raises(KeyError, match="unknown sensor"):
         bank.update(_meas("ladar", "pose", 0.0, [0, 0, 0], np.eye(3)))
+
+
+# ---------------------------------------------------------------------------- accuracy in closed loop
+
+
+@pytest.fixture(scope="module")
+def nominal_runs():
+    from gnc.runtime.driver import drive
+    from gnc.runtime.sensors import default_sensors
+    from gnc.runtime.world import paper_world
+
+    world = paper_world()
+    return [drive(world, ["start", "c1", "p1"], default_sensors(), seed=seed) for seed in (0, 1)]
+
+
+def _rms_position_error(result, filter_name):
+    cols = result.trace.columns
+    k = result.trace.filters.index(filter_name) + 1
+    err = np.hypot(cols[f"f{k}_x"] - cols["true_x"], cols[f"f{k}_y"] - cols["true_y"])
+    return float(np.sqrt(np.mean(err**2)))
+
+
+# Bounds: DGPS sigma 2 cm and map-matched LADAR (a few mm) give ~3 mm RMS measured (seeds 0, 1);
+# 1 cm leaves margin for other seeds while still failing a filter that ignores LADAR (GPS-only: ~1.1 cm).
+RMS_BOUND_ALL = 0.01
+RMS_BOUND_LADAR_ODOMETRY = 0.01
+
+
+def test_nominal_rms_position_error_with_all_sensors(nominal_runs):
+    for result in nominal_runs:
+        assert result.completed
+        assert _rms_position_error(result, "gps+ladar+odometry") < RMS_BOUND_ALL
+        # The selected filter in a nominal run is the all-sensor one throughout.
+        assert set(result.trace.columns["selected"].tolist()) == {7}
+
+
+def test_nominal_rms_position_error_with_ladar_and_odometry_only(nominal_runs):
+    for result in nominal_runs:
+        assert _rms_position_error(result, "ladar+odometry") < RMS_BOUND_LADAR_ODOMETRY
+        # Odometry alone dead-reckons: its error is far larger, the bank is not trivially accurate.
+        assert _rms_position_error(result, "odometry") > 2 * _rms_position_error(result, "ladar+odometry")
