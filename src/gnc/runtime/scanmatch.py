@@ -178,19 +178,20 @@ class MatchResult:
 class MapModel:
     """Obstacle segments prepared for fast closest-point queries.
 
-    The map's bounding box (padded by ``pad``) is rasterised at ``resolution``; every cell stores the
-    index of the segment nearest to its centre (computed once, exactly). A query looks up the cell
-    of each point and uses that segment::
+    The map's bounding box (padded by ``pad``) is rasterised at ``resolution``; every cell within
+    ``reach`` of an obstacle stores the index of the segment nearest to its centre (computed once,
+    exactly), every other cell a sentinel far away (so a point there is an outlier). A query looks
+    up the cell of each point and uses that segment::
 
         s = clip(((q - P0) . d) / |d|^2, 0, 1),   c = P0 + s d,   n = (-dy, dx) / |d|,   e = n . q - n . P0
 
     (``c`` the foot of the perpendicular, ``e`` the signed distance to the segment's line). The
     answer is exact except within about a cell of a point equidistant from two segments (a scan
-    point within ~``resolution`` of a corner); a query costs O(M) arithmetic for ``M`` points,
-    independent of the number of segments (~10 us for 90 points, where a KD-tree lookup costs
-    ~40 us). Points outside the box are clamped to its border cells; they are far from every
-    obstacle and get rejected as outliers. Building costs O(cells x segments), tens of ms for the
-    paper's world: build once per world (:meth:`gnc.runtime.world.World.map_model` caches it).
+    point within ~``resolution`` of a corner: keep the cells small against the smallest obstacle);
+    a query costs O(M) arithmetic for ``M`` points, independent of the number of segments (~10 us
+    for 90 points, where a KD-tree lookup costs ~40 us). Building costs O(cells within ``reach``
+    of the segments), ~10 ms for the paper's world: build once per world
+    (:meth:`gnc.runtime.world.World.map_model` caches it).
 
     Attributes
     ----------
@@ -200,11 +201,15 @@ class MapModel:
         Cell size (m).
     pad : float
         Margin around the segments' bounding box (m).
+    reach : float
+        Distance from the obstacles within which cells know their nearest segment (m); keep it
+        above the matchers' ``reject_cap``.
     """
 
     segments: np.ndarray
-    resolution: float = 0.05
+    resolution: float = 0.02
     pad: float = 1.0
+    reach: float = 0.6
     _p0: np.ndarray = field(init=False, repr=False)
     _d: np.ndarray = field(init=False, repr=False)
     _len2: np.ndarray = field(init=False, repr=False)
@@ -221,47 +226,62 @@ class MapModel:
         seg = np.asarray(self.segments, dtype=float).reshape(-1, 4)
         if len(seg) == 0:
             raise ValueError("segments: a map model needs at least one segment")
-        if not self.resolution > 0.0:
-            raise ValueError(f"resolution must be > 0 m, got {self.resolution!r}")
+        if not self.resolution > 0.0 or not self.reach > 0.0:
+            raise ValueError(f"resolution and reach must be > 0 m, got {self.resolution!r}, {self.reach!r}")
         p0 = seg[:, :2]
         d = seg[:, 2:] - p0
         len2 = d[:, 0] ** 2 + d[:, 1] ** 2
         if np.any(len2 <= 0.0):
             raise ValueError("segments: zero-length segment")
+        res = self.resolution
         lo = np.minimum(seg[:, :2], seg[:, 2:]).min(axis=0) - self.pad
         hi = np.maximum(seg[:, :2], seg[:, 2:]).max(axis=0) + self.pad
-        nx, ny = (np.ceil((hi - lo) / self.resolution).astype(int) + 1).tolist()
-        cx = lo[0] + self.resolution * (np.arange(nx) + 0.5)
-        cy = lo[1] + self.resolution * (np.arange(ny) + 0.5)
-        gx_all = np.tile(cx, ny)  # row-major cells: index = iy * nx + ix
-        gy_all = np.repeat(cy, nx)
-        best = np.full(gx_all.shape, np.inf)
-        nearest = np.zeros(gx_all.shape, dtype=np.int32)
-        # one pass per segment keeps the temporaries at cell count (not cells x segments)
-        for k in range(len(seg)):
-            rx = gx_all - p0[k, 0]
-            ry = gy_all - p0[k, 1]
+        nx, ny = (np.ceil((hi - lo) / res).astype(int) + 1).tolist()
+        cx = lo[0] + res * (np.arange(nx) + 0.5)
+        cy = lo[1] + res * (np.arange(ny) + 0.5)
+        n_seg = len(seg)
+        best = np.full((ny, nx), self.reach**2)
+        # cells beyond ``reach`` of every segment point at a sentinel line far away, so that a
+        # point there is always an outlier (an infinite line through a far segment could pass close)
+        nearest = np.full((ny, nx), n_seg, dtype=np.int32)
+        # each segment only updates the cells within ``reach`` of its bounding box: the work is
+        # O(cells near obstacles), not O(cells x segments)
+        for k in range(n_seg):
+            x_lo, y_lo = np.minimum(seg[k, :2], seg[k, 2:]) - self.reach
+            x_hi, y_hi = np.maximum(seg[k, :2], seg[k, 2:]) + self.reach
+            i0, i1 = max(0, int((x_lo - lo[0]) / res)), min(nx, int((x_hi - lo[0]) / res) + 1)
+            j0, j1 = max(0, int((y_lo - lo[1]) / res)), min(ny, int((y_hi - lo[1]) / res) + 1)
+            rx = cx[None, i0:i1] - p0[k, 0]
+            ry = cy[j0:j1, None] - p0[k, 1]
             sk = np.clip((rx * d[k, 0] + ry * d[k, 1]) / len2[k], 0.0, 1.0)
-            rx -= sk * d[k, 0]
-            ry -= sk * d[k, 1]
-            dist2 = rx * rx + ry * ry
-            closer = dist2 < best
-            best[closer] = dist2[closer]
-            nearest[closer] = k
+            gx = rx - sk * d[k, 0]
+            gy = ry - sk * d[k, 1]
+            dist2 = gx * gx + gy * gy
+            block = best[j0:j1, i0:i1]
+            closer = dist2 < block
+            block[closer] = dist2[closer]
+            nearest[j0:j1, i0:i1][closer] = k
         normals = np.column_stack([-d[:, 1], d[:, 0]]) / np.sqrt(len2)[:, None]
+        offsets = (normals * p0).sum(axis=1)
+        # the sentinel, index n_seg: a segment and a line 1e9 m away
+        p0 = np.vstack([p0, [1e9, 1e9]])
+        d = np.vstack([d, [1.0, 0.0]])
+        len2 = np.append(len2, 1.0)
+        normals = np.vstack([normals, [1.0, 0.0]])
+        offsets = np.append(offsets, -1e9)
         object.__setattr__(self, "segments", seg)
         object.__setattr__(self, "_p0", p0)
         object.__setattr__(self, "_d", d)
         object.__setattr__(self, "_len2", len2)
         object.__setattr__(self, "_normals", normals)
-        object.__setattr__(self, "_offsets", (normals * p0).sum(axis=1))
+        object.__setattr__(self, "_offsets", offsets)
         object.__setattr__(self, "_origin", (float(lo[0]), float(lo[1])))
         object.__setattr__(self, "_shape", (int(ny), int(nx)))
-        object.__setattr__(self, "_nearest", nearest)
-        object.__setattr__(self, "_lines", np.column_stack([normals, (normals * p0).sum(axis=1)]))
+        object.__setattr__(self, "_nearest", nearest.ravel())
+        object.__setattr__(self, "_lines", np.column_stack([normals, offsets]))
         # conj(n) as a complex number: conj(n) q = (n . q) + i (n x q) for q = qx + i qy
         object.__setattr__(self, "_cnormals", normals[:, 0] - 1j * normals[:, 1])
-        object.__setattr__(self, "_line_offsets", (normals * p0).sum(axis=1))
+        object.__setattr__(self, "_line_offsets", offsets)
 
     def segment_of(self, q: np.ndarray) -> np.ndarray:
         """Index of the segment used for each point of ``q`` (m, shape ``(M, 2)``), shape ``(M,)``."""
@@ -507,8 +527,16 @@ def _covariance_from_info(info: list, sigma2: float) -> np.ndarray:
 
 
 def _solve3(a: list, b: list) -> tuple[float, float, float]:
-    """``-a^-1 b`` for a symmetric 3x3 ``a`` by the adjugate (plain floats: ~2 us, numpy ~7 us)."""
+    """``-(a + lambda I)^-1 b`` for a symmetric 3x3 ``a`` by the adjugate (plain floats: ~2 us, numpy ~7 us).
+
+    The ridge ``lambda = 1e-9 trace(a)`` leaves a well-posed step unchanged and zeroes the step along
+    a direction the geometry does not observe (a singular ``a``) instead of letting it blow up.
+    """
     (a00, a01, a02), (_, a11, a12), (_, _, a22) = a
+    ridge = 1e-9 * (a00 + a11 + a22) + 1e-300
+    a00 += ridge
+    a11 += ridge
+    a22 += ridge
     c00 = a11 * a22 - a12 * a12
     c01 = a02 * a12 - a01 * a22
     c02 = a01 * a12 - a02 * a11

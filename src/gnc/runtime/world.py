@@ -218,7 +218,7 @@ class World:
         object.__setattr__(self, "sites", dict(self.sites))
         object.__setattr__(self, "legs", tuple(self.legs))
 
-    def map_model(self, resolution: float = 0.05) -> MapModel:
+    def map_model(self, resolution: float = 0.02) -> MapModel:
         """The obstacles prepared for scan matching (built once per world and resolution, then cached).
 
         Parameters
