@@ -311,8 +311,8 @@ class Ladar:
     ) -> None:
         if mode not in ("map", "scan"):
             raise ValueError(f"mode must be 'map' or 'scan', got {mode!r}")
-        if beams < 10 or not 0.0 < fov <= 2.0 * math.pi or not max_range > 0.0 or not sigma_r > 0.0:
-            raise ValueError("need beams >= 10, 0 < fov <= 2 pi, max_range > 0 and sigma_r > 0")
+        if beams < 2 or not 0.0 < fov <= 2.0 * math.pi or not max_range > 0.0 or not sigma_r > 0.0:
+            raise ValueError("need beams >= 2, 0 < fov <= 2 pi, max_range > 0 and sigma_r > 0")
         self.name = name
         self.rate_hz = float(rate_hz)
         self.max_range = float(max_range)
