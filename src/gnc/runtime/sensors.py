@@ -392,7 +392,9 @@ class Ladar:
             points = np.column_stack([r * self._cos[hit], r * self._sin[hit]])
             result = match_to_map(
                 points, self._map_model(world), guess, sigma=self.sigma_r, max_iterations=self.max_iterations,
-                tol_xy=1e-3, tol_theta=1e-3,
+                # a Gauss-Newton step below 5 mm / 5 mrad leaves an error far below the noise
+                # (quadratic convergence): stop after it rather than pay an iteration to confirm
+                tol_xy=5e-3, tol_theta=5e-3,
             )
             pose = result.pose
         else:
