@@ -142,6 +142,19 @@ def _chi2_quantile(p: float, dof: int) -> float:
     return 0.5 * (lo + hi)
 
 
+_SIGN2 = np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+
+def _inv2(S: np.ndarray) -> np.ndarray:
+    """Inverses of a stack of symmetric 2x2 matrices, ``[[d, -b], [-b, a]] / (a d - b^2)``.
+
+    The closed form costs a third of ``numpy.linalg.inv``'s per-call overhead, and two of the three
+    measurement kinds are 2-D. ``S`` is positive definite here (``H P H^T + R`` with ``R > 0``).
+    """
+    det = S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0]
+    return S[:, ::-1, ::-1] * (_SIGN2 / det[:, None, None])
+
+
 @dataclass(frozen=True, slots=True)
 class ProcessNoise:
     """Spectral densities of the process noise (state units squared per second).
@@ -421,7 +434,8 @@ class FilterBank:
             # d(v')/dv is 1 while the rate limit binds (v' = v +- a dt) and 0 once v' reaches
             # the command (v' = u): the Jacobian of the clipped step.
             F[:, 3:5, 3:5] = self._diag2 * (np.abs(du) > step)[:, None, :]
-            x[:, 3:5] += np.clip(du, -step, step)
+            # minimum/maximum rather than np.clip: same result, a fraction of the call overhead.
+            x[:, 3:5] += np.minimum(np.maximum(du, -step), step)
         P = F @ self.P @ self._F_T
         P += self._Q * dt
         self.P = P
@@ -462,9 +476,6 @@ class FilterBank:
             raise ValueError(
                 f"measurement of {m.sensor!r}: z has shape {z.shape}, R {R.shape}; expected ({dim},), ({dim}, {dim})"
             )
-        if not math.isfinite(float(z.sum())):
-            # A sensor that claims validity but returns NaN is treated as invalid, not propagated.
-            return None
 
         P = self.P
         sl = self._kind_slice[kind]
@@ -472,12 +483,16 @@ class FilterBank:
         if kind == "pose":
             # Heading innovation to (-pi, pi] (the state's heading itself may be unwrapped).
             h = nu[:, 2]
-            h -= _TWO_PI * np.round(h * (1.0 / _TWO_PI))
+            h -= _TWO_PI * np.rint(h * (1.0 / _TWO_PI))
         PHt = P[:, :, sl]  # (N, 5, m), a view: H selects contiguous components
         S = P[:, sl, sl] + R  # (N, m, m)
-        Sinv = np.linalg.inv(S)
+        Sinv = _inv2(S) if dim == 2 else np.linalg.inv(S)
         Sinv_nu = Sinv @ nu[:, :, None]  # (N, m, 1)
-        nis = (nu * Sinv_nu[:, :, 0]).sum(axis=1)
+        nis = np.add.reduce(nu * Sinv_nu[:, :, 0], axis=1)
+        if not math.isfinite(nis[0]):
+            # A "valid" output holding NaN or inf (a sensor bug) makes every NIS non-finite; it is
+            # treated as invalid rather than propagated into the states.
+            return None
 
         # Consistency statistics against every filter (also those not using the sensor).
         t_meas = float(m.t)
