@@ -152,3 +152,10 @@ def test_different_seeds_give_different_traces():
     a = drive(WORLD, ["start", "c1"], default_sensors(), seed=1)
     b = drive(WORLD, ["start", "c1"], default_sensors(), seed=2)
     assert not np.array_equal(a.trace.columns["f7_x"], b.trace.columns["f7_x"])
+
+
+def test_rule_reading_a_missing_sensor_is_a_diagnostic():
+    sensors = [s for s in default_sensors() if s.name != "odometry"]
+    with pytest.raises(GncError) as info:
+        drive(WORLD, ["start", "c1"], sensors)
+    assert _codes(info.value) == ["RT006"]

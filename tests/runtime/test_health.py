@@ -171,3 +171,20 @@ def test_ladar_or_odometry_fault_keeps_the_estimate_in_the_corridor(sensor, mode
         assert _first_change(result, sensor).new <= (X if mode == "fail" else F)
         assert {c.sensor for c in result.changes} == {sensor}
         assert result.final_state.y == pytest.approx(4.0, abs=0.15)  # reached p1, as in the paper
+
+
+def test_a_slow_sensor_is_not_failed_for_being_slow():
+    # A 0.5 Hz position sensor: 2 s between outputs is its rate, not a failure (fail_periods = 3).
+    bank = FilterBank([("slow", "position"), ("b", "position")], np.zeros(5), np.eye(5) * 0.01)
+    mon = HealthMonitor(bank, HealthConfig(fail_after=1.0, fail_periods=3.0), periods={"slow": 2.0, "b": 0.1})
+    rng = np.random.default_rng(1)
+    for step in range(200):
+        t = 0.1 * step
+        bank.update(_position("b", t, rng.normal(0, 0.03, 2)))
+        if step % 20 == 0 and t < 12.0:
+            bank.update(_position("slow", t, rng.normal(0, 0.03, 2)))
+        levels = mon.evaluate(t)
+        if t < 16.0:
+            assert levels["slow"] == G, t
+    # Last output at 10 s: 3 intervals of 2 s later it is FAILED.
+    assert mon.changes[0].sensor == "slow" and mon.changes[0].t == pytest.approx(16.0)

@@ -29,6 +29,7 @@ RT002    unknown fault mode
 RT003    injection time not a finite number of seconds >= 0
 RT004    unknown sensor
 RT005    unknown site or leg in the route
+RT006    the derived-health rule reads a sensor the run does not have
 =======  =====================================================
 """
 
@@ -387,6 +388,13 @@ def drive(
     names = [s.name for s in sensors]
     injections = tuple(injections)
     validate_injections(injections, names)
+    missing = sorted(config.rule.variables() - set(names))
+    if missing:
+        raise _rt_error(
+            "RT006",
+            f"the derived-health rule reads {', '.join(map(repr, missing))}, which no sensor provides",
+            help=f"sensors are {', '.join(names)}",
+        )
     for inj in injections:
         sensors[names.index(inj.sensor)].inject(inj.mode, inj.t)
     rngs = [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(len(sensors))]
@@ -402,7 +410,7 @@ def drive(
         noise=config.noise,
         rate_limits=(config.limits.accel_max, config.limits.alpha_max),
     )
-    monitor = HealthMonitor(bank, config.health)
+    monitor = HealthMonitor(bank, config.health, periods={s.name: 1.0 / s.rate_hz for s in sensors})
     levels = monitor.levels
     system = derived_health(config.rule, levels)
     estimate = bank.select(healthy_set(levels))

@@ -33,7 +33,8 @@ A vote is GOOD for ``d <= fair_threshold``, FAIR for ``d <= poor_threshold`` and
 candidate level is the median vote (the upper one of an even count: two references that disagree
 do not condemn a sensor). A sensor is lowered to level ``L`` once the candidate has been ``<= L``
 continuously for ``hold_time`` seconds (hysteresis against single outliers and turn transients).
-A sensor whose output has been invalid or missing for ``fail_after`` seconds is FAILED.
+A sensor whose output has been invalid or missing for ``fail_after`` seconds (or ``fail_periods``
+of its own output intervals, if longer) is FAILED.
 
 Degradations land in FAIR or POOR by their size: noise ``k`` times the advertised one gives
 ``q`` of about ``k**2``, so with the default thresholds ``k`` about 2-3.5 reads FAIR and more
@@ -52,6 +53,7 @@ holds gives the level, else the default. :data:`PAPER_SYSTEM_HEALTH` is the pape
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 from typing import Mapping, Union
 
@@ -255,7 +257,10 @@ class HealthConfig:
     hold_time : float
         Seconds the candidate level must persist before the health is lowered (s).
     fail_after : float
-        Seconds without a valid output after which the sensor is FAILED (s).
+        Seconds without a valid output after which the sensor is FAILED (s) ...
+    fail_periods : float
+        ... or this many of the sensor's own output intervals, whichever is longer (a slow sensor
+        is not failed for being slow).
     warmup : float
         Seconds from the start before any vote (filters converging from the initial covariance) (s).
     min_samples : int
@@ -268,13 +273,14 @@ class HealthConfig:
     informative_ratio: float = 10.0
     hold_time: float = 1.0
     fail_after: float = 1.0
+    fail_periods: float = 3.0
     warmup: float = 2.0
     min_samples: int = 5
 
     def __post_init__(self) -> None:
         if not 0.0 < self.sound_threshold <= self.fair_threshold < self.poor_threshold:
             raise ValueError("HealthConfig: need 0 < sound_threshold <= fair_threshold < poor_threshold")
-        for name in ("hold_time", "fail_after", "warmup", "informative_ratio"):
+        for name in ("hold_time", "fail_after", "fail_periods", "warmup", "informative_ratio"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"HealthConfig.{name} must be >= 0")
 
@@ -301,18 +307,32 @@ class HealthMonitor:
         Thresholds and times.
     t0 : float
         Start time (s): validity is counted from here.
+    periods : mapping of str to float, optional
+        Nominal output period (s) of each sensor, for ``fail_periods``; a sensor without one uses
+        the interval between its last two valid outputs (and ``fail_after`` alone before it has two).
 
     Call :meth:`evaluate` periodically. Everything it needs it reads from the bank: the NIS
     statistics, the covariances, and the time of each sensor's last valid measurement (an invalid
     or non-finite output, or none at all, leaves that clock where it was).
     """
 
-    def __init__(self, bank: FilterBank, config: HealthConfig = HealthConfig(), t0: float = 0.0) -> None:
+    def __init__(
+        self,
+        bank: FilterBank,
+        config: HealthConfig = HealthConfig(),
+        t0: float = 0.0,
+        periods: Mapping[str, float] | None = None,
+    ) -> None:
         self.bank = bank
         self.config = config
         self.t0 = float(t0)
         n = bank.n_sensors
         self.names = bank.sensor_names
+        periods = dict(periods or {})
+        unknown = sorted(set(periods) - set(self.names))
+        if unknown:
+            raise ValueError(f"periods: unknown sensors {unknown}; the bank has {list(self.names)}")
+        self._periods = [float(periods.get(name, math.nan)) for name in self.names]
         self._levels = [Health.GOOD] * n
         self._below_since: list[dict[Health, float | None]] = [
             {Health.FAIR: None, Health.POOR: None} for _ in range(n)
@@ -382,7 +402,11 @@ class HealthMonitor:
             if self._levels[j] == Health.FAILED:
                 continue
             last_valid = max(self.t0, self.bank.last_measurement_time(j))
-            if t - last_valid >= cfg.fail_after:
+            interval = self._periods[j]
+            if math.isnan(interval):
+                interval = self.bank.last_interval(j)
+            limit = cfg.fail_after if math.isnan(interval) else max(cfg.fail_after, cfg.fail_periods * interval)
+            if t - last_valid >= limit:
                 self._set(j, Health.FAILED, t, f"no valid output for {t - last_valid:.2f} s")
                 continue
             if all_votes is None or self.bank.nis_count[j] < cfg.min_samples:

@@ -355,6 +355,7 @@ class FilterBank:
         # Plain lists: per-measurement scalar bookkeeping is cheaper outside numpy.
         self.nis_count = [0] * n
         self._last_meas_t = [-math.inf] * n
+        self._last_interval = [math.nan] * n
         self._last_R: list[np.ndarray | None] = [None] * n
         self._selected = self.n_rows - 1
         self._eye = np.eye(_NX)
@@ -390,6 +391,10 @@ class FilterBank:
     def last_measurement_time(self, sensor: int) -> float:
         """Time (s) of the last valid measurement of sensor ``sensor`` (``-inf`` before the first)."""
         return float(self._last_meas_t[sensor])
+
+    def last_interval(self, sensor: int) -> float:
+        """Time (s) between the last two valid measurements of sensor ``sensor`` (``nan`` before two)."""
+        return self._last_interval[sensor]
 
     def projected_covariance(self, sensor: int) -> np.ndarray:
         """``H P H^T`` of every filter for sensor ``sensor``'s measurement, shape ``(2**n, m, m)``."""
@@ -502,6 +507,8 @@ class FilterBank:
         col *= 1.0 - alpha
         col += (alpha / dim) * np.minimum(nis, self.nis_clip * dim)
         self.nis_count[j] += 1
+        if dt_meas != math.inf:
+            self._last_interval[j] = dt_meas
         self._last_meas_t[j] = t_meas
         self._last_R[j] = R
 

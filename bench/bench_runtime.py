@@ -1,0 +1,165 @@
+"""Real-time factor of the runtime: the paper's route with the filter bank, health voting and scan matching.
+
+Run from the repository root::
+
+    PYTHONPATH=src python bench/bench_runtime.py [--repeats 5] [--profile-top 20]
+
+It prints
+
+1. the real-time factor (simulated seconds per wall-clock second, and per CPU second of this process,
+   which is robust to other load on the machine) of the paper's route start -> c1 -> p1 with the
+   three sensors at their stated rates (DGPS 5 Hz, LADAR 5 Hz with map scan matching, odometry
+   20 Hz), i.e. 7 filters, against the targets 300x and 1000x;
+2. the same with 4 and 5 sensors (a second DGPS, then a second odometry): 15 and 31 filters;
+3. the cost of one bank update and prediction at 7, 15 and 31 filters;
+4. a cProfile summary of the 3-sensor run: the share of the main components and the top functions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import statistics
+import sys
+import time
+import timeit
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+import numpy as np  # noqa: E402
+
+from gnc.runtime.driver import drive  # noqa: E402
+from gnc.runtime.kalman import FilterBank  # noqa: E402
+from gnc.runtime.sensors import DGPS, Ladar, Odometry  # noqa: E402
+from gnc.runtime.types import MEASUREMENT_KINDS, Measurement  # noqa: E402
+from gnc.runtime.world import paper_world  # noqa: E402
+
+ROUTE = ["start", "c1", "p1"]
+
+
+def make_sensors(n: int):
+    """3, 4 or 5 sensors: the paper's three, then a second DGPS, then a second odometry."""
+    sensors = [DGPS("gps"), Ladar("ladar"), Odometry("odometry")]
+    if n >= 4:
+        sensors.append(DGPS("gps2"))
+    if n >= 5:
+        sensors.append(Odometry("odometry2"))
+    if not 3 <= n <= 5:
+        raise ValueError("n must be 3, 4 or 5")
+    return sensors
+
+
+def measure_rtf(n_sensors: int, repeats: int) -> dict:
+    world = paper_world()
+    drive(world, ROUTE, make_sensors(n_sensors), seed=0)  # warm-up: imports, map model, caches
+    walls, cpus, sim = [], [], 0.0
+    for seed in range(repeats):
+        sensors = make_sensors(n_sensors)
+        w0, c0 = time.perf_counter(), time.process_time()
+        result = drive(world, ROUTE, sensors, seed=seed)
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+        sim = result.final_state.t
+        if not result.completed:
+            raise RuntimeError(f"benchmark run did not complete: {result.legs}")
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
+    return {"sensors": n_sensors, "filters": 2**n_sensors - 1, "sim_s": sim, "wall_s": wall, "cpu_s": cpu,
+            "rtf_wall": sim / wall, "rtf_cpu": sim / cpu}
+
+
+def bank_microbench(n_sensors: int, number: int = 3000) -> dict:
+    kinds = ["position", "pose", "velocity", "position", "velocity"][:n_sensors]
+    bank = FilterBank([(f"s{j}", k) for j, k in enumerate(kinds)], [0, 0, 0, 0.5, 0.1], np.eye(5) * 0.01,
+                      rate_limits=(1.0, 3.0))
+    bank.set_control(0.0, 0.5, 0.1)
+    rng = np.random.default_rng(0)
+    out = {}
+    for kind in ("position", "pose", "velocity"):
+        j = kinds.index(kind)
+        dim = MEASUREMENT_KINDS[kind]
+        m = Measurement(f"s{j}", kind, 0.0, rng.normal(0, 0.01, dim), np.eye(dim) * 1e-3, True)
+        out[kind] = timeit.timeit(lambda: bank.update(m), number=number) / number * 1e6
+    clock = [0.0]
+
+    def predict():
+        clock[0] += 0.05
+        bank.predict(clock[0])
+
+    out["predict"] = timeit.timeit(predict, number=number) / number * 1e6
+    return out
+
+
+COMPONENTS = {
+    "bank.update (filters, incl. predict)": ("kalman.py", "update"),
+    "bank.predict (all calls)": ("kalman.py", "predict"),
+    "LADAR measure (ray cast + scan match)": ("sensors.py", "measure", "Ladar"),
+    "  scan matching (match_to_map)": ("scanmatch.py", "match_to_map"),
+    "  ray casting (scan)": ("sensors.py", "scan"),
+    "health vote (evaluate)": ("health.py", "evaluate"),
+    "rover integration (step)": ("rover.py", "step"),
+    "waypoint controller (command)": ("rover.py", "command"),
+    "trace recording (add)": ("driver.py", "add"),
+}
+
+
+def profile_run(top: int) -> None:
+    world = paper_world()
+    drive(world, ROUTE, make_sensors(3), seed=0)
+    prof = cProfile.Profile()
+    prof.enable()
+    drive(world, ROUTE, make_sensors(3), seed=0)
+    prof.disable()
+    stats = pstats.Stats(prof)
+    total = max(ct for (_, _, name), (_, _, _, ct, _) in stats.stats.items() if name == "drive")
+    print(f"\ncProfile of one 3-sensor run ({total * 1e3:.0f} ms under the profiler; cumulative shares):")
+    for label, key in COMPONENTS.items():
+        ct = 0.0
+        for (path, line, name), (_, _, _, cum, _) in stats.stats.items():
+            if name != key[1] or not path.endswith(key[0]):
+                continue
+            if len(key) == 3:
+                # Sensor classes share the method name: pick LADAR's by its source line range.
+                source = Path(path).read_text().splitlines()
+                owner = next((ln for ln in reversed(source[:line]) if ln.startswith("class ")), "")
+                if key[2] not in owner:
+                    continue
+            ct += cum
+        print(f"  {label:42s} {ct * 1e3:7.1f} ms  {ct / total * 100:5.1f} %")
+    print(f"\nTop {top} functions by own time:")
+    stats.sort_stats("tottime").print_stats(top)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="runs per configuration (median reported)")
+    parser.add_argument("--profile-top", type=int, default=20, help="functions in the profile listing")
+    args = parser.parse_args(argv)
+
+    print("Real-time factor, paper route start -> c1 -> p1 (median of", args.repeats, "seeds)")
+    print(f"{'sensors':>8} {'filters':>8} {'sim s':>7} {'wall ms':>8} {'RTF wall':>9} {'RTF cpu':>8}")
+    rows = [measure_rtf(n, args.repeats) for n in (3, 4, 5)]
+    for r in rows:
+        print(f"{r['sensors']:>8} {r['filters']:>8} {r['sim_s']:>7.1f} {r['wall_s'] * 1e3:>8.1f} "
+              f"{r['rtf_wall']:>8.0f}x {r['rtf_cpu']:>7.0f}x")
+    base = rows[0]
+    rtf = base["rtf_cpu"]
+    verdict = "meets" if rtf >= 300 else "MISSES"
+    print(f"\n3 sensors / 7 filters: {rtf:.0f}x (CPU), {verdict} the 300x target; "
+          f"{rtf / 1000:.2f} of 1000x (a further {1000 / rtf:.1f}x speed-up needed).")
+    for r in rows[1:]:
+        print(f"{r['sensors']} sensors / {r['filters']} filters: {r['rtf_cpu'] / rtf:.2f} of the 3-sensor RTF")
+
+    print("\nBank cost per call (us) by number of filters:")
+    print(f"{'filters':>8} {'position':>9} {'pose':>7} {'velocity':>9} {'predict':>8}")
+    for n in (3, 4, 5):
+        b = bank_microbench(n)
+        print(f"{2**n - 1:>8} {b['position']:>9.1f} {b['pose']:>7.1f} {b['velocity']:>9.1f} {b['predict']:>8.1f}")
+
+    profile_run(args.profile_top)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
