@@ -165,3 +165,21 @@ def test_scan_points_and_geometry():
     np.testing.assert_allclose(np.hypot(*s.points().T), 2.0)
     box = World(polygon_segments([(-1, -1), (1, -1), (1, 1), (-1, 1)]))
     assert MapModel(box.segments).closest(np.array([[0.5, 0.0]]))[2][0] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("rule", ["closest", "point-to-line"])
+def test_match_scans_other_rules_recover_an_increment(rule):
+    w = paper_world()
+    rng = np.random.default_rng(5)
+    errs = []
+    for _ in range(40):
+        a = np.array([rng.uniform(0.5, 5.0), rng.uniform(-0.3, 0.3), rng.uniform(-0.5, 0.5)])
+        inc = np.array([0.1, 0.01, 0.03]) * rng.standard_normal(3)
+        res = match_scans(_scan(w, a, 0.01, rng), _scan(w, compose(a, inc), 0.01, rng), np.zeros(3), rule=rule)
+        err = res.pose - inc
+        err[2] = math.remainder(err[2], math.tau)
+        errs.append(err)
+    rms = np.sqrt(np.mean(np.array(errs) ** 2, axis=0))
+    assert rms[:2].max() < 0.015 and rms[2] < 0.02, rms
+    with pytest.raises(ValueError, match="rule"):
+        match_scans(_scan(w, a, 0.0, rng), _scan(w, a, 0.0, rng), rule="nearest")

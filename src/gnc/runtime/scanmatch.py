@@ -375,6 +375,7 @@ def _covariance(jac: np.ndarray, sigma2: float) -> np.ndarray:
 
 
 _METHODS = ("point-to-line", "point-to-point")
+_SCAN_RULES = ("idc", "closest", "point-to-line")
 
 
 def match_to_map(
@@ -571,12 +572,22 @@ def match_scans(
     link_max: float = 0.2,
     rule: str = "idc",
 ) -> MatchResult:
-    """Pose of ``current``'s frame in ``reference``'s frame by Lu & Milios' iterative dual correspondence.
+    """Pose of ``current``'s frame in ``reference``'s frame.
 
-    Each iteration pairs every current point (moved by the guess into the reference frame) twice:
-    with its closest reference point, and with the reference point of most similar range among
-    those whose bearing is within ``+- window`` of its own (the matching-range-point rule). The
-    closed-form alignment of the first pairing gives the translation, of the second the rotation.
+    The reference scan is a polyline (returns of adjacent beams at similar range joined). With
+    ``rule="idc"`` (Lu & Milios' iterative dual correspondence, the default) each iteration pairs
+    every current point (moved by the guess into the reference frame) twice: with its closest point
+    on the reference polyline, and with the reference point of most similar range among those whose
+    bearing is within ``+- window`` of its own (the matching-range-point rule); the closed-form
+    alignment of the first pairing gives the translation, of the second the rotation.
+    ``rule="closest"`` uses the closest-point pairs for both. ``rule="point-to-line"`` minimises
+    the distances along the polyline pieces' normals by Gauss-Newton (as :func:`match_to_map`).
+
+    Accuracy is limited by the reference's sampling, not by the solver: with 90 beams (4 degrees)
+    a 20 cm pillar at a few metres gets one or two returns, which pair with *different* points of
+    the pillar in the other scan. On the paper's world, noise-free, increments of ~0.15 m come out
+    within ~5 mm and ~10 mrad RMS under every rule (IDC slightly best); matching against the map
+    (:func:`match_to_map`) does not have this problem and is ~5x more accurate and ~50x cheaper.
 
     Parameters
     ----------
@@ -601,6 +612,8 @@ def match_scans(
     link_max : float
         Returns of adjacent beams whose ranges differ by at most this (m) are joined into the
         reference polyline the closest-point rule projects onto.
+    rule : {"idc", "closest", "point-to-line"}
+        The correspondence and alignment rule (above).
 
     Returns
     -------
@@ -609,6 +622,8 @@ def match_scans(
     """
     from scipy.spatial import cKDTree
 
+    if rule not in _SCAN_RULES:
+        raise ValueError(f"rule must be one of {_SCAN_RULES}, got {rule!r}")
     if abs(reference.angle_increment - current.angle_increment) > 1e-12 or len(reference.ranges) != len(
         current.ranges
     ):
@@ -624,11 +639,16 @@ def match_scans(
     adjacent = np.diff(beam) == 1
     rr_ok = reference.ranges[beam]
     link = adjacent & (np.abs(np.diff(rr_ok)) <= link_max)
+    pose = np.zeros(3) if initial is None else np.array(initial, dtype=float).reshape(3)
+    if rule == "point-to-line":
+        return _match_polyline(
+            pts, ref_pts, link, tree, pose, 2.0 * sigma**2, max_iterations, tol_xy, tol_theta,
+            reject_floor, reject_cap, max(min_inliers, 3),
+        )
     ref_r = np.where(ref_ok, reference.ranges, np.inf)
     n_beams = len(ref_r)
     inc = reference.angle_increment
     wraps = reference.full_circle
-    pose = np.zeros(3) if initial is None else np.array(initial, dtype=float).reshape(3)
     converged = False
     it = 0
     rms = math.inf
@@ -640,7 +660,7 @@ def match_scans(
         # closest-point rule, on the reference scan as a polyline (Lu & Milios interpolate between
         # reference points: with beams degrees apart, the nearest *sample* is centimetres off)
         _, i_cp = tree.query(q)
-        c_cp, d_cp = _closest_on_polyline(q, ref_pts, link, i_cp)
+        c_cp, d_cp, _ = _closest_on_polyline(q, ref_pts, link, i_cp)
         in_cp = d_cp <= _threshold(d_cp, reject_floor, reject_cap)
         # matching-range-point rule: candidates are the beams within +- win of the point's bearing
         r_q = np.hypot(q[:, 0], q[:, 1])
@@ -693,7 +713,7 @@ def match_scans(
     co, si = math.cos(pose[2]), math.sin(pose[2])
     q = np.column_stack([co * pts[:, 0] - si * pts[:, 1] + pose[0], si * pts[:, 0] + co * pts[:, 1] + pose[1]])
     _, i_cp = tree.query(q)
-    _, d_cp = _closest_on_polyline(q, ref_pts, link, i_cp)
+    _, d_cp, _ = _closest_on_polyline(q, ref_pts, link, i_cp)
     inl = d_cp <= _threshold(d_cp, reject_floor, reject_cap)
     rp = q[inl] - pose[:2]
     m = int(inl.sum())
@@ -705,18 +725,84 @@ def match_scans(
     return MatchResult(pose, _covariance(jac, 2.0 * sigma**2), it, converged, rms, m)
 
 
+def _match_polyline(
+    pts: np.ndarray,
+    ref_pts: np.ndarray,
+    link: np.ndarray,
+    tree: object,
+    pose: np.ndarray,
+    sigma2: float,
+    max_iterations: int,
+    tol_xy: float,
+    tol_theta: float,
+    reject_floor: float,
+    reject_cap: float,
+    need: int,
+) -> MatchResult:
+    """Point-to-line Gauss-Newton alignment of ``pts`` onto the reference polyline (see match_scans)."""
+    x, y, th = (float(v) for v in pose)
+    px = pts[:, 0]
+    py = pts[:, 1]
+    thr = reject_cap
+    rms = math.inf
+    n_in = 0
+    info: list = []
+    converged = False
+    it = 0
+    for it in range(1, max_iterations + 1):
+        co, si = math.cos(th), math.sin(th)
+        rpx = co * px - si * py
+        rpy = si * px + co * py
+        q = np.column_stack([rpx + x, rpy + y])
+        _, i = tree.query(q)  # type: ignore[attr-defined]
+        foot, dist, nrm = _closest_on_polyline(q, ref_pts, link, i)
+        w = dist <= thr
+        n_in = int(np.count_nonzero(w))
+        if n_in < need:
+            break
+        e = (q[:, 0] - foot[:, 0]) * nrm[:, 0] + (q[:, 1] - foot[:, 1]) * nrm[:, 1]
+        jac_t = np.stack([nrm[:, 0], nrm[:, 1], nrm[:, 1] * rpx - nrm[:, 0] * rpy])
+        jw = jac_t * w
+        info = (jw @ jac_t.T).tolist()
+        rms = math.sqrt(float((e * e) @ w) / n_in)
+        dx, dy, dth = _solve3(info, (jw @ e).tolist())
+        x += dx
+        y += dy
+        th += dth
+        thr = min(max(3.0 * rms, reject_floor), reject_cap)
+        if math.hypot(dx, dy) < tol_xy and abs(dth) < tol_theta:
+            converged = True
+            break
+    out = np.array([x, y, _wrap(th)])
+    if n_in < need:
+        return MatchResult(out, np.eye(3) * 1e6, it, False, rms, n_in)
+    return MatchResult(out, _covariance_from_info(info, sigma2), it, converged, rms, n_in)
+
+
 def _closest_on_polyline(
     q: np.ndarray, ref: np.ndarray, link: np.ndarray, i: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closest points to ``q`` on the reference polyline pieces next to reference point ``i``.
 
     ``link[j]`` says that ``ref[j]`` and ``ref[j + 1]`` are joined. For each query the candidates
     are the point ``ref[i]`` and the feet on the linked pieces ``(i - 1, i)`` and ``(i, i + 1)``.
+
+    Returns
+    -------
+    foot : numpy.ndarray, shape ``(M, 2)``
+        Closest candidate (m).
+    dist : numpy.ndarray, shape ``(M,)``
+        ``|q - foot|`` (m).
+    normal : numpy.ndarray, shape ``(M, 2)``
+        Unit normal of the chosen piece, or the direction ``foot -> q`` for a lone point.
     """
     last = len(ref) - 1
     best = ref[i]
     gap = q - best
     best_d2 = gap[:, 0] ** 2 + gap[:, 1] ** 2
+    gl = np.sqrt(best_d2)
+    safe = np.where(gl > 0.0, gl, 1.0)
+    normal = np.where((gl > 0.0)[:, None], gap / safe[:, None], np.array([1.0, 0.0]))
     for lo in (i - 1, i):
         ok = (lo >= 0) & (lo < last)
         lo_c = np.clip(lo, 0, max(last - 1, 0))
@@ -732,4 +818,6 @@ def _closest_on_polyline(
         better = ok & (d2 < best_d2)
         best = np.where(better[:, None], foot, best)
         best_d2 = np.where(better, d2, best_d2)
-    return best, np.sqrt(best_d2)
+        piece_n = np.column_stack([-ab[:, 1], ab[:, 0]]) / np.sqrt(len2)[:, None]
+        normal = np.where(better[:, None], piece_n, normal)
+    return best, np.sqrt(best_d2), normal
