@@ -18,28 +18,31 @@ def _meas(sensor, kind, t, z, R, valid=True):
 
 
 def test_predict_and_update_match_a_hand_computed_step():
-    # One position sensor: filter 1 is a plain EKF. Heading 0, v = 1 m/s, dt = 0.1 s.
+    # One position sensor: filter 1 is a plain EKF. Heading 0, v = 1 m/s, omega = 0, dt = 0.1 s,
+    # no command (random-walk speed and turn rate); the initial turn rate is known exactly.
     noise = ProcessNoise(q_xy=0.01, q_theta=0.02, q_v=0.1, q_omega=0.2)
-    P0 = np.diag([0.04, 0.04, 0.01, 0.09, 0.01])
+    P0 = np.diag([0.04, 0.04, 0.01, 0.09, 0.0])
     bank = FilterBank([("gps", "position")], [0.0, 0.0, 0.0, 1.0, 0.0], P0, noise=noise)
     bank.predict(0.1)
-    # x' = x + v cos(theta) dt = 0.1; y' = 0; theta' = theta + omega dt = 0.
+    # x' = x + v cos(theta_m) dt = 0.1 with theta_m = theta + omega dt / 2 = 0; y' = 0; theta' = 0.
     np.testing.assert_allclose(bank.x[1], [0.1, 0.0, 0.0, 1.0, 0.0], atol=1e-15)
-    # F = I except F[0,3] = cos(0) dt = 0.1, F[1,2] = v cos(0) dt = 0.1, F[2,4] = dt = 0.1.
+    # F = I except F[0,3] = cos(0) dt = 0.1, F[1,2] = v cos(0) dt = 0.1, F[1,4] = v cos(0) dt^2/2 =
+    # 0.005 and F[2,4] = dt = 0.1 (the omega columns meet P0[4,4] = 0, so they add nothing here).
     # P'[0,0] = 0.04 + 0.1^2 * 0.09 + q_xy dt = 0.04 + 0.0009 + 0.001 = 0.0419
     # P'[0,3] = 0.1 * 0.09 = 0.009;  P'[1,1] = 0.04 + 0.1^2 * 0.01 + 0.001 = 0.0411
-    # P'[1,2] = 0.1 * 0.01 = 0.001;  P'[2,2] = 0.01 + 0.1^2 * 0.01 + 0.002 = 0.0121
-    # P'[2,4] = 0.1 * 0.01 = 0.001;  P'[3,3] = 0.09 + 0.01 = 0.1;  P'[4,4] = 0.01 + 0.02 = 0.03
+    # P'[1,2] = 0.1 * 0.01 = 0.001;  P'[2,2] = 0.01 + q_theta dt = 0.012
+    # P'[3,3] = 0.09 + q_v dt = 0.1;  P'[4,4] = 0 + q_omega dt = 0.02
     expected_P = np.array(
         [
             [0.0419, 0.0, 0.0, 0.009, 0.0],
             [0.0, 0.0411, 0.001, 0.0, 0.0],
-            [0.0, 0.001, 0.0121, 0.0, 0.001],
+            [0.0, 0.001, 0.012, 0.0, 0.0],
             [0.009, 0.0, 0.0, 0.1, 0.0],
-            [0.0, 0.0, 0.001, 0.0, 0.03],
+            [0.0, 0.0, 0.0, 0.0, 0.02],
         ]
     )
     np.testing.assert_allclose(bank.P[1], expected_P, atol=1e-15)
+    np.testing.assert_allclose(bank._F[1][1, 4], 0.005, atol=1e-15)
 
     # Update with z = [0.2, -0.1], R = diag(0.0081, 0.0089): S = diag(0.05, 0.05).
     result = bank.update(_meas("gps", "position", 0.1, [0.2, -0.1], np.diag([0.0081, 0.0089])))
@@ -61,6 +64,28 @@ def test_predict_and_update_match_a_hand_computed_step():
     np.testing.assert_allclose(bank.P[1], A @ expected_P, atol=1e-14)
     # Diagonal of the hand result: P[0,0] = 0.0419 (1 - 0.838) = 0.0067878.
     assert bank.P[1][0, 0] == pytest.approx(0.0419 * (1 - 0.838))
+
+
+@pytest.mark.parametrize("command", [None, (0.8, 0.5), (0.62, 0.13)])
+def test_prediction_jacobian_matches_finite_differences(command):
+    # Random-walk, rate-limited (command far away) and settling (command within one step) cases.
+    x0 = np.array([1.0, -2.0, 0.7, 0.6, 0.1])
+    dt = 0.05
+
+    def propagate(x):
+        bank = FilterBank([("gps", "position")], x, np.eye(5) * 1e-2, rate_limits=(1.0, 3.0))
+        if command is not None:
+            bank.set_control(0.0, *command)
+        bank.predict(dt)
+        return bank.x[1].copy(), bank._F[1].copy()
+
+    x1, F = propagate(x0)
+    eps = 1e-7
+    numeric = np.column_stack([(propagate(x0 + eps * e)[0] - propagate(x0 - eps * e)[0]) / (2 * eps) for e in np.eye(5)])
+    np.testing.assert_allclose(F, numeric, atol=1e-6)
+    if command is not None:
+        # v' = v + clip(v_c - v, -a dt, a dt): 0.6 -> 0.65 when rate limited, -> 0.62 when settling.
+        assert x1[3] == pytest.approx(min(command[0], 0.6 + 1.0 * dt))
 
 
 def test_bank_has_one_filter_per_nonempty_subset_and_each_uses_only_its_sensors():

@@ -1,4 +1,4 @@
-"""The bank of extended Kalman filters: one per combination of sensors (multiple-model estimation).
+r"""The bank of extended Kalman filters: one per combination of sensors (multiple-model estimation).
 
 The paper (Section III.B, after Drolet, Michaud and Côté) estimates the rover's pose with "different
 Kalman filters ... for each possible combination of sensors" and takes the estimate from the filter
@@ -13,34 +13,41 @@ the bank: the state array has shape ``(2**n, 5)`` and the covariance array ``(2*
 
 State and process model
 -----------------------
-The state is ``s = [x, y, theta, v, omega]`` (m, m, rad, m/s, rad/s): a unicycle with speed and
-turn rate as random walks (white acceleration noise). Over a step ``dt`` (forward Euler, accurate to
-``O(v * omega * dt**2)``, sub-millimetre for the rates used here)
+The state is ``s = [x, y, theta, v, omega]`` (m, m, rad, m/s, rad/s): a unicycle. Over a step ``dt``
+speed and turn rate change by ``(dv, dw)`` and the pose is advanced with the mean speed and turn
+rate of the step and the mid-step heading (the midpoint rule: second order, exact for a straight
+constant-acceleration step):
 
 .. math::
 
-    x' = x + v \\cos\\theta\\,\\Delta t, \\quad y' = y + v \\sin\\theta\\,\\Delta t, \\quad
-    \\theta' = \\theta + \\omega\\,\\Delta t, \\quad v' = v, \\quad \\omega' = \\omega,
+    \bar v = v + dv/2, \quad \bar\omega = \omega + d\omega/2, \quad
+    \theta_m = \theta + \bar\omega\,\Delta t/2,
 
-with the Jacobian
+    x' = x + \bar v \cos\theta_m\,\Delta t, \quad y' = y + \bar v \sin\theta_m\,\Delta t, \quad
+    \theta' = \theta + \bar\omega\,\Delta t, \quad v' = v + dv, \quad \omega' = \omega + d\omega.
+
+Without a known command ``dv = dw = 0`` (speed and turn rate are random walks). With the commanded
+``(v_c, omega_c)`` known (:meth:`FilterBank.set_control`, as flight software knows its own
+commands) they follow it at bounded rate, the rover's actuator model:
+``dv = clip(v_c - v, -a dt, a dt)``, ``dw = clip(omega_c - omega, -alpha dt, alpha dt)``, whose
+derivatives are ``g_v = d v'/d v = 1`` while the limit binds and ``0`` once the command is reached.
+With ``h_v = (1 + g_v) / 2`` and ``h_w = (1 + g_w) / 2`` the Jacobian is
 
 .. math::
 
-    F = \\begin{bmatrix}
-        1 & 0 & -v \\sin\\theta\\,\\Delta t & \\cos\\theta\\,\\Delta t & 0 \\\\
-        0 & 1 &  v \\cos\\theta\\,\\Delta t & \\sin\\theta\\,\\Delta t & 0 \\\\
-        0 & 0 & 1 & 0 & \\Delta t \\\\
-        0 & 0 & 0 & 1 & 0 \\\\
-        0 & 0 & 0 & 0 & 1
-    \\end{bmatrix},
+    F = \begin{bmatrix}
+        1 & 0 & -\bar v \sin\theta_m \Delta t & h_v \cos\theta_m \Delta t
+              & -h_w \bar v \sin\theta_m \Delta t^2 / 2 \
+        0 & 1 &  \bar v \cos\theta_m \Delta t & h_v \sin\theta_m \Delta t
+              &  h_w \bar v \cos\theta_m \Delta t^2 / 2 \
+        0 & 0 & 1 & 0 & h_w \Delta t \
+        0 & 0 & 0 & g_v & 0 \
+        0 & 0 & 0 & 0 & g_w
+    \end{bmatrix},
 
-When the commanded speed and turn rate ``(v_c, omega_c)`` are known (:meth:`FilterBank.set_control`,
-as the flight software knows its own commands), ``v`` and ``omega`` follow them at bounded rate
-instead of staying constant: ``v' = v + clip(v_c - v, -a dt, a dt)`` (the rover's actuator model),
-whose Jacobian entry ``d v' / d v`` is 1 while the limit binds and 0 once the command is reached.
-Either way ``P' = F P F^T + Q dt`` where ``Q = diag(q_xy, q_xy, q_theta, q_v, q_omega)`` is a spectral
-density (units of the state squared per second): ``q_v`` and ``q_omega`` absorb accelerations,
-``q_xy`` and ``q_theta`` wheel slip and model error.
+and ``P' = F P F^T + Q dt`` where ``Q = diag(q_xy, q_xy, q_theta, q_v, q_omega)`` is a spectral
+density (units of the state squared per second): ``q_v`` and ``q_omega`` absorb accelerations the
+model does not know, ``q_xy`` and ``q_theta`` wheel slip and model error.
 
 Measurements
 ------------
@@ -50,8 +57,8 @@ update is the Joseph form, which keeps ``P`` symmetric positive definite in floa
 
 .. math::
 
-    \\nu = z - H s, \\quad S = H P H^T + R, \\quad K = P H^T S^{-1}, \\quad
-    s^+ = s + K \\nu, \\quad P^+ = (I - K H) P (I - K H)^T + K R K^T,
+    \nu = z - H s, \quad S = H P H^T + R, \quad K = P H^T S^{-1}, \quad
+    s^+ = s + K \nu, \quad P^+ = (I - K H) P (I - K H)^T + K R K^T,
 
 with the heading component of ``nu`` wrapped to ``(-pi, pi]``. A filter rejects (gates) a
 measurement whose normalised innovation squared ``nu^T S^{-1} nu`` exceeds the chi-square quantile
@@ -329,7 +336,11 @@ class FilterBank:
                 raise ValueError(f"rate_limits must be (accel_max, alpha_max) > 0, got {rate_limits}")
         self._rate_limits = rate_limits
         self._u: np.ndarray | None = None
-        self._diag2 = np.eye(2)
+        self._vw = np.array([3, 4])
+        self._zero_vw = np.zeros(2)
+        self._one_vw = np.ones((1, 2))
+        self._qdt_for = math.nan
+        self._Qdt = np.zeros((_NX, _NX))
 
         # Per-kind constant pieces of the update, so the hot path only indexes.
         self._kind_idx: dict[str, np.ndarray] = {}
@@ -419,30 +430,43 @@ class FilterBank:
             return
         # Written for few numpy calls: at 7-31 filters the cost is call overhead, not arithmetic.
         x = self.x
-        cdt = np.cos(x[:, _THETA]) * dt
-        sdt = np.sin(x[:, _THETA]) * dt
-        vcdt = x[:, 3] * cdt
-        vsdt = x[:, 3] * sdt
         F = self._F
-        np.negative(vsdt, out=F[:, 0, 2])
-        F[:, 1, 2] = vcdt
-        F[:, 0, 3] = cdt
-        F[:, 1, 3] = sdt
-        F[:, 2, 4] = dt
-        x[:, 0] += vcdt
-        x[:, 1] += vsdt
-        # Heading is left unwrapped here; innovations and outputs wrap it.
-        x[:, _THETA] += x[:, 4] * dt
         if self._u is not None:
             step = self._rate_limits * dt
             du = self._u - x[:, 3:5]
             # d(v')/dv is 1 while the rate limit binds (v' = v +- a dt) and 0 once v' reaches
             # the command (v' = u): the Jacobian of the clipped step.
-            F[:, 3:5, 3:5] = self._diag2 * (np.abs(du) > step)[:, None, :]
-            # minimum/maximum rather than np.clip: same result, a fraction of the call overhead.
-            x[:, 3:5] += np.minimum(np.maximum(du, -step), step)
+            sat = (np.abs(du) > step).astype(float)
+            dvw = np.minimum(np.maximum(du, -step), step)  # np.clip costs several times more
+            half = 0.5 + 0.5 * sat  # d(mean speed)/d(speed), d(mean turn rate)/d(turn rate)
+            F[:, self._vw, self._vw] = sat
+        else:
+            dvw = self._zero_vw
+            half = self._one_vw
+        vw_mean = x[:, 3:5] + 0.5 * dvw
+        theta_mid = x[:, _THETA] + (0.5 * dt) * vw_mean[:, 1]
+        cdt = np.cos(theta_mid) * dt
+        sdt = np.sin(theta_mid) * dt
+        vcdt = vw_mean[:, 0] * cdt
+        vsdt = vw_mean[:, 0] * sdt
+        np.negative(vsdt, out=F[:, 0, 2])
+        F[:, 1, 2] = vcdt
+        F[:, 0, 3] = cdt * half[:, 0]
+        F[:, 1, 3] = sdt * half[:, 0]
+        w_gain = (0.5 * dt) * half[:, 1]
+        F[:, 0, 4] = -vsdt * w_gain
+        F[:, 1, 4] = vcdt * w_gain
+        F[:, 2, 4] = dt * half[:, 1]
+        x[:, 0] += vcdt
+        x[:, 1] += vsdt
+        # Heading is left unwrapped here; innovations and outputs wrap it.
+        x[:, _THETA] += vw_mean[:, 1] * dt
+        x[:, 3:5] += dvw
+        if dt != self._qdt_for:
+            self._Qdt = self._Q * dt
+            self._qdt_for = dt
         P = F @ self.P @ self._F_T
-        P += self._Q * dt
+        P += self._Qdt
         self.P = P
         self.t = float(t)
 
