@@ -93,52 +93,71 @@ def main() -> None:
     t0 = time.process_time()
     for _ in range(5):
         MapModel(world.segments, resolution=0.02)
-    print(f"map model build (2 cm cells, {len(world.segments)} segments): {(time.process_time() - t0) / 5 * 1e3:.1f} ms (once per world)")
+    build_ms = (time.process_time() - t0) / 5 * 1e3
+    print(f"map model build (2 cm cells, {len(world.segments)} segments): {build_ms:.1f} ms (once per world)")
     model = world.map_model()
 
     rng = np.random.default_rng(0)
     beams, inc = 90, 2 * math.pi / 90
     pose = np.array([2.0, 0.1, 0.2])
     angles = pose[2] - math.pi + inc * np.arange(beams)
+
+    def row(label: str, us: float, note: str = "") -> None:
+        print(f"  {label:46s} {us:8.1f}  {note}")
+
+    def fan(p: np.ndarray) -> np.ndarray:
+        return world.cast_fan(p[:2], p[2] - math.pi, inc, beams, 10.0)
+
     print("\nper call, CPU us (best of 3 batches):")
-    print(f"  ray cast, dense  (90 beams x {len(world.segments)} segments): {per_call_us(lambda: world.cast_rays(pose[:2], angles, 10.0), 2000):7.1f}")
-    print(f"  ray cast, sparse fan (cast_fan)                : {per_call_us(lambda: world.cast_fan(pose[:2], pose[2] - math.pi, inc, beams, 10.0), 2000):7.1f}")
-    scan = Scan(-math.pi, inc, world.cast_fan(pose[:2], pose[2] - math.pi, inc, beams, 10.0) + 0.01 * rng.standard_normal(beams))
+    row(
+        f"ray cast, dense (90 beams x {len(world.segments)} segments)",
+        per_call_us(lambda: world.cast_rays(pose[:2], angles, 10.0), 2000),
+    )
+    row("ray cast, sparse fan (cast_fan)", per_call_us(lambda: fan(pose), 2000))
+    scan = Scan(-math.pi, inc, fan(pose) + 0.01 * rng.standard_normal(beams))
     pts = scan.points()
     guess = pose + [0.01, -0.01, 0.005]
     for method, tol, cap in (("point-to-line", 5e-3, 8), ("point-to-line", 1e-4, 10), ("point-to-point", 1e-4, 30)):
-        res = match_to_map(pts, model, guess, method=method, tol_xy=tol, tol_theta=tol, max_iterations=cap)
-        us = per_call_us(lambda: match_to_map(pts, model, guess, method=method, tol_xy=tol, tol_theta=tol, max_iterations=cap), 500)
-        print(f"  match_to_map {method:14s} tol {tol:g}: {us:7.1f}  ({res.iterations} iterations, error {np.abs(res.pose - pose).max() * 1e3:.2f} mm/mrad)")
+        kw = {"method": method, "tol_xy": tol, "tol_theta": tol, "max_iterations": cap}
+        res = match_to_map(pts, model, guess, **kw)
+        us = per_call_us(lambda kw=kw: match_to_map(pts, model, guess, **kw), 500)
+        err = np.abs(res.pose - pose).max() * 1e3
+        row(f"match_to_map {method}, tol {tol:g}", us, f"{res.iterations} iterations, max error {err:.2f} mm|mrad")
     inc_true = np.array([0.1, 0.01, 0.03])
-    scan2 = Scan(-math.pi, inc, world.cast_fan(compose(pose, inc_true)[:2], compose(pose, inc_true)[2] - math.pi, inc, beams, 10.0) + 0.01 * rng.standard_normal(beams))
+    scan2 = Scan(-math.pi, inc, fan(compose(pose, inc_true)) + 0.01 * rng.standard_normal(beams))
     res = match_scans(scan, scan2, np.zeros(3))
+    err = np.abs(res.pose - inc_true).max() * 1e3
     us = per_call_us(lambda: match_scans(scan, scan2, np.zeros(3)), 100)
-    print(f"  match_scans (IDC, scan-to-scan)               : {us:7.1f}  ({res.iterations} iterations, error {np.abs(res.pose - inc_true).max() * 1e3:.2f} mm/mrad)")
+    row("match_scans (IDC, scan-to-scan)", us, f"{res.iterations} iterations, max error {err:.2f} mm|mrad")
     state = RoverState(1.0, 2.0, 0.1, 0.2, 0.5, 0.05)
     lad, gps, odo = Ladar(), DGPS(), Odometry()
     lad.measure(state, world, rng)
-    print(f"  Ladar.measure (cast + noise + match)          : {per_call_us(lambda: lad.measure(state, world, rng), 1000):7.1f}")
-    print(f"  DGPS.measure                                  : {per_call_us(lambda: gps.measure(state, world, rng), 5000):7.1f}")
-    print(f"  Odometry.measure                              : {per_call_us(lambda: odo.measure(state, world, rng), 5000):7.1f}")
+    row("Ladar.measure (cast + noise + match)", per_call_us(lambda: lad.measure(state, world, rng), 1000))
+    row("DGPS.measure", per_call_us(lambda: gps.measure(state, world, rng), 5000))
+    row("Odometry.measure", per_call_us(lambda: odo.measure(state, world, rng), 5000))
     rover = Rover(RoverState(0.0, 0.0, 0.0, 0.0, 0.5, 0.1))
-    print(f"  Rover.step(0.05 s = 5 sub-steps)              : {per_call_us(lambda: rover.step(0.05, Command(0.5, 0.1)), 5000):7.1f}")
+    row("Rover.step(0.05 s = 5 sub-steps)", per_call_us(lambda: rover.step(0.05, Command(0.5, 0.1)), 5000))
     ctrl = WaypointController((0.0, 0.0), (6.0, 0.0))
     p = np.array([1.0, 0.1, 0.1])
-    print(f"  WaypointController.command                    : {per_call_us(lambda: ctrl.command(p), 5000):7.1f}")
+    row("WaypointController.command", per_call_us(lambda: ctrl.command(p), 5000))
 
-    print(f"\npaper route start -> c1 -> p1 on the true pose, {args.seeds} seeds (LADAR 5 Hz, DGPS 5 Hz, odometry 20 Hz):")
+    print(f"\npaper route start -> c1 -> p1 on the true pose, {args.seeds} seeds (LADAR, DGPS 5 Hz; odometry 20 Hz):")
     runs = [drive_route(seed, world) for seed in range(args.seeds)]
     sim = sum(r["sim"] for r in runs)
     total = {k: sum(r["cpu"][k] for r in runs) for k in runs[0]["cpu"]}
     for k, v in total.items():
         print(f"  {k:10s} {v / sim * 1e3:6.3f} ms CPU per simulated s")
     allcpu = sum(total.values())
-    print(f"  physical half alone: {sim / allcpu:,.0f} simulated s per CPU s; {allcpu / sim * 1e3:.3f} ms of the 3.33 ms a 300x budget allows per simulated s")
+    print(f"  physical half alone: {sim / allcpu:,.0f} simulated s per CPU s")
+    print(f"  = {allcpu / sim * 1e3:.3f} ms of the 3.33 ms per simulated s that 300x allows")
     errs = np.vstack([r["errs"] for r in runs])
     iters = np.concatenate([r["iters"] for r in runs])
-    rms = np.sqrt((errs**2).mean(axis=0))
-    print(f"  LADAR pose error RMS x {rms[0] * 1e3:.2f} mm, y {rms[1] * 1e3:.2f} mm, theta {rms[2] * 1e3:.2f} mrad; max |xy| {np.abs(errs[:, :2]).max() * 1e3:.2f} mm; {iters.mean():.2f} iterations per match")
+    rms = np.sqrt((errs**2).mean(axis=0)) * 1e3
+    worst = np.abs(errs[:, :2]).max() * 1e3
+    print(
+        f"  LADAR pose error RMS x {rms[0]:.2f} mm, y {rms[1]:.2f} mm, theta {rms[2]:.2f} mrad; max |x|,|y| {worst:.2f} mm"
+    )
+    print(f"  {iters.mean():.2f} scan-matching iterations per scan")
 
 
 if __name__ == "__main__":

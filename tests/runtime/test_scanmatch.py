@@ -140,7 +140,9 @@ def test_match_scans_recovers_a_known_increment():
         for _ in range(60):
             a = np.array([rng.uniform(0.5, 5.0), rng.uniform(-0.3, 0.3), rng.uniform(-0.5, 0.5)])
             inc = np.array([0.15, 0.02, 0.05]) * rng.standard_normal(3)
-            res = match_scans(_scan(w, a, sigma, rng), _scan(w, compose(a, inc), sigma, rng), np.zeros(3), sigma=max(sigma, 1e-3))
+            res = match_scans(
+                _scan(w, a, sigma, rng), _scan(w, compose(a, inc), sigma, rng), np.zeros(3), sigma=max(sigma, 1e-3)
+            )
             err = res.pose - inc
             err[2] = math.remainder(err[2], math.tau)
             errs.append(err)

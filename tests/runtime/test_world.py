@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from gnc.runtime.world import Leg, Site, World, paper_world, polygon_segments, world_from_route
@@ -64,6 +64,7 @@ def test_ray_cast_inside_square_room_by_hand():
 )
 def test_sparse_fan_equals_dense_cast(x, y, heading, fov_deg, beams):
     w = paper_world()
+    assume(w.clearance(np.array([x, y])) > 1e-6)  # a sensor on an obstacle is degenerate
     fov = math.radians(fov_deg)
     if fov_deg == 360.0:
         inc, amin = fov / beams, heading - math.pi
@@ -107,7 +108,9 @@ def test_paper_world_gives_returns_everywhere_along_the_route():
 
 
 def test_world_from_route_generic_and_errors():
-    w = world_from_route({"a": (0, 0), "b": (5, 0), "c": (5, 5), "d": (0, 5)}, [("a", "b", 0.4), ("b", "c", 0.3), ("c", "d", 0.5)])
+    w = world_from_route(
+        {"a": (0, 0), "b": (5, 0), "c": (5, 5), "d": (0, 5)}, [("a", "b", 0.4), ("b", "c", 0.3), ("c", "d", 0.5)]
+    )
     assert [leg.name for leg in w.legs] == ["a->b", "b->c", "c->d"]
     assert len(w.segments) > 20
     for leg in w.legs:
@@ -124,7 +127,9 @@ def test_world_from_route_generic_and_errors():
 def test_polygon_segments_closed_and_open():
     sq = polygon_segments([(0, 0), (1, 0), (1, 1)])
     np.testing.assert_array_equal(sq, [[0, 0, 1, 0], [1, 0, 1, 1], [1, 1, 0, 0]])
-    np.testing.assert_array_equal(polygon_segments([(0, 0), (1, 0), (1, 1)], closed=False), [[0, 0, 1, 0], [1, 0, 1, 1]])
+    np.testing.assert_array_equal(
+        polygon_segments([(0, 0), (1, 0), (1, 1)], closed=False), [[0, 0, 1, 0], [1, 0, 1, 1]]
+    )
     with pytest.raises(ValueError, match="vertices"):
         polygon_segments([(0, 0)])
 

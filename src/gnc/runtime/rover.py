@@ -297,9 +297,7 @@ def _xyt(pose: np.ndarray | RoverState) -> tuple[float, float, float]:
     return float(p[0]), float(p[1]), float(p[2])
 
 
-def drive_leg(
-    rover: Rover, controller: WaypointController, dt: float = 0.05, timeout: float = 120.0
-) -> RoverState:
+def drive_leg(rover: Rover, controller: WaypointController, dt: float = 0.05, timeout: float = 120.0) -> RoverState:
     """Drive ``rover`` with ``controller`` on its true pose until it arrives and rests, or ``timeout``.
 
     A convenience for tests and demos (the runtime driver closes the loop on the *estimated* pose).
@@ -325,4 +323,3 @@ def drive_leg(
         if cmd is STOP and rover.at_rest:
             break
     return rover.state
-

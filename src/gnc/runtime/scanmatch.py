@@ -624,9 +624,7 @@ def match_scans(
 
     if rule not in _SCAN_RULES:
         raise ValueError(f"rule must be one of {_SCAN_RULES}, got {rule!r}")
-    if abs(reference.angle_increment - current.angle_increment) > 1e-12 or len(reference.ranges) != len(
-        current.ranges
-    ):
+    if abs(reference.angle_increment - current.angle_increment) > 1e-12 or len(reference.ranges) != len(current.ranges):
         raise ValueError("reference and current must come from the same fan (angle_increment, beam count)")
     ref_ok = np.isfinite(reference.ranges)
     ref_pts = reference.points()
@@ -642,8 +640,18 @@ def match_scans(
     pose = np.zeros(3) if initial is None else np.array(initial, dtype=float).reshape(3)
     if rule == "point-to-line":
         return _match_polyline(
-            pts, ref_pts, link, tree, pose, 2.0 * sigma**2, max_iterations, tol_xy, tol_theta,
-            reject_floor, reject_cap, max(min_inliers, 3),
+            pts,
+            ref_pts,
+            link,
+            tree,
+            pose,
+            2.0 * sigma**2,
+            max_iterations,
+            tol_xy,
+            tol_theta,
+            reject_floor,
+            reject_cap,
+            max(min_inliers, 3),
         )
     ref_r = np.where(ref_ok, reference.ranges, np.inf)
     n_beams = len(ref_r)

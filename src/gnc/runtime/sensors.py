@@ -71,7 +71,9 @@ class Degradation:
     bias: tuple[float, ...] = ()
 
     def scaled(self, severity: float) -> Degradation:
-        """``noise_scale -> 1 + severity (noise_scale - 1)``, ``bias -> severity bias``."""
+        """``noise_scale -> 1 + severity (noise_scale - 1)``, ``bias -> severity bias`` (``severity >= 0``)."""
+        if not severity >= 0.0:
+            raise ValueError(f"severity must be >= 0, got {severity!r}")
         return Degradation(1.0 + severity * (self.noise_scale - 1.0), tuple(severity * b for b in self.bias))
 
 
@@ -118,6 +120,18 @@ def _garbage(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
     return rng.uniform(-scale, scale, n)
 
 
+def _checked(deg: Degradation, n: int) -> Degradation:
+    if not deg.noise_scale >= 1.0 or len(deg.bias) != n:
+        raise ValueError(f"degradation needs noise_scale >= 1 and a bias of length {n}, got {deg!r}")
+    return deg
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """``a`` made read-only: one advertised ``R`` is shared by all of a sensor's measurements."""
+    a.setflags(write=False)
+    return a
+
+
 class DGPS:
     """Differential GPS: position with a few centimetres of white noise.
 
@@ -150,9 +164,9 @@ class DGPS:
         self.name = name
         self.rate_hz = float(rate_hz)
         self.sigma = float(sigma)
-        self.degradation = degradation if degradation is not None else Degradation(5.0, (0.25, -0.15))
+        self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, (0.25, -0.15)), 2)
         self.faults = FaultSchedule()
-        self._R = np.eye(2) * self.sigma**2
+        self._R = _frozen(np.eye(2) * self.sigma**2)
 
     def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
         """Schedule fault ``mode`` (``"fail"`` or ``"degrade"``) from time ``t`` (s)."""
@@ -162,12 +176,13 @@ class DGPS:
         """One position fix at ``state.t``."""
         mode, deg = self.faults.active(state.t)
         if mode == "fail":
-            return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 100.0), self._R.copy(), False)
-        noise = rng.standard_normal(2) * self.sigma
-        z = np.array([state.x, state.y]) + noise
+            return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 100.0), self._R, False)
+        n0, n1 = rng.standard_normal(2).tolist()
+        k = self.sigma if deg is None else self.sigma * deg.noise_scale
+        z = np.array([state.x + k * n0, state.y + k * n1])
         if deg is not None:
-            z = z + (deg.noise_scale - 1.0) * noise + np.asarray(deg.bias, dtype=float)
-        return Measurement(self.name, self.kind, state.t, z, self._R.copy(), True)
+            z += deg.bias
+        return Measurement(self.name, self.kind, state.t, z, self._R, True)
 
 
 class Odometry:
@@ -217,10 +232,12 @@ class Odometry:
         self.sigma = np.array(sigma, dtype=float)
         self.drift = np.array(drift, dtype=float)
         self.tau = float(tau)
-        self.degradation = degradation if degradation is not None else Degradation(5.0, (0.1, 0.05))
+        self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, (0.1, 0.05)), 2)
+        self._s = (float(self.sigma[0]), float(self.sigma[1]))
+        self._d = (float(self.drift[0]), float(self.drift[1]))
         self.faults = FaultSchedule()
-        self._R = np.diag(self.sigma**2 + self.drift**2)
-        self._bias = np.zeros(2)
+        self._R = _frozen(np.diag(self.sigma**2 + self.drift**2))
+        self._bias = (0.0, 0.0)
         self._last_t: float | None = None
 
     def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
@@ -229,19 +246,22 @@ class Odometry:
 
     def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement:
         """Speed and turn rate at ``state.t``."""
+        # one draw for drift and noise; the drift advances even while failed (the encoders still age)
+        w0, w1, n0, n1 = rng.standard_normal(4).tolist()
         if self._last_t is not None:
             dt = max(0.0, state.t - self._last_t)
             phi = math.exp(-dt / self.tau)
-            self._bias = phi * self._bias + math.sqrt(1.0 - phi * phi) * self.drift * rng.standard_normal(2)
+            q = math.sqrt(1.0 - phi * phi)
+            self._bias = (phi * self._bias[0] + q * self._d[0] * w0, phi * self._bias[1] + q * self._d[1] * w1)
         self._last_t = state.t
         mode, deg = self.faults.active(state.t)
         if mode == "fail":
-            return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 10.0), self._R.copy(), False)
-        noise = rng.standard_normal(2) * self.sigma
-        z = np.array([state.v, state.omega]) + self._bias + noise
+            return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 10.0), self._R, False)
+        k = 1.0 if deg is None else deg.noise_scale
+        z = np.array([state.v + self._bias[0] + k * self._s[0] * n0, state.omega + self._bias[1] + k * self._s[1] * n1])
         if deg is not None:
-            z = z + (deg.noise_scale - 1.0) * noise + np.asarray(deg.bias, dtype=float)
-        return Measurement(self.name, self.kind, state.t, z, self._R.copy(), True)
+            z += deg.bias
+        return Measurement(self.name, self.kind, state.t, z, self._R, True)
 
 
 class Ladar:
@@ -319,7 +339,7 @@ class Ladar:
         self.sigma_r = float(sigma_r)
         self.mode = mode
         self.max_iterations = int(max_iterations)
-        self.degradation = degradation if degradation is not None else Degradation(5.0, (0.2, -0.15, 0.03))
+        self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, (0.2, -0.15, 0.03)), 3)
         self.faults = FaultSchedule()
         full = abs(fov - 2.0 * math.pi) < 1e-12
         self.angle_increment = fov / beams if full else fov / (beams - 1)
@@ -357,7 +377,11 @@ class Ladar:
         ``N(0, (noise_scale sigma_r)^2)`` per beam, and a range pushed to ``<= 0`` reads as no return.
         """
         ranges = world.cast_fan(
-            (state.x, state.y), self.angle_min + state.theta, self.angle_increment, len(self.beam_angles), self.max_range
+            (state.x, state.y),
+            self.angle_min + state.theta,
+            self.angle_increment,
+            len(self.beam_angles),
+            self.max_range,
         )
         ranges = ranges + rng.standard_normal(len(ranges)) * (self.sigma_r * noise_scale)
         ranges[ranges <= 0.0] = np.inf
@@ -381,9 +405,7 @@ class Ladar:
         """One scan-matched pose at ``state.t``, or ``None`` when the match fails."""
         mode, deg = self.faults.active(state.t)
         if mode == "fail":
-            return Measurement(
-                self.name, self.kind, state.t, _garbage(rng, 3, 100.0), np.diag(self._R_floor2), False
-            )
+            return Measurement(self.name, self.kind, state.t, _garbage(rng, 3, 100.0), np.diag(self._R_floor2), False)
         scan = self.scan(state, world, rng, deg.noise_scale if deg is not None else 1.0)
         guess = self._predict(state)
         if self.mode == "map":
@@ -391,10 +413,15 @@ class Ladar:
             r = scan.ranges[hit]
             points = np.column_stack([r * self._cos[hit], r * self._sin[hit]])
             result = match_to_map(
-                points, self._map_model(world), guess, sigma=self.sigma_r, max_iterations=self.max_iterations,
+                points,
+                self._map_model(world),
+                guess,
+                sigma=self.sigma_r,
+                max_iterations=self.max_iterations,
                 # a Gauss-Newton step below 5 mm / 5 mrad leaves an error far below the noise
                 # (quadratic convergence): stop after it rather than pay an iteration to confirm
-                tol_xy=5e-3, tol_theta=5e-3,
+                tol_xy=5e-3,
+                tol_theta=5e-3,
             )
             pose = result.pose
         else:
@@ -406,7 +433,9 @@ class Ladar:
                 pose = compose(self._pose, result.pose)
             self._last_scan = scan
         self.last_match = result
-        ok = result.inliers >= 10 and (result.converged or result.rms <= 5.0 * self.sigma_r * (1 if deg is None else deg.noise_scale))
+        ok = result.inliers >= 10 and (
+            result.converged or result.rms <= 5.0 * self.sigma_r * (1 if deg is None else deg.noise_scale)
+        )
         if not ok:
             return None
         if self._pose is not None and self._t is not None and state.t > self._t:
