@@ -11,8 +11,9 @@ It prints
    three sensors at their stated rates (DGPS 5 Hz, LADAR 5 Hz with map scan matching, odometry
    20 Hz), i.e. 7 filters, against the targets 300x and 1000x;
 2. the same with 4 and 5 sensors (a second DGPS, then a second odometry): 15 and 31 filters;
-3. the cost of one bank update and prediction at 7, 15 and 31 filters;
-4. a cProfile summary of the 3-sensor run: the share of the main components and the top functions.
+3. the RTF with odometry at 10 Hz (the sensor that sets the event rate);
+4. the cost of one bank update and prediction at 7, 15 and 31 filters;
+5. a cProfile summary of the 3-sensor run: the share of the main components and the top functions.
 """
 
 from __future__ import annotations
@@ -39,31 +40,31 @@ from gnc.runtime.world import paper_world  # noqa: E402
 ROUTE = ["start", "c1", "p1"]
 
 
-def make_sensors(n: int):
+def make_sensors(n: int, odometry_hz: float = 20.0):
     """3, 4 or 5 sensors: the paper's three, then a second DGPS, then a second odometry."""
-    sensors = [DGPS("gps"), Ladar("ladar"), Odometry("odometry")]
+    sensors = [DGPS("gps"), Ladar("ladar"), Odometry("odometry", rate_hz=odometry_hz)]
     if n >= 4:
         sensors.append(DGPS("gps2"))
     if n >= 5:
-        sensors.append(Odometry("odometry2"))
+        sensors.append(Odometry("odometry2", rate_hz=odometry_hz))
     if not 3 <= n <= 5:
         raise ValueError("n must be 3, 4 or 5")
     return sensors
 
 
-def measure_rtf(n_sensors: int, repeats: int) -> dict:
+def measure_rtf(n_sensors: int, repeats: int, odometry_hz: float = 20.0) -> dict:
     world = paper_world()
-    drive(world, ROUTE, make_sensors(n_sensors), seed=0)  # warm-up: imports, map model, caches
+    drive(world, ROUTE, make_sensors(n_sensors, odometry_hz), seed=0)  # warm-up: imports, caches
     walls, cpus, sim = [], [], 0.0
     for seed in range(repeats):
-        sensors = make_sensors(n_sensors)
+        sensors = make_sensors(n_sensors, odometry_hz)
         w0, c0 = time.perf_counter(), time.process_time()
         result = drive(world, ROUTE, sensors, seed=seed)
         walls.append(time.perf_counter() - w0)
         cpus.append(time.process_time() - c0)
         sim = result.final_state.t
-        if not result.completed:
-            raise RuntimeError(f"benchmark run did not complete: {result.legs}")
+        if not result.completed or result.changes:
+            raise RuntimeError(f"benchmark run was not nominal: {result.legs} {result.changes}")
     wall, cpu = statistics.median(walls), statistics.median(cpus)
     return {"sensors": n_sensors, "filters": 2**n_sensors - 1, "sim_s": sim, "wall_s": wall, "cpu_s": cpu,
             "rtf_wall": sim / wall, "rtf_cpu": sim / cpu}
@@ -80,15 +81,20 @@ def bank_microbench(n_sensors: int, number: int = 3000) -> dict:
         j = kinds.index(kind)
         dim = MEASUREMENT_KINDS[kind]
         m = Measurement(f"s{j}", kind, 0.0, rng.normal(0, 0.01, dim), np.eye(dim) * 1e-3, True)
-        out[kind] = timeit.timeit(lambda: bank.update(m), number=number) / number * 1e6
+        out[kind] = _best_us(lambda: bank.update(m), number)
     clock = [0.0]
 
     def predict():
         clock[0] += 0.05
         bank.predict(clock[0])
 
-    out["predict"] = timeit.timeit(predict, number=number) / number * 1e6
+    out["predict"] = _best_us(predict, number)
     return out
+
+
+def _best_us(fn, number: int) -> float:
+    """Best of five CPU-time measurements of ``number`` calls, in microseconds per call."""
+    return min(timeit.repeat(fn, number=number, repeat=5, timer=time.process_time)) / number * 1e6
 
 
 COMPONENTS = {
@@ -150,6 +156,10 @@ def main(argv=None) -> int:
           f"{rtf / 1000:.2f} of 1000x (a further {1000 / rtf:.1f}x speed-up needed).")
     for r in rows[1:]:
         print(f"{r['sensors']} sensors / {r['filters']} filters: {r['rtf_cpu'] / rtf:.2f} of the 3-sensor RTF")
+
+    slow = measure_rtf(3, args.repeats, odometry_hz=10.0)
+    print(f"\nSensitivity: odometry at 10 Hz instead of 20 Hz (3 sensors): {slow['rtf_cpu']:.0f}x CPU, "
+          f"{slow['rtf_wall']:.0f}x wall")
 
     print("\nBank cost per call (us) by number of filters:")
     print(f"{'filters':>8} {'position':>9} {'pose':>7} {'velocity':>9} {'predict':>8}")

@@ -526,16 +526,25 @@ class _Recorder:
 
     def add(self, state: RoverState, selected: int, levels, system: Health, leg: int, dev: float) -> None:
         bank = self.bank
-        x = bank.x.copy()
-        x[:, 2] = np.pi - np.mod(np.pi - x[:, 2], 2.0 * np.pi)
-        var = bank.P[1:].diagonal(axis1=1, axis2=2)
+        # Raw copies only; headings are wrapped and columns split once, in finish().
         head = [state.t, state.x, state.y, state.theta, state.v, state.omega]
-        tail = [selected, float(selected == 0), *x[selected].tolist()]
+        tail = [selected, float(selected == 0)]
         tail += [int(levels[s]) for s in self.sensors] + [int(system), leg, dev]
-        self.rows.append(np.concatenate([head, x[1:].ravel(), var.ravel(), tail]))
+        self.rows.append((head, bank.x.copy(), bank.P.diagonal(axis1=1, axis2=2).copy(), tail))
 
     def finish(self, legs: tuple[str, ...]) -> Trace:
-        data = np.vstack(self.rows) if self.rows else np.empty((0, len(self.names)))
+        n = len(self.rows)
+        rows = self.bank.n_rows
+        head = np.array([r[0] for r in self.rows], dtype=float).reshape(n, 6)
+        x = np.array([r[1] for r in self.rows], dtype=float).reshape(n, rows, 5)
+        var = np.array([r[2] for r in self.rows], dtype=float).reshape(n, rows, 5)
+        tail = np.array([r[3] for r in self.rows], dtype=float).reshape(n, -1)
+        x[:, :, 2] = np.pi - np.mod(np.pi - x[:, :, 2], 2.0 * np.pi)
+        selected = tail[:, 0].astype(np.int64)
+        est = x[np.arange(n), selected]
+        data = np.hstack(
+            [head, x[:, 1:].reshape(n, -1), var[:, 1:].reshape(n, -1), tail[:, :2], est, tail[:, 2:]]
+        )
         columns = {}
         for i, name in enumerate(self.names):
             col = data[:, i]
