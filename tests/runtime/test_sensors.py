@@ -197,6 +197,23 @@ def test_ladar_scan_to_scan_mode_tracks_with_bounded_drift():
     err = np.array([m.z[:2] - s.position for s, m in good])
     # a relative sensor: it drifts, but stays within the corridor half-width over a 6 m leg
     assert np.abs(err).max() < 0.5
+    # and says so: its advertised covariance grows along the path
+    traces = [np.trace(m.R) for _, m in good]
+    assert traces[-1] > 4.0 * traces[1]
+    assert all(b >= a - 1e-12 for a, b in zip(traces[1:], traces[2:], strict=False))
+
+
+def test_pose_covariance_propagation_by_hand():
+    from gnc.runtime.sensors import _propagate
+
+    a = np.array([0.0, 0.0, math.pi / 2])
+    inc = np.array([1.0, 0.0, 0.0])
+    cov_inc = np.diag([0.01, 0.04, 0.0])
+    # heading +90 degrees: the increment's x variance becomes world y variance, and vice versa
+    np.testing.assert_allclose(_propagate(a, inc, np.zeros((3, 3)), cov_inc), np.diag([0.04, 0.01, 0.0]), atol=1e-15)
+    # a heading variance at a turns into lateral variance |inc|^2 var(theta) at the end
+    cov = _propagate(np.zeros(3), inc, np.diag([0.0, 0.0, 0.01]), np.zeros((3, 3)))
+    assert cov[1, 1] == pytest.approx(0.01) and cov[0, 0] == pytest.approx(0.0)
 
 
 @settings(max_examples=15, deadline=None)

@@ -268,7 +268,7 @@ class Ladar:
     """A scanning laser range finder whose output is a pose from scan matching.
 
     Each call casts ``beams`` rays over ``fov`` (centred on the heading) against the world's
-    obstacles (:meth:`gnc.runtime.world.World.cast_rays`), adds range noise ``N(0, sigma_r^2)``,
+    obstacles (:meth:`gnc.runtime.world.World.cast_fan`), adds range noise ``N(0, sigma_r^2)``,
     drops beams without a return within ``max_range``, and matches the scan:
 
     ``mode="map"`` (default)
@@ -276,7 +276,9 @@ class Ladar:
         absolute pose, no drift.
     ``mode="scan"``
         Lu & Milios IDC against the previous scan (:func:`gnc.runtime.scanmatch.match_scans`),
-        increments accumulated onto the previous pose: a relative sensor that drifts slowly.
+        increments accumulated onto the previous pose: a relative sensor that drifts (a few cm
+        per metre here) and costs ~5 ms a scan (KD-tree and ~15 iterations), too slow for the
+        real-time budget; it is there to compare with the map mode.
 
     The match is warm-started from the sensor's own prediction: the last matched pose moved by
     the last increment rescaled to the elapsed time (constant velocity), or the pose given to
@@ -286,7 +288,8 @@ class Ladar:
     nothing to report; the prediction carries on.
 
     Advertised ``R`` is the match's Gauss-Newton covariance computed with the *nominal*
-    ``sigma_r`` (so it reflects the geometry, not the fault) plus ``diag(R_floor^2)``. Degraded:
+    ``sigma_r`` (so it reflects the geometry, not the fault) plus ``diag(R_floor^2)``; in scan mode
+    the increments' covariances are accumulated to first order along the path (:func:`_propagate`). Degraded:
     range noise ``k sigma_r`` and ``z = pose + bias``.
 
     Parameters
@@ -355,6 +358,7 @@ class Ladar:
         self._rate = np.zeros(3)
         self._prior: np.ndarray | None = None
         self._last_scan: Scan | None = None
+        self._cov = np.diag(self._R_floor2)
         #: The last match (for diagnostics and benchmarks); ``None`` before the first scan.
         self.last_match: MatchResult | None = None
 
@@ -428,28 +432,47 @@ class Ladar:
             if self._last_scan is None or self._pose is None:
                 result = MatchResult(guess, np.diag(self._R_floor2), 0, True, 0.0, len(scan.points()))
                 pose = guess
+                cov = np.diag(self._R_floor2)
             else:
                 result = match_scans(self._last_scan, scan, _relative(self._pose, guess), sigma=self.sigma_r)
                 pose = compose(self._pose, result.pose)
-            self._last_scan = scan
+                cov = _propagate(self._pose, result.pose, self._cov, result.covariance)
         self.last_match = result
         ok = result.inliers >= 10 and (
             result.converged or result.rms <= 5.0 * self.sigma_r * (1 if deg is None else deg.noise_scale)
         )
         if not ok:
+            # keep the last good reference scan and pose: the next scan is matched against them
             return None
+        if self.mode == "scan":
+            self._last_scan = scan
+            self._cov = cov
         if self._pose is not None and self._t is not None and state.t > self._t:
             step = pose - self._pose
             step[2] = math.remainder(step[2], math.tau)
             self._rate = step / (state.t - self._t)
         self._pose = pose.copy()
         self._t = state.t
-        R = result.covariance + np.diag(self._R_floor2)
+        R = (result.covariance if self.mode == "map" else self._cov) + np.diag(self._R_floor2)
         z = pose.copy()
         if deg is not None:
             z = z + np.asarray(deg.bias, dtype=float)
             z[2] = math.remainder(z[2], math.tau)
         return Measurement(self.name, self.kind, state.t, z, R, True)
+
+
+def _propagate(a: np.ndarray, inc: np.ndarray, cov_a: np.ndarray, cov_inc: np.ndarray) -> np.ndarray:
+    """Covariance of ``a (+) inc`` (first order), ``J_a cov_a J_a^T + J_i cov_inc J_i^T``, with::
+
+        J_a = [[1, 0, -s dx - c dy], [0, 1, c dx - s dy], [0, 0, 1]],   J_i = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+
+    where ``c, s = cos, sin`` of ``a``'s heading and ``(dx, dy)`` the increment's translation.
+    """
+    c, s = math.cos(a[2]), math.sin(a[2])
+    dx, dy = float(inc[0]), float(inc[1])
+    ja = np.array([[1.0, 0.0, -s * dx - c * dy], [0.0, 1.0, c * dx - s * dy], [0.0, 0.0, 1.0]])
+    ji = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return ja @ cov_a @ ja.T + ji @ cov_inc @ ji.T
 
 
 def _rot(theta: float) -> np.ndarray:
