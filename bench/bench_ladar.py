@@ -155,7 +155,8 @@ def main() -> None:
     rms = np.sqrt((errs**2).mean(axis=0)) * 1e3
     worst = np.abs(errs[:, :2]).max() * 1e3
     print(
-        f"  LADAR pose error RMS x {rms[0]:.2f} mm, y {rms[1]:.2f} mm, theta {rms[2]:.2f} mrad; max |x|,|y| {worst:.2f} mm"
+        f"  LADAR pose error RMS x {rms[0]:.2f} mm, y {rms[1]:.2f} mm, theta {rms[2]:.2f} mrad;"
+        f" max |x|,|y| {worst:.2f} mm"
     )
     print(f"  {iters.mean():.2f} scan-matching iterations per scan")
 
