@@ -29,13 +29,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from gnc.runtime.driver import drive  # noqa: E402
-from gnc.runtime.kalman import FilterBank  # noqa: E402
-from gnc.runtime.sensors import DGPS, Ladar, Odometry  # noqa: E402
-from gnc.runtime.types import MEASUREMENT_KINDS, Measurement  # noqa: E402
-from gnc.runtime.world import paper_world  # noqa: E402
+from gnc.runtime.driver import drive
+from gnc.runtime.kalman import FilterBank
+from gnc.runtime.sensors import DGPS, Ladar, Odometry
+from gnc.runtime.types import MEASUREMENT_KINDS, Measurement
+from gnc.runtime.world import paper_world
 
 ROUTE = ["start", "c1", "p1"]
 
@@ -81,7 +81,7 @@ def bank_microbench(n_sensors: int, number: int = 3000) -> dict:
         j = kinds.index(kind)
         dim = MEASUREMENT_KINDS[kind]
         m = Measurement(f"s{j}", kind, 0.0, rng.normal(0, 0.01, dim), np.eye(dim) * 1e-3, True)
-        out[kind] = _best_us(lambda: bank.update(m), number)
+        out[kind] = _best_us(lambda m=m: bank.update(m), number)
     clock = [0.0]
 
     def predict():

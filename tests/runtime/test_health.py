@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+from gnc.runtime.driver import DriverConfig, Injection, drive
 from gnc.runtime.health import (
     PAPER_SYSTEM_HEALTH,
     AllOf,
@@ -21,7 +22,9 @@ from gnc.runtime.health import (
     healthy_set,
 )
 from gnc.runtime.kalman import FilterBank
+from gnc.runtime.sensors import default_sensors
 from gnc.runtime.types import Measurement
+from gnc.runtime.world import paper_world
 
 G, F, P, X = Health.GOOD, Health.FAIR, Health.POOR, Health.FAILED
 
@@ -104,9 +107,6 @@ def test_config_is_checked():
 
 # ---------------------------------------------------------------------------- fault scenarios in closed loop
 
-from gnc.runtime.driver import DriverConfig, Injection, drive  # noqa: E402
-from gnc.runtime.sensors import default_sensors  # noqa: E402
-from gnc.runtime.world import paper_world  # noqa: E402
 
 WORLD = paper_world()
 ROUTE = ["start", "c1", "p1"]
@@ -163,7 +163,7 @@ def test_ladar_or_odometry_fault_keeps_the_estimate_in_the_corridor(sensor, mode
         result = _run(sensor, mode, t_inject, seed=0)
         assert result.completed, result.legs
         cols = result.trace.columns
-        half_widths = np.array([WORLD.leg(a, b).half_width for a, b in zip(ROUTE[:-1], ROUTE[1:])])
+        half_widths = np.array([WORLD.leg(a, b).half_width for a, b in itertools.pairwise(ROUTE)])
         est_error = np.hypot(cols["est_x"] - cols["true_x"], cols["est_y"] - cols["true_y"])
         assert np.all(est_error < half_widths[cols["leg"]])
         assert np.all(cols["deviation"] < half_widths[cols["leg"]])

@@ -81,7 +81,8 @@ def test_prediction_jacobian_matches_finite_differences(command):
 
     x1, F = propagate(x0)
     eps = 1e-7
-    numeric = np.column_stack([(propagate(x0 + eps * e)[0] - propagate(x0 - eps * e)[0]) / (2 * eps) for e in np.eye(5)])
+    columns = [(propagate(x0 + eps * e)[0] - propagate(x0 - eps * e)[0]) / (2 * eps) for e in np.eye(5)]
+    numeric = np.column_stack(columns)
     np.testing.assert_allclose(F, numeric, atol=1e-6)
     if command is not None:
         # v' = v + clip(v_c - v, -a dt, a dt): 0.6 -> 0.65 when rate limited, -> 0.62 when settling.
@@ -109,7 +110,9 @@ def test_bank_filter_equals_the_same_filter_run_alone():
     # Filter {gps, odometry} of the 3-sensor bank must equal a bank built of those two sensors only.
     rng = np.random.default_rng(3)
     big = FilterBank(GPS_LADAR_ODO, [0, 0, 0.3, 0.5, 0.1], np.eye(5) * 0.05, rate_limits=(1.0, 3.0))
-    small = FilterBank([GPS_LADAR_ODO[0], GPS_LADAR_ODO[2]], [0, 0, 0.3, 0.5, 0.1], np.eye(5) * 0.05, rate_limits=(1.0, 3.0))
+    small = FilterBank(
+        [GPS_LADAR_ODO[0], GPS_LADAR_ODO[2]], [0, 0, 0.3, 0.5, 0.1], np.eye(5) * 0.05, rate_limits=(1.0, 3.0)
+    )
     for bank in (big, small):
         bank.set_control(0.0, 0.6, 0.2)
     t = 0.0

@@ -37,11 +37,12 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import math
 import os
 import re
-from dataclasses import dataclass
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -216,10 +217,10 @@ class DriverConfig:
     tolerance: float = 0.1
     leg_timeout: float = 120.0
     initial_sigma: tuple[float, float, float, float, float] = (0.05, 0.05, 0.02, 0.02, 0.02)
-    noise: ProcessNoise = ProcessNoise()
-    health: HealthConfig = HealthConfig()
+    noise: ProcessNoise = field(default_factory=ProcessNoise)
+    health: HealthConfig = field(default_factory=HealthConfig)
     rule: RuleTable = PAPER_SYSTEM_HEALTH
-    limits: RoverLimits = RoverLimits()
+    limits: RoverLimits = field(default_factory=RoverLimits)
 
     def __post_init__(self) -> None:
         for name in ("control_period", "health_period", "record_period", "tolerance", "leg_timeout"):
@@ -335,7 +336,7 @@ def _route_legs(world: World, route: Sequence[str]) -> list[Leg]:
     if len(route) < 2:
         raise _rt_error("RT005", f"route {list(route)} needs at least two sites")
     legs = []
-    for a, b in zip(route[:-1], route[1:]):
+    for a, b in itertools.pairwise(route):
         for name in (a, b):
             if name not in world.sites:
                 raise _rt_error(
@@ -360,7 +361,7 @@ def drive(
     sensors: Sequence[Sensor],
     injections: Iterable[Injection] = (),
     seed: int = 0,
-    config: DriverConfig = DriverConfig(),
+    config: DriverConfig | None = None,
 ) -> DriveResult:
     """Drive ``route`` (site names, e.g. ``["start", "c1", "p1"]``) closing the loop on the estimate.
 
@@ -378,12 +379,14 @@ def drive(
     seed : int
         Seeds one independent generator per sensor (``numpy.random.SeedSequence(seed).spawn``), so
         the same seed gives the same trace.
-    config : DriverConfig
+    config : DriverConfig, optional
+        Defaults to ``DriverConfig()``.
 
     Returns
     -------
     DriveResult
     """
+    config = config if config is not None else DriverConfig()
     legs = _route_legs(world, route)
     names = [s.name for s in sensors]
     injections = tuple(injections)
@@ -460,8 +463,7 @@ def drive(
                 if command is STOP and rover.at_rest:
                     arrived = True
             dev = _deviation(leg_geom, state.x, state.y)
-            if dev > max_dev:
-                max_dev = dev
+            max_dev = max(max_dev, dev)
             if nxt[i_rec] <= due_t:
                 ks[i_rec] += 1
                 nxt[i_rec] = ks[i_rec] * periods[i_rec]
@@ -497,7 +499,7 @@ def _deviation(geom: tuple[float, float, float, float], x: float, y: float) -> f
     """:meth:`Leg.deviation` of one point in plain floats (called at every event)."""
     ax, ay, dx, dy = geom
     s = ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)
-    s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+    s = 0.0 if s < 0.0 else min(s, 1.0)
     return math.hypot(x - ax - s * dx, y - ay - s * dy)
 
 
@@ -582,7 +584,7 @@ def plot_position(result: DriveResult, world: World, path: str | os.PathLike, ti
             ax.plot(site.x, site.y, "k^", ms=6)
             ax.annotate(site.name, (site.x, site.y), textcoords="offset points", xytext=(6, 4))
         ax.plot(cols["true_x"], cols["true_y"], color="tab:blue", lw=1.6, label="true")
-        ax.plot(cols["est_x"], cols["est_y"], color="tab:red", lw=1.0, ls="-", alpha=0.8, label="estimate (selected filter)")
+        ax.plot(cols["est_x"], cols["est_y"], color="tab:red", lw=1.0, alpha=0.8, label="estimate (selected filter)")
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")

@@ -54,8 +54,8 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping, Union
 
 import numpy as np
 
@@ -124,7 +124,7 @@ class Compare:
 class AllOf:
     """Conjunction of conditions (true when empty)."""
 
-    terms: tuple["Condition", ...]
+    terms: tuple[Condition, ...]
 
     def holds(self, healths: Mapping[str, Health]) -> bool:
         return all(term.holds(healths) for term in self.terms)
@@ -134,7 +134,7 @@ class AllOf:
 class AnyOf:
     """Disjunction of conditions (false when empty)."""
 
-    terms: tuple["Condition", ...]
+    terms: tuple[Condition, ...]
 
     def holds(self, healths: Mapping[str, Health]) -> bool:
         return any(term.holds(healths) for term in self.terms)
@@ -144,13 +144,13 @@ class AnyOf:
 class Not:
     """Negation of a condition."""
 
-    term: "Condition"
+    term: Condition
 
     def holds(self, healths: Mapping[str, Health]) -> bool:
         return not self.term.holds(healths)
 
 
-Condition = Union[Compare, AllOf, AnyOf, Not]
+Condition = Compare | AllOf | AnyOf | Not
 
 
 @dataclass(frozen=True, slots=True)
@@ -380,7 +380,8 @@ class HealthMonitor:
         pc, ps, pj = self._pair_c, self._pair_s, self._pair_joint
         usable = ((pc & ~good_mask) == 0) & (own[pc] <= cfg.sound_threshold)
         trace_hph = bank.P.diagonal(axis1=1, axis2=2) @ self._kind_selector  # (rows, n)
-        trace_R = np.array([np.trace(R) if R is not None else np.nan for R in map(bank.last_R, range(bank.n_sensors))])
+        last_R = [bank.last_R(j) for j in range(bank.n_sensors)]
+        trace_R = np.array([np.nan if R is None else np.trace(R) for R in last_R])
         informative = trace_hph[pc, ps] <= cfg.informative_ratio * trace_R[ps]
         d = np.where(informative, np.maximum(own[pj], q[pc, ps]), own[pj])
         level = np.where(

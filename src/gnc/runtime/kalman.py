@@ -76,8 +76,8 @@ consistent with their noise models; :mod:`gnc.runtime.health` reads these statis
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
