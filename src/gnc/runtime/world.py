@@ -202,6 +202,8 @@ class World:
     lengths: np.ndarray = field(init=False, repr=False)
     normals: np.ndarray = field(init=False, repr=False)
     _cache: dict = field(init=False, repr=False, default_factory=dict)
+    _cends: np.ndarray = field(init=False, repr=False)
+    _cd: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         seg = np.array(self.segments, dtype=float).reshape(-1, 4)
@@ -215,6 +217,9 @@ class World:
         object.__setattr__(self, "d", d)
         object.__setattr__(self, "lengths", lengths)
         object.__setattr__(self, "normals", np.column_stack([-d[:, 1], d[:, 0]]) / lengths[:, None])
+        # complex forms for cast_fan: [P0; P1] and d
+        object.__setattr__(self, "_cends", np.concatenate([seg[:, 0] + 1j * seg[:, 1], seg[:, 2] + 1j * seg[:, 3]]))
+        object.__setattr__(self, "_cd", d[:, 0] + 1j * d[:, 1])
         object.__setattr__(self, "sites", dict(self.sites))
         object.__setattr__(self, "legs", tuple(self.legs))
 
@@ -330,11 +335,12 @@ class World:
         if len(self.segments) == 0:
             return ranges
         full = abs(angle_increment * beams - math.tau) < 1e-9
-        ox, oy = float(origin[0]), float(origin[1])
-        e0x = self.p0[:, 0] - ox
-        e0y = self.p0[:, 1] - oy
-        a0 = np.arctan2(e0y, e0x)
-        a1 = np.arctan2(e0y + self.d[:, 1], e0x + self.d[:, 0])
+        n_seg = len(self.segments)
+        # end points as complex numbers relative to the origin: one arctan2 (np.angle) for both ends
+        ends = self._cends - complex(float(origin[0]), float(origin[1]))
+        bearings = np.angle(ends)
+        a0 = bearings[:n_seg]
+        a1 = bearings[n_seg:]
         span = np.remainder(a1 - a0 + math.pi, math.tau) - math.pi
         lo = np.where(span < 0.0, a1, a0)
         span = np.abs(span)
@@ -367,14 +373,11 @@ class World:
             keep = (j >= 0) & (j < beams)
             seg = seg[keep]
             j = j[keep]
-        beam_angle = angle_min + angle_increment * j
-        ux = np.cos(beam_angle)
-        uy = np.sin(beam_angle)
-        dx = self.d[seg, 0]
-        dy = self.d[seg, 1]
-        w_cross_d = e0x * self.d[:, 1] - e0y * self.d[:, 0]
+        # u = exp(i a_j); with w = P0 - o and a x b = Im(conj(a) b): r = (w x d) / (u x d)
+        u = np.exp(1j * (angle_min + angle_increment * j))
+        w_cross_d = (ends[:n_seg].conjugate() * self._cd).imag
         with np.errstate(divide="ignore", invalid="ignore"):
-            r = w_cross_d[seg] / (ux * dy - uy * dx)
+            r = w_cross_d.take(seg) / (u.conjugate() * self._cd.take(seg)).imag
         # r < 0 or nan only for a degenerate wedge (a segment collinear with the origin)
         r[~(r >= 0.0)] = np.inf
         np.fmin.at(ranges, j, r)
