@@ -185,3 +185,17 @@ def test_match_scans_other_rules_recover_an_increment(rule):
     assert rms[:2].max() < 0.015 and rms[2] < 0.02, rms
     with pytest.raises(ValueError, match="rule"):
         match_scans(_scan(w, a, 0.0, rng), _scan(w, a, 0.0, rng), rule="nearest")
+
+
+def test_paper_world_makes_every_pose_along_the_route_observable():
+    # the pillars constrain the along-track direction that bare corridor walls leave free
+    w = paper_world()
+    m = w.map_model()
+    rng = np.random.default_rng(6)
+    for leg in w.legs:
+        for s in np.linspace(0.0, 1.0, 15):
+            p = leg.start.point + s * (leg.end.point - leg.start.point)
+            true = np.array([p[0], p[1], leg.heading])
+            res = match_to_map(_scan(w, true, 0.01, rng).points(), m, true)
+            sd = np.sqrt(np.diag(res.covariance))
+            assert sd[:2].max() < 0.005 and sd[2] < 0.003, (leg.name, s, sd)
