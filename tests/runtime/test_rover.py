@@ -109,8 +109,9 @@ def test_pose_array_and_validation():
         ctrl.command(np.zeros(2))
     with pytest.raises(ValueError, match="tolerance"):
         WaypointController((0, 0), (1, 0), tolerance=0.0)
-    with pytest.raises(ValueError, match="dt"):
-        Rover(REST).step(-1.0, STOP)
+    for bad in (-1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="dt"):
+            Rover(REST).step(bad, STOP)
     with pytest.raises(ValueError, match="v_max"):
         RoverLimits(v_max=0.0)
     assert wrap_angle(3 * math.pi) == pytest.approx(math.pi)

@@ -27,10 +27,13 @@ API (what a driver needs; nothing else is required)
 ``ctrl = WaypointController.for_leg(leg, tolerance=0.1)``
     Drive a :class:`~gnc.runtime.world.Leg`; ``ctrl.command(pose)`` gives the :class:`Command` for
     the (estimated) pose ``[x, y, theta]``; ``ctrl.arrived(pose)`` is true within ``tolerance`` of
-    the leg's end; ``command`` returns :data:`STOP` near the goal (see the class docstring).
+    the leg's end; ``command`` returns the :data:`STOP` object itself near the goal (so
+    ``cmd is STOP`` tests for it; see the class docstring).
 ``rover.step(dt, STOP)`` / ``rover.at_rest``
     Safing: command :data:`STOP` until ``rover.at_rest`` (the deceleration takes
     ``v / accel_max`` seconds).
+``drive_leg(rover, ctrl)``
+    Closes the loop on the *true* pose until the rover rests at the leg's end (tests, demos).
 """
 
 from __future__ import annotations
@@ -151,8 +154,8 @@ class Rover:
         RoverState
             The new state (also ``self.state``).
         """
-        if dt < 0.0:
-            raise ValueError(f"dt must be >= 0 s, got {dt!r}")
+        if not dt >= 0.0 or math.isinf(dt):
+            raise ValueError(f"dt must be a finite duration >= 0 s, got {dt!r}")
         if dt == 0.0:
             return self._state
         lim = self.limits
