@@ -39,6 +39,20 @@ def test_default_sensors_follow_the_contract():
         assert np.all(np.linalg.eigvalsh(m.R) > 0.0)
 
 
+def test_default_sensor_rates_and_validation():
+    gps, ladar, odo = default_sensors(gps_hz=2.0, ladar_hz=4.0, odometry_hz=10.0, ladar_mode="scan")
+    assert (gps.rate_hz, ladar.rate_hz, odo.rate_hz, ladar.mode) == (2.0, 4.0, 10.0, "scan")
+    for make in (lambda: DGPS(rate_hz=0.0), lambda: Ladar(rate_hz=-1.0), lambda: Odometry(rate_hz=0.0)):
+        with pytest.raises(ValueError, match="rate_hz"):
+            make()
+    with pytest.raises(ValueError, match="mode"):
+        Ladar(mode="both")
+    with pytest.raises(ValueError, match="bias of length 3"):
+        Ladar(degradation=Degradation(5.0, (0.1, 0.1)))
+    with pytest.raises(ValueError, match="severity"):
+        DGPS().inject("degrade", 1.0, severity=-1.0)
+
+
 def test_gps_noise_statistics():
     gps = DGPS(sigma=0.02)
     rng = np.random.default_rng(1)

@@ -334,6 +334,8 @@ class Ladar:
     ) -> None:
         if mode not in ("map", "scan"):
             raise ValueError(f"mode must be 'map' or 'scan', got {mode!r}")
+        if not rate_hz > 0.0:
+            raise ValueError(f"rate_hz must be > 0, got {rate_hz!r}")
         if beams < 2 or not 0.0 < fov <= 2.0 * math.pi or not max_range > 0.0 or not sigma_r > 0.0:
             raise ValueError("need beams >= 2, 0 < fov <= 2 pi, max_range > 0 and sigma_r > 0")
         self.name = name
@@ -486,9 +488,18 @@ def _relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([d[0], d[1], math.remainder(b[2] - a[2], math.tau)])
 
 
-def default_sensors() -> list[DGPS | Ladar | Odometry]:
+def default_sensors(
+    *, gps_hz: float = 5.0, ladar_hz: float = 5.0, odometry_hz: float = 20.0, ladar_mode: str = "map"
+) -> list[DGPS | Ladar | Odometry]:
     """Fresh instances of the paper's three sensors: ``[DGPS "gps", Ladar "ladar", Odometry "odometry"]``.
 
-    Rates: gps 5 Hz, ladar 5 Hz, odometry 20 Hz (module docstring for the noise models).
+    Default rates: gps 5 Hz, ladar 5 Hz, odometry 20 Hz (module docstring for the noise models).
+
+    Parameters
+    ----------
+    gps_hz, ladar_hz, odometry_hz : float
+        Output rates (Hz).
+    ladar_mode : {"map", "scan"}
+        The LADAR's scan-matching reference.
     """
-    return [DGPS(), Ladar(), Odometry()]
+    return [DGPS(rate_hz=gps_hz), Ladar(rate_hz=ladar_hz, mode=ladar_mode), Odometry(rate_hz=odometry_hz)]
