@@ -1,29 +1,35 @@
 """2-D scan matching in the spirit of Lu & Milios (1997): correspondences + closed-form rigid alignment.
 
-Both matchers alternate two steps until the pose stops changing:
+The matchers alternate two steps until the pose stops changing:
 
 1. **Correspondences.** Every scan point ``p_i`` (sensor frame), moved by the current pose guess
    ``(theta, t)`` to ``q_i = R(theta) p_i + t``, is paired with a reference point ``c_i``:
 
-   * *closest-point rule*: ``c_i`` is the nearest reference point to ``q_i`` (for a map, the foot of
-     the perpendicular on the nearest obstacle segment, found through a KD-tree of densely sampled
-     map points and refined exactly on that segment);
+   * *closest-point rule*: ``c_i`` is the closest reference point to ``q_i``: against a map, the
+     foot of the perpendicular on the nearest obstacle segment (a precomputed lookup grid names the
+     segment, :class:`MapModel`); against a previous scan, the closest point on that scan's
+     polyline (a KD-tree names the nearest return, the pieces next to it are projected on);
    * *matching-range-point rule* (scan-to-scan only): ``c_i`` is the reference point whose bearing
      lies within ``+- B`` of the bearing of ``q_i`` and whose range is closest to ``|q_i|``. Lu &
      Milios show this rule estimates the *rotation* well while the closest-point rule estimates the
      *translation* well; their *iterative dual correspondence* (IDC) takes the rotation from the
-     first and the translation from the second, as :func:`match_scans` does.
+     first and the translation from the second, as :func:`match_scans` does by default.
 
-   Pairs farther apart than a threshold (``max(3 median distance, floor)``, capped) are rejected as
-   outliers (points on obstacles the reference does not contain, or wrong pairings).
+   Pairs farther apart than a threshold are rejected as outliers (points on obstacles the reference
+   does not contain, or wrong pairings): ``clip(3 rms, floor, cap)`` of the previous iteration's
+   inliers for :func:`match_to_map`, ``clip(3 median, floor, cap)`` for :func:`match_scans`.
 
-2. **Closed-form alignment.** The rigid motion minimising ``sum_i |R p_i + t - c_i|^2`` is, with
-   centroids ``pbar``, ``cbar`` and centred ``p'_i = p_i - pbar``, ``c'_i = c_i - cbar``
-   (Lu & Milios eq. (9); the 2-D case of the SVD/Procrustes solution, without its reflection
-   case)::
+2. **Alignment.** The rigid motion minimising ``sum_i |R p_i + t - c_i|^2`` is, with centroids
+   ``pbar``, ``cbar`` and centred ``p'_i = p_i - pbar``, ``c'_i = c_i - cbar`` (Lu & Milios'
+   closed form; the 2-D case of the SVD/Procrustes solution, without its reflection case)::
 
        theta = atan2( sum_i (p'_x c'_y - p'_y c'_x),  sum_i (p'_x c'_x + p'_y c'_y) )
        t     = cbar - R(theta) pbar
+
+   Against straight walls this point-to-point step converges only linearly (the feet slide with
+   the guess), so :func:`match_to_map` defaults to the *point-to-line* step: the Gauss-Newton
+   solution of ``sum_i (n_i . (R p_i + t - c_i))^2`` linearised in the rotation, one 3x3 solve,
+   which converges in 1-3 iterations from a warm start.
 
 Covariance
 ----------
@@ -35,8 +41,8 @@ covariance is the Gauss-Newton one::
     Sigma = sigma^2 (sum_i J_i^T J_i)^-1                       (m^2, m^2 rad, rad^2)
 
 which grows without bound in the directions the geometry leaves unobserved (a featureless corridor).
-For scan-to-scan matching ``n_i`` is unknown; both coordinates count (``J_i`` is 2x3) and ``sigma^2``
-doubles because both scans are noisy.
+For scan-to-scan matching both scans are noisy, so ``sigma^2`` doubles; the closed-form rules have
+no normals and count both coordinates of each pair (``J_i`` is 2x3).
 """
 
 from __future__ import annotations
@@ -190,7 +196,7 @@ class MapModel:
     point within ~``resolution`` of a corner: keep the cells small against the smallest obstacle);
     a query costs O(M) arithmetic for ``M`` points, independent of the number of segments (~10 us
     for 90 points, where a KD-tree lookup costs ~40 us). Building costs O(cells within ``reach``
-    of the segments), ~10 ms for the paper's world: build once per world
+    of the segments), ~8-20 ms for the paper's world at 2 cm: build once per world
     (:meth:`gnc.runtime.world.World.map_model` caches it).
 
     Attributes
