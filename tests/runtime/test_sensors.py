@@ -258,3 +258,17 @@ def test_same_seed_same_measurements_under_any_injection(seed, schedule):
         return zs
 
     assert run() == run()
+
+
+def test_ladar_set_prior_warm_start_and_recovery_from_an_offset():
+    w = paper_world()
+    rng = np.random.default_rng(10)
+    lad = Ladar()
+    state = _state(x=2.0, y=0.1, theta=0.2)
+    lad.set_prior(state.pose + np.array([0.15, -0.1, 0.05]))
+    m = lad.measure(state, w, rng)
+    assert m is not None and m.valid
+    err = m.z - state.pose
+    assert np.abs(err[:2]).max() < 0.01 and abs(err[2]) < 0.005
+    with pytest.raises(ValueError, match="shape"):
+        lad.set_prior(np.zeros(2))

@@ -283,9 +283,10 @@ class Ladar:
     The match is warm-started from the sensor's own prediction: the last matched pose moved by
     the last increment rescaled to the elapsed time (constant velocity), or the pose given to
     :meth:`set_prior` (e.g. the filter's prediction) when the driver supplies one. The very first
-    scan starts from the true pose (the rover starts at a surveyed site). A match that fails
-    (too few inliers, or no convergence with an RMS residual above ``5 sigma_r``) yields ``None``:
-    nothing to report; the prediction carries on.
+    scan starts from the true pose (the rover starts at a surveyed site) unless :meth:`set_prior`
+    gave one. A match that fails (fewer than half the returns paired, or an RMS residual above
+    ``4 sigma + 5 mm`` with ``sigma`` the range noise in effect) yields ``None``: nothing to report;
+    the prediction carries on.
 
     Advertised ``R`` is the match's Gauss-Newton covariance computed with the *nominal*
     ``sigma_r`` (so it reflects the geometry, not the fault) plus ``diag(R_floor^2)``; in scan mode
@@ -417,6 +418,7 @@ class Ladar:
         if self.mode == "map":
             hit = np.isfinite(scan.ranges)
             r = scan.ranges[hit]
+            n_returns = len(r)
             points = np.column_stack([r * self._cos[hit], r * self._sin[hit]])
             result = match_to_map(
                 points,
@@ -431,8 +433,9 @@ class Ladar:
             )
             pose = result.pose
         else:
+            n_returns = int(np.count_nonzero(np.isfinite(scan.ranges)))
             if self._last_scan is None or self._pose is None:
-                result = MatchResult(guess, np.diag(self._R_floor2), 0, True, 0.0, len(scan.points()))
+                result = MatchResult(guess, np.diag(self._R_floor2), 0, True, 0.0, n_returns)
                 pose = guess
                 cov = np.diag(self._R_floor2)
             else:
@@ -440,8 +443,13 @@ class Ladar:
                 pose = compose(self._pose, result.pose)
                 cov = _propagate(self._pose, result.pose, self._cov, result.covariance)
         self.last_match = result
-        ok = result.inliers >= 10 and (
-            result.converged or result.rms <= 5.0 * self.sigma_r * (1 if deg is None else deg.noise_scale)
+        # accept a match only if it explains the scan: most returns paired and a residual at the
+        # noise level (a match stuck in a wrong local optimum fails one or the other)
+        sigma_now = self.sigma_r * (1.0 if deg is None else deg.noise_scale)
+        ok = (
+            result.inliers >= max(10, n_returns // 2)
+            and result.rms <= 4.0 * sigma_now + 0.005
+            and np.all(np.isfinite(result.pose))
         )
         if not ok:
             # keep the last good reference scan and pose: the next scan is matched against them
