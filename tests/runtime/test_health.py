@@ -188,3 +188,24 @@ def test_a_slow_sensor_is_not_failed_for_being_slow():
             assert levels["slow"] == G, t
     # Last output at 10 s: 3 intervals of 2 s later it is FAILED.
     assert mon.changes[0].sensor == "slow" and mon.changes[0].t == pytest.approx(16.0)
+
+
+@pytest.mark.parametrize("sensor, small, large", [("gps", F, P), ("ladar", F, P)])
+def test_degradations_land_in_fair_or_poor_by_their_size(sensor, small, large):
+    # severity scales the degradation (noise x (1 + 4 s), bias x s): 0.25 is mild, 1 the full fault.
+    for severity, expected in ((0.25, small), (1.0, large)):
+        for seed in (0, 1):
+            sensors = default_sensors()
+            next(s for s in sensors if s.name == sensor).inject("degrade", 8.0, severity=severity)
+            result = drive(WORLD, ROUTE, sensors, seed=seed, config=CONFIG)
+            assert result.final_health[sensor] == expected, (severity, seed)
+            assert {c.sensor for c in result.changes} == {sensor}
+
+
+def test_a_marginal_gps_bias_is_not_blamed_on_the_ladar():
+    # A tenth of the GPS degradation is within the vote's tolerance: nobody is lowered, in
+    # particular not the LADAR that disagrees with the slightly biased GPS.
+    for seed in (0, 1, 2):
+        sensors = default_sensors()
+        sensors[0].inject("degrade", 8.0, severity=0.1)
+        assert drive(WORLD, ROUTE, sensors, seed=seed, config=CONFIG).changes == ()

@@ -36,13 +36,19 @@ continuously for ``hold_time`` seconds (hysteresis against single outliers and t
 A sensor whose output has been invalid or missing for ``fail_after`` seconds (or ``fail_periods``
 of its own output intervals, if longer) is FAILED.
 
+Blame. A biased sensor spoils every filter it is in, so when the others are compared with it they
+look faulty too. A sensor voted below its level is therefore lowered only if it is the best
+explanation: with ``pool`` the suspected and the GOOD sensors, excluding it must leave a set at
+least as consistent (``max_o q[pool - {s}, o]``) as excluding any other member of the pool.
+
 Degradations land in FAIR or POOR by their size: noise ``k`` times the advertised one gives
 ``q`` of about ``k**2``, so with the default thresholds ``k`` about 2-3.5 reads FAIR and more
 reads POOR; a bias adds ``(b / sigma)**2`` per degree of freedom.
 
-Known limitation: with only two sensors of a kind observing position, a pure bias (without extra
-noise) of one of them is indistinguishable from the same bias of the other; the vote then splits
-and neither is lowered. The paper's degradations add noise, which the motion model exposes.
+Known limitation: with only two sensors observing position, a pure bias (without extra noise) of
+one of them is indistinguishable from the same bias of the other; the blame rule then lowers
+neither (a small bias stays GOOD). The paper's degradations add noise, which the motion model
+(the commanded speed and turn rate, odometry) exposes.
 
 Derived health (:func:`derived_health`)
 ----------------------------------------
@@ -398,28 +404,47 @@ class HealthMonitor:
         """Vote on every sensor at time ``t`` (s) and return the (never increasing) healths."""
         cfg = self.config
         t = float(t)
+        bank = self.bank
         all_votes = self.votes() if t - self.t0 >= cfg.warmup else None
-        for j in range(self.bank.n_sensors):
+        candidates: dict[int, Health] = {}
+        for j in range(bank.n_sensors):
             if self._levels[j] == Health.FAILED:
                 continue
-            last_valid = max(self.t0, self.bank.last_measurement_time(j))
+            last_valid = max(self.t0, bank.last_measurement_time(j))
             interval = self._periods[j]
             if math.isnan(interval):
-                interval = self.bank.last_interval(j)
+                interval = bank.last_interval(j)
             limit = cfg.fail_after if math.isnan(interval) else max(cfg.fail_after, cfg.fail_periods * interval)
             if t - last_valid >= limit:
                 self._set(j, Health.FAILED, t, f"no valid output for {t - last_valid:.2f} s")
                 continue
-            if all_votes is None or self.bank.nis_count[j] < cfg.min_samples:
+            if all_votes is None or bank.nis_count[j] < cfg.min_samples:
                 continue
             votes = all_votes[j]
-            below = self._below_since[j]
             if not votes:
                 # No sound reference: no evidence either way, and a pending downgrade lapses.
-                below[Health.FAIR] = below[Health.POOR] = None
+                candidates[j] = self._levels[j]
                 continue
             ranked = sorted(votes, reverse=True)
-            candidate = ranked[(len(ranked) - 1) // 2]
+            candidates[j] = ranked[(len(ranked) - 1) // 2]
+
+        # Blame: a sensor voted below its level is lowered only if excluding it leaves the most
+        # consistent set, among the sets left by excluding any one of the sensors under suspicion
+        # or still GOOD. A biased sensor spoils every filter it is in, so in comparisons with it the
+        # others look faulty too; excluding the culprit, and only the culprit, makes the rest agree.
+        accused = [j for j, c in candidates.items() if c < self._levels[j]]
+        if accused:
+            own = np.where(bank.member, bank.nis_mean, 0.0).max(axis=1)
+            pool = set(accused) | {o for o, level in enumerate(self._levels) if level == Health.GOOD}
+            base = sum(1 << o for o in pool)
+            spoil = {k: float(own[base & ~(1 << k)]) if base & ~(1 << k) else math.inf for k in pool}
+            best = min(spoil.values())
+            for j in accused:
+                if spoil[j] > best:
+                    candidates[j] = self._levels[j]
+
+        for j, candidate in candidates.items():
+            below = self._below_since[j]
             for level in (Health.FAIR, Health.POOR):
                 if candidate <= level:
                     if below[level] is None:
@@ -429,6 +454,6 @@ class HealthMonitor:
             for level in (Health.POOR, Health.FAIR):
                 since = below[level]
                 if since is not None and t - since >= cfg.hold_time:
-                    self._set(j, level, t, f"voted {level.name} by {len(votes)} reference filter(s)")
+                    self._set(j, level, t, f"voted {level.name} by {len(all_votes[j])} reference filter(s)")
                     break
         return self.levels
