@@ -159,3 +159,17 @@ def test_rule_reading_a_missing_sensor_is_a_diagnostic():
     with pytest.raises(GncError) as info:
         drive(WORLD, ["start", "c1"], sensors)
     assert _codes(info.value) == ["RT006"]
+
+
+def test_five_sensors_thirty_one_filters_fly_the_route_and_isolate_a_failure():
+    from gnc.runtime.sensors import DGPS, Ladar, Odometry
+
+    sensors = [DGPS("gps"), Ladar("ladar"), Odometry("odometry"), DGPS("gps2"), Odometry("odometry2")]
+    result = drive(WORLD, ["start", "c1", "p1"], sensors, [Injection("gps", "fail", 6.0)], seed=4)
+    assert result.completed
+    assert len(result.trace.filters) == 31
+    assert [(c.sensor, c.new) for c in result.changes] == [("gps", Health.FAILED)]
+    # Afterwards the estimate comes from the filter of the four remaining sensors.
+    after = result.trace.columns["t"] > result.changes[0].t
+    expected = result.trace.filters.index("ladar+odometry+gps2+odometry2") + 1
+    assert set(result.trace.columns["selected"][after].tolist()) == {expected}
