@@ -10,10 +10,12 @@ Loop
 The simulation is event driven on exact multiples of each period (no accumulated floating-point
 drift): sensors at their ``rate_hz``, the controller every ``control_period``, the health vote every
 ``health_period``, the trace every ``record_period``. At one instant the order is: every due sensor
-measures the true state (its measurement goes to the health monitor and the bank, in sensor order);
-the health vote, the derived health and the filter selection; the controller command (also given
-to the bank for command-aware prediction); the trace row. Then the rover is integrated to the next
-instant. A leg ends when the controller commands STOP and the rover is at rest, or at its timeout.
+measures the true state and its measurement updates the bank (in sensor order); the health vote
+(which reads the bank's statistics), the derived health and the filter selection; the controller
+command on the selected filter's pose (also given to the bank for command-aware prediction); the
+trace row. Then the rover is integrated to the next instant under the held command. A leg ends when
+the controller commands STOP and the rover is at rest, or at its timeout (``LegOutcome.arrived``
+false; the drive stops there). There is no safing here: the goal executive owns fault responses.
 
 Injections
 ----------
