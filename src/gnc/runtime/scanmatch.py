@@ -419,8 +419,8 @@ def match_to_map(
 
     Parameters
     ----------
-    points : numpy.ndarray, shape ``(M, 2)``
-        Scan returns in the sensor frame (m).
+    points : numpy.ndarray, shape ``(M, 2)``, or complex of shape ``(M,)``
+        Scan returns in the sensor frame (m); as complex numbers ``x + i y`` they skip a conversion.
     model : MapModel
         The map.
     initial_pose : array_like, shape ``(3,)``
@@ -448,15 +448,19 @@ def match_to_map(
     """
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"points must have shape (M, 2), got {pts.shape}")
-    px = pts[:, 0]
-    py = pts[:, 1]
-    pc = px + 1j * py
-    jac_t = np.empty((3, len(pts)))
-    jw = np.empty((3, len(pts)))
-    x, y, th = (float(v) for v in np.asarray(initial_pose, dtype=float).reshape(3))
+    if isinstance(points, np.ndarray) and points.dtype == np.complex128 and points.ndim == 1:
+        pc = points
+        pts = np.column_stack([pc.real, pc.imag]) if method == "point-to-point" else None
+    else:
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ValueError(f"points must have shape (M, 2) (or be complex, shape (M,)), got {pts.shape}")
+        pc = pts[:, 0] + 1j * pts[:, 1]
+    px = pc.real
+    py = pc.imag
+    jac_t = np.empty((3, len(pc)))
+    jw = np.empty((3, len(pc)))
+    x, y, th = (float(v) for v in initial_pose)
     need = max(min_inliers, 3)
     converged = False
     it = 0

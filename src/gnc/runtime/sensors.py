@@ -351,9 +351,9 @@ class Ladar:
         self.angle_increment = fov / beams if full else fov / (beams - 1)
         self.angle_min = -math.pi if full else -0.5 * fov
         self.beam_angles = self.angle_min + self.angle_increment * np.arange(beams)
-        self._cos = np.cos(self.beam_angles)
-        self._sin = np.sin(self.beam_angles)
+        self._u = np.exp(1j * self.beam_angles)
         self._R_floor2 = np.array(R_floor, dtype=float) ** 2
+        self._floor = _frozen(np.diag(self._R_floor2))
         self._model: MapModel | None = None
         self._model_world: World | None = None
         self._pose: np.ndarray | None = None
@@ -412,14 +412,13 @@ class Ladar:
         """One scan-matched pose at ``state.t``, or ``None`` when the match fails."""
         mode, deg = self.faults.active(state.t)
         if mode == "fail":
-            return Measurement(self.name, self.kind, state.t, _garbage(rng, 3, 100.0), np.diag(self._R_floor2), False)
+            return Measurement(self.name, self.kind, state.t, _garbage(rng, 3, 100.0), self._floor, False)
         scan = self.scan(state, world, rng, deg.noise_scale if deg is not None else 1.0)
         guess = self._predict(state)
         if self.mode == "map":
             hit = np.isfinite(scan.ranges)
-            r = scan.ranges[hit]
-            n_returns = len(r)
-            points = np.column_stack([r * self._cos[hit], r * self._sin[hit]])
+            points = scan.ranges[hit] * self._u[hit]  # complex x + i y in the sensor frame
+            n_returns = len(points)
             result = match_to_map(
                 points,
                 self._map_model(world),
@@ -463,7 +462,7 @@ class Ladar:
             self._rate = step / (state.t - self._t)
         self._pose = pose.copy()
         self._t = state.t
-        R = (result.covariance if self.mode == "map" else self._cov) + np.diag(self._R_floor2)
+        R = (result.covariance if self.mode == "map" else self._cov) + self._floor
         z = pose.copy()
         if deg is not None:
             z = z + np.asarray(deg.bias, dtype=float)
