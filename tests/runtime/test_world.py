@@ -137,3 +137,21 @@ def test_polygon_segments_closed_and_open():
 def test_map_model_is_cached_per_world():
     w = paper_world()
     assert w.map_model() is w.map_model()
+
+
+@pytest.mark.parametrize(
+    "sites, legs",
+    [
+        ({"a": (0, 0), "b": (4, 4), "c": (8, 2)}, [("a", "b", 0.4), ("b", "c", 0.3)]),  # oblique legs
+        ({"a": (0, 0), "b": (5, 0), "c": (0, 0.01)}, [("a", "b", 0.4), ("b", "c", 0.4)]),  # U-turn
+        ({"o": (0, 0), "n": (0, 5), "e": (5, 0), "s": (0, -5)}, [("o", "n", 0.3), ("o", "e", 0.3), ("o", "s", 0.5)]),
+    ],
+)
+def test_generic_routes_have_clear_corridors_and_structure(sites, legs):
+    w = world_from_route(sites, legs)
+    for leg in w.legs:
+        for s in np.linspace(0.0, 1.0, 12):
+            p = leg.start.point + s * (leg.end.point - leg.start.point)
+            assert w.clearance(p) > leg.half_width + 0.1
+            r = w.cast_fan(p, leg.heading - math.pi, 2 * math.pi / 90, 90, 10.0)
+            assert np.count_nonzero(np.isfinite(r)) >= 40
