@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 
 import numpy as np
@@ -17,12 +18,17 @@ def _meas(sensor, kind, t, z, R, valid=True):
     return Measurement(sensor, kind, t, np.asarray(z, float), np.asarray(R, float), valid)
 
 
-def test_predict_and_update_match_a_hand_computed_step():
+BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
+    importlib.util.find_spec("numba") is None, reason="numba not installed"))]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_predict_and_update_match_a_hand_computed_step(backend):
     # One position sensor: filter 1 is a plain EKF. Heading 0, v = 1 m/s, omega = 0, dt = 0.1 s,
     # no command (random-walk speed and turn rate); the initial turn rate is known exactly.
     noise = ProcessNoise(q_xy=0.01, q_theta=0.02, q_v=0.1, q_omega=0.2)
     P0 = np.diag([0.04, 0.04, 0.01, 0.09, 0.0])
-    bank = FilterBank([("gps", "position")], [0.0, 0.0, 0.0, 1.0, 0.0], P0, noise=noise)
+    bank = FilterBank([("gps", "position")], [0.0, 0.0, 0.0, 1.0, 0.0], P0, noise=noise, backend=backend)
     bank.predict(0.1)
     # x' = x + v cos(theta_m) dt = 0.1 with theta_m = theta + omega dt / 2 = 0; y' = 0; theta' = 0.
     np.testing.assert_allclose(bank.x[1], [0.1, 0.0, 0.0, 1.0, 0.0], atol=1e-15)
@@ -42,7 +48,6 @@ def test_predict_and_update_match_a_hand_computed_step():
         ]
     )
     np.testing.assert_allclose(bank.P[1], expected_P, atol=1e-15)
-    np.testing.assert_allclose(bank._F[1][1, 4], 0.005, atol=1e-15)
 
     # Update with z = [0.2, -0.1], R = diag(0.0081, 0.0089): S = diag(0.05, 0.05).
     result = bank.update(_meas("gps", "position", 0.1, [0.2, -0.1], np.diag([0.0081, 0.0089])))
@@ -73,7 +78,7 @@ def test_prediction_jacobian_matches_finite_differences(command):
     dt = 0.05
 
     def propagate(x):
-        bank = FilterBank([("gps", "position")], x, np.eye(5) * 1e-2, rate_limits=(1.0, 3.0))
+        bank = FilterBank([("gps", "position")], x, np.eye(5) * 1e-2, rate_limits=(1.0, 3.0), backend="numpy")
         if command is not None:
             bank.set_control(0.0, *command)
         bank.predict(dt)
@@ -225,3 +230,32 @@ def test_nominal_rms_position_error_with_ladar_and_odometry_only(nominal_runs):
         assert _rms_position_error(result, "ladar+odometry") < RMS_BOUND_LADAR_ODOMETRY
         # Odometry alone dead-reckons: its error is far larger, the bank is not trivially accurate.
         assert _rms_position_error(result, "odometry") > 2 * _rms_position_error(result, "ladar+odometry")
+
+
+def test_numba_and_numpy_backends_agree():
+    pytest.importorskip("numba")
+    rng = np.random.default_rng(7)
+    sensors = [("gps", "position"), ("ladar", "pose"), ("odometry", "velocity"), ("gps2", "position")]
+    banks = [
+        FilterBank(sensors, [0, 0, 3.1, 0.4, 0.2], np.eye(5) * 0.02, rate_limits=(1.0, 3.0), backend=b)
+        for b in ("numpy", "numba")
+    ]
+    assert [b.backend for b in banks] == ["numpy", "numba"]
+    t = 0.0
+    for step in range(400):
+        t += 0.05
+        ms = [_meas("odometry", "velocity", t, [0.5, 0.3] + rng.normal(0, 0.05, 2), np.diag([4e-4, 4e-4]))]
+        if step % 4 == 0:
+            big = 3.0 if step % 40 == 0 else 0.0  # an outlier now and then: gated by some filters
+            ms.append(_meas("gps", "position", t, rng.normal(0, 0.05, 2) + big, np.eye(2) * 4e-4))
+            heading = wrap_angle(3.1 + 0.3 * t + rng.normal(0, 0.02))  # crosses +-pi
+            ms.append(_meas("ladar", "pose", t, [*rng.normal(0, 0.05, 2), heading], np.eye(3) * 1e-3))
+            ms.append(_meas("gps2", "position", t, rng.normal(0, 0.05, 2), np.eye(2) * 4e-4, valid=step % 8 == 0))
+        for bank in banks:
+            if step % 10 == 0:
+                bank.set_control(t, 0.5 + 0.1 * math.sin(t), 0.3)
+            for m in ms:
+                results = bank.update(m)
+        for name in ("x", "P", "nis_mean"):
+            np.testing.assert_allclose(getattr(banks[1], name), getattr(banks[0], name), rtol=1e-9, atol=1e-11)
+    assert results is not None

@@ -372,22 +372,25 @@ class HealthMonitor:
             self._levels[j] = level
             self.changes.append(HealthChange(t, self.names[j], old, level, reason))
 
-    def votes(self) -> list[list[Health]]:
+    def _own(self) -> np.ndarray:
+        """Worst statistic of each filter's own sensors: its internal consistency, shape (rows,)."""
+        return np.maximum.reduce(np.where(self.bank.member, self.bank.nis_mean, 0.0), axis=1)
+
+    def votes(self, own: np.ndarray | None = None) -> list[list[Health]]:
         """The current votes of the reference filters on each sensor (an empty list: none can vote)."""
         cfg = self.config
         bank = self.bank
         q = bank.nis_mean
+        if own is None:
+            own = self._own()
         good_mask = 0
         for o, level in enumerate(self._levels):
             if level == Health.GOOD and bank.nis_count[o] >= cfg.min_samples:
                 good_mask |= 1 << o
-        # Worst statistic of each filter's own sensors: its internal consistency.
-        own = np.where(bank.member, q, 0.0).max(axis=1)
         pc, ps, pj = self._pair_c, self._pair_s, self._pair_joint
         usable = ((pc & ~good_mask) == 0) & (own[pc] <= cfg.sound_threshold)
         trace_hph = bank.P.diagonal(axis1=1, axis2=2) @ self._kind_selector  # (rows, n)
-        last_R = [bank.last_R(j) for j in range(bank.n_sensors)]
-        trace_R = np.array([np.nan if R is None else np.trace(R) for R in last_R])
+        trace_R = np.array([bank.last_trace_R(j) for j in range(bank.n_sensors)])
         informative = trace_hph[pc, ps] <= cfg.informative_ratio * trace_R[ps]
         d = np.where(informative, np.maximum(own[pj], q[pc, ps]), own[pj])
         level = np.where(
@@ -405,7 +408,8 @@ class HealthMonitor:
         cfg = self.config
         t = float(t)
         bank = self.bank
-        all_votes = self.votes() if t - self.t0 >= cfg.warmup else None
+        own = self._own()
+        all_votes = self.votes(own) if t - self.t0 >= cfg.warmup else None
         candidates: dict[int, Health] = {}
         for j in range(bank.n_sensors):
             if self._levels[j] == Health.FAILED:
@@ -434,7 +438,6 @@ class HealthMonitor:
         # others look faulty too; excluding the culprit, and only the culprit, makes the rest agree.
         accused = [j for j, c in candidates.items() if c < self._levels[j]]
         if accused:
-            own = np.where(bank.member, bank.nis_mean, 0.0).max(axis=1)
             pool = set(accused) | {o for o, level in enumerate(self._levels) if level == Health.GOOD}
             base = sum(1 << o for o in pool)
             spoil = {k: float(own[base & ~(1 << k)]) if base & ~(1 << k) else math.inf for k in pool}

@@ -115,6 +115,21 @@ def wrap_angle(a):
     return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
 
 
+def _load_kernels(backend: str):
+    """The compiled kernels module for ``backend`` (``"auto"``, ``"numba"``, ``"numpy"``), or ``None``."""
+    if backend not in ("auto", "numba", "numpy"):
+        raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
+    if backend == "numpy":
+        return None
+    try:
+        from gnc.runtime import _bank_numba
+    except ImportError:
+        if backend == "numba":
+            raise ImportError("backend='numba' needs the numba package (pip install numba)") from None
+        return None
+    return _bank_numba
+
+
 def _chi2_cdf(x: float, dof: int) -> float:
     """Chi-square CDF, the regularised lower incomplete gamma ``P(dof / 2, x / 2)`` by its series."""
     if x <= 0.0:
@@ -266,6 +281,11 @@ class FilterBank:
         ``(accel_max, alpha_max)`` (m/s^2, rad/s^2) of the rover's actuators. With them, and a
         command given by :meth:`set_control`, speed and turn rate follow the command (see there);
         otherwise they are random walks.
+    backend : {"auto", "numba", "numpy"}
+        ``"numpy"``: vectorised across the filters (~20 numpy calls per measurement, whose call
+        overhead dominates at this size); ``"numba"``: the same algebra compiled
+        (:mod:`gnc.runtime._bank_numba`), several times faster; ``"auto"``: numba when installed.
+        Both agree to rounding (tested).
 
     Attributes
     ----------
@@ -290,6 +310,7 @@ class FilterBank:
         nis_time_constant: float = 2.0,
         nis_clip: float = 100.0,
         rate_limits: tuple[float, float] | None = None,
+        backend: str = "auto",
     ) -> None:
         sensors = [(str(name), str(kind)) for name, kind in sensors]
         n = len(sensors)
@@ -336,9 +357,13 @@ class FilterBank:
                 raise ValueError(f"rate_limits must be (accel_max, alpha_max) > 0, got {rate_limits}")
         self._rate_limits = rate_limits
         self._u: np.ndarray | None = None
+        self._kernels = _load_kernels(backend)
+        #: ``"numba"`` or ``"numpy"``: which implementation runs the filters.
+        self.backend = "numpy" if self._kernels is None else "numba"
         self._vw = np.array([3, 4])
         self._zero_vw = np.zeros(2)
         self._one_vw = np.ones((1, 2))
+        self._zero2 = np.zeros(2)
         self._qdt_for = math.nan
         self._Qdt = np.zeros((_NX, _NX))
 
@@ -368,6 +393,7 @@ class FilterBank:
         self._last_meas_t = [-math.inf] * n
         self._last_interval = [math.nan] * n
         self._last_R: list[np.ndarray | None] = [None] * n
+        self._last_trace_R = [math.nan] * n
         self._selected = self.n_rows - 1
         self._eye = np.eye(_NX)
         self._F = np.tile(self._eye, (self.n_rows, 1, 1))
@@ -399,6 +425,10 @@ class FilterBank:
         """The advertised covariance of the last valid measurement of sensor ``sensor``."""
         return self._last_R[sensor]
 
+    def last_trace_R(self, sensor: int) -> float:
+        """``tr(R)`` of the last valid measurement of sensor ``sensor`` (``nan`` before the first)."""
+        return self._last_trace_R[sensor]
+
     def last_measurement_time(self, sensor: int) -> float:
         """Time (s) of the last valid measurement of sensor ``sensor`` (``-inf`` before the first)."""
         return float(self._last_meas_t[sensor])
@@ -427,6 +457,14 @@ class FilterBank:
         """
         dt = float(t) - self.t
         if dt <= 0.0:
+            return
+        if self._kernels is not None:
+            has_u = self._u is not None
+            self._kernels.predict(
+                self.x, self.P, dt, self._u if has_u else self._zero2, has_u,
+                self._rate_limits if has_u else self._zero2, self._qdiag,
+            )
+            self.t = float(t)
             return
         # Written for few numpy calls: at 7-31 filters the cost is call overhead, not arithmetic.
         x = self.x
@@ -506,6 +544,20 @@ class FilterBank:
                 f"measurement of {m.sensor!r}: z has shape {z.shape}, R {R.shape}; expected ({dim},), ({dim}, {dim})"
             )
 
+        if self._kernels is not None:
+            nis = np.empty(self.n_rows)
+            accepted = np.zeros(self.n_rows, dtype=bool)
+            sl = self._kind_slice[kind]
+            t_meas = float(m.t)
+            ok = self._kernels.update(
+                self.x, self.P, z, R, sl.start, dim, kind == "pose", self._users_bool[j], self._gate[kind],
+                nis, accepted, self.nis_mean, j, self._nis_weight(j, t_meas), self.nis_clip * dim,
+            )
+            if not ok:
+                return None
+            self._record(j, t_meas, None, dim, R)
+            return UpdateResult(sensor=j, nis=nis, accepted=accepted)
+
         P = self.P
         sl = self._kind_slice[kind]
         nu = z - self.x[:, sl]
@@ -523,18 +575,7 @@ class FilterBank:
             # treated as invalid rather than propagated into the states.
             return None
 
-        # Consistency statistics against every filter (also those not using the sensor).
-        t_meas = float(m.t)
-        dt_meas = t_meas - self._last_meas_t[j]
-        alpha = 1.0 if dt_meas == math.inf else -math.expm1(-max(dt_meas, 0.0) / self.nis_time_constant)
-        col = self.nis_mean[:, j]
-        col *= 1.0 - alpha
-        col += (alpha / dim) * np.minimum(nis, self.nis_clip * dim)
-        self.nis_count[j] += 1
-        if dt_meas != math.inf:
-            self._last_interval[j] = dt_meas
-        self._last_meas_t[j] = t_meas
-        self._last_R[j] = R
+        self._record(j, float(m.t), nis, dim, R)
 
         accepted = self._users_bool[j] & (nis <= self._gate[kind])
         # Every row is updated with its gain zeroed where the measurement is not used: for those
@@ -547,6 +588,28 @@ class FilterBank:
         A[:, :, sl] -= K
         self.P = A @ P @ A.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
         return UpdateResult(sensor=j, nis=nis, accepted=accepted)
+
+    def _nis_weight(self, j: int, t_meas: float) -> float:
+        """Weight ``1 - exp(-dt / tau)`` of a new NIS sample of sensor ``j`` (1 for the first)."""
+        dt_meas = t_meas - self._last_meas_t[j]
+        return 1.0 if dt_meas == math.inf else -math.expm1(-max(dt_meas, 0.0) / self.nis_time_constant)
+
+    def _record(self, j: int, t_meas: float, nis: np.ndarray | None, dim: int, R: np.ndarray) -> None:
+        """Consistency statistics of sensor ``j`` against every filter (unless the kernel folded
+        ``nis`` in already), and its validity clock."""
+        dt_meas = t_meas - self._last_meas_t[j]
+        if nis is not None:
+            alpha = self._nis_weight(j, t_meas)
+            col = self.nis_mean[:, j]
+            col *= 1.0 - alpha
+            col += (alpha / dim) * np.minimum(nis, self.nis_clip * dim)
+        self.nis_count[j] += 1
+        if dt_meas != math.inf:
+            self._last_interval[j] = dt_meas
+        self._last_meas_t[j] = t_meas
+        if R is not self._last_R[j]:
+            self._last_R[j] = R
+            self._last_trace_R[j] = float(np.trace(R))
 
     # ------------------------------------------------------------------ selection
 
