@@ -9,7 +9,8 @@ It prints
 1. the real-time factor (simulated seconds per wall-clock second, and per CPU second of this process,
    which is robust to other load on the machine) of the paper's route start -> c1 -> p1 with the
    three sensors at their stated rates (DGPS 5 Hz, LADAR 5 Hz with map scan matching, odometry
-   20 Hz), i.e. 7 filters, against the targets 300x and 1000x;
+   20 Hz), i.e. 7 filters, against the targets 300x and 1000x, for the numba and the numpy backend
+   of the filter bank (numba only when installed);
 2. the same with 4 and 5 sensors (a second DGPS, then a second odometry): 15 and 31 filters;
 3. the RTF with odometry at 10 Hz (the sensor that sets the event rate);
 4. the cost of one bank update and prediction at 7, 15 and 31 filters;
@@ -31,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 import numpy as np
 
-from gnc.runtime.driver import drive
+from gnc.runtime.driver import DriverConfig, drive
 from gnc.runtime.kalman import FilterBank
 from gnc.runtime.sensors import DGPS, Ladar, Odometry
 from gnc.runtime.types import MEASUREMENT_KINDS, Measurement
@@ -52,28 +53,29 @@ def make_sensors(n: int, odometry_hz: float = 20.0):
     return sensors
 
 
-def measure_rtf(n_sensors: int, repeats: int, odometry_hz: float = 20.0) -> dict:
+def measure_rtf(n_sensors: int, repeats: int, odometry_hz: float = 20.0, backend: str = "auto") -> dict:
     world = paper_world()
-    drive(world, ROUTE, make_sensors(n_sensors, odometry_hz), seed=0)  # warm-up: imports, caches
+    config = DriverConfig(backend=backend)
+    drive(world, ROUTE, make_sensors(n_sensors, odometry_hz), seed=0, config=config)  # warm-up, JIT
     walls, cpus, sim = [], [], 0.0
     for seed in range(repeats):
         sensors = make_sensors(n_sensors, odometry_hz)
         w0, c0 = time.perf_counter(), time.process_time()
-        result = drive(world, ROUTE, sensors, seed=seed)
+        result = drive(world, ROUTE, sensors, seed=seed, config=config)
         walls.append(time.perf_counter() - w0)
         cpus.append(time.process_time() - c0)
         sim = result.final_state.t
         if not result.completed or result.changes:
             raise RuntimeError(f"benchmark run was not nominal: {result.legs} {result.changes}")
     wall, cpu = statistics.median(walls), statistics.median(cpus)
-    return {"sensors": n_sensors, "filters": 2**n_sensors - 1, "sim_s": sim, "wall_s": wall, "cpu_s": cpu,
+    return {"sensors": n_sensors, "filters": 2**n_sensors - 1, "backend": backend, "sim_s": sim, "wall_s": wall, "cpu_s": cpu,
             "rtf_wall": sim / wall, "rtf_cpu": sim / cpu}
 
 
-def bank_microbench(n_sensors: int, number: int = 3000) -> dict:
+def bank_microbench(n_sensors: int, backend: str, number: int = 3000) -> dict:
     kinds = ["position", "pose", "velocity", "position", "velocity"][:n_sensors]
     bank = FilterBank([(f"s{j}", k) for j, k in enumerate(kinds)], [0, 0, 0, 0.5, 0.1], np.eye(5) * 0.01,
-                      rate_limits=(1.0, 3.0))
+                      rate_limits=(1.0, 3.0), backend=backend)
     bank.set_control(0.0, 0.5, 0.1)
     rng = np.random.default_rng(0)
     out = {}
@@ -110,16 +112,18 @@ COMPONENTS = {
 }
 
 
-def profile_run(top: int) -> None:
+def profile_run(top: int, backend: str) -> None:
     world = paper_world()
-    drive(world, ROUTE, make_sensors(3), seed=0)
+    config = DriverConfig(backend=backend)
+    drive(world, ROUTE, make_sensors(3), seed=0, config=config)
     prof = cProfile.Profile()
     prof.enable()
-    drive(world, ROUTE, make_sensors(3), seed=0)
+    drive(world, ROUTE, make_sensors(3), seed=0, config=config)
     prof.disable()
     stats = pstats.Stats(prof)
     total = max(ct for (_, _, name), (_, _, _, ct, _) in stats.stats.items() if name == "drive")
-    print(f"\ncProfile of one 3-sensor run ({total * 1e3:.0f} ms under the profiler; cumulative shares):")
+    print(f"\ncProfile of one 3-sensor run, {backend} backend ({total * 1e3:.0f} ms under the profiler; "
+          "cumulative shares):")
     for label, key in COMPONENTS.items():
         ct = 0.0
         for (path, line, name), (_, _, _, cum, _) in stats.stats.items():
@@ -143,31 +147,46 @@ def main(argv=None) -> int:
     parser.add_argument("--profile-top", type=int, default=20, help="functions in the profile listing")
     args = parser.parse_args(argv)
 
+    try:
+        import numba  # noqa: F401
+
+        backends = ["numba", "numpy"]
+    except ImportError:
+        backends = ["numpy"]
+        print("numba is not installed: only the numpy backend is measured (pip install numba)")
     print("Real-time factor, paper route start -> c1 -> p1 (median of", args.repeats, "seeds)")
-    print(f"{'sensors':>8} {'filters':>8} {'sim s':>7} {'wall ms':>8} {'RTF wall':>9} {'RTF cpu':>8}")
-    rows = [measure_rtf(n, args.repeats) for n in (3, 4, 5)]
-    for r in rows:
-        print(f"{r['sensors']:>8} {r['filters']:>8} {r['sim_s']:>7.1f} {r['wall_s'] * 1e3:>8.1f} "
-              f"{r['rtf_wall']:>8.0f}x {r['rtf_cpu']:>7.0f}x")
-    base = rows[0]
-    rtf = base["rtf_cpu"]
-    verdict = "meets" if rtf >= 300 else "MISSES"
-    print(f"\n3 sensors / 7 filters: {rtf:.0f}x (CPU), {verdict} the 300x target; "
-          f"{rtf / 1000:.2f} of 1000x (a further {1000 / rtf:.1f}x speed-up needed).")
-    for r in rows[1:]:
-        print(f"{r['sensors']} sensors / {r['filters']} filters: {r['rtf_cpu'] / rtf:.2f} of the 3-sensor RTF")
+    print("(CPU = simulated s per CPU s of this process: robust to other load on the machine)")
+    print(f"{'backend':>8} {'sensors':>8} {'filters':>8} {'sim s':>7} {'wall ms':>8} {'RTF wall':>9} {'RTF cpu':>8}")
+    table = {}
+    for backend in backends:
+        for n in (3, 4, 5):
+            r = measure_rtf(n, args.repeats, backend=backend)
+            table[backend, n] = r
+            print(f"{backend:>8} {r['sensors']:>8} {r['filters']:>8} {r['sim_s']:>7.1f} {r['wall_s'] * 1e3:>8.1f} "
+                  f"{r['rtf_wall']:>8.0f}x {r['rtf_cpu']:>7.0f}x")
+    for backend in backends:
+        rtf = table[backend, 3]["rtf_cpu"]
+        verdict = "meets" if rtf >= 300 else "MISSES"
+        print(f"\n{backend}: 3 sensors / 7 filters {rtf:.0f}x (CPU), {verdict} the 300x target; "
+              f"{rtf / 1000:.2f} of 1000x (a further {1000 / rtf:.1f}x speed-up needed).")
+        for n in (4, 5):
+            r = table[backend, n]
+            print(f"  {n} sensors / {r['filters']} filters: {r['rtf_cpu']:.0f}x, {r['rtf_cpu'] / rtf:.2f} of 3 sensors")
 
-    slow = measure_rtf(3, args.repeats, odometry_hz=10.0)
-    print(f"\nSensitivity: odometry at 10 Hz instead of 20 Hz (3 sensors): {slow['rtf_cpu']:.0f}x CPU, "
-          f"{slow['rtf_wall']:.0f}x wall")
+    slow = measure_rtf(3, args.repeats, odometry_hz=10.0, backend=backends[0])
+    print(f"\nSensitivity ({backends[0]}): odometry at 10 Hz instead of 20 Hz (3 sensors): "
+          f"{slow['rtf_cpu']:.0f}x CPU, {slow['rtf_wall']:.0f}x wall")
 
-    print("\nBank cost per call (us) by number of filters:")
-    print(f"{'filters':>8} {'position':>9} {'pose':>7} {'velocity':>9} {'predict':>8}")
-    for n in (3, 4, 5):
-        b = bank_microbench(n)
-        print(f"{2**n - 1:>8} {b['position']:>9.1f} {b['pose']:>7.1f} {b['velocity']:>9.1f} {b['predict']:>8.1f}")
+    print("\nBank cost per call (us, CPU) by number of filters:")
+    print(f"{'backend':>8} {'filters':>8} {'position':>9} {'pose':>7} {'velocity':>9} {'predict':>8}")
+    for backend in backends:
+        for n in (3, 4, 5):
+            b = bank_microbench(n, backend)
+            print(f"{backend:>8} {2**n - 1:>8} {b['position']:>9.1f} {b['pose']:>7.1f} {b['velocity']:>9.1f} "
+                  f"{b['predict']:>8.1f}")
 
-    profile_run(args.profile_top)
+    for backend in backends:
+        profile_run(args.profile_top, backend)
     return 0
 
 

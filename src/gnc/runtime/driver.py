@@ -211,6 +211,8 @@ class DriverConfig:
         The derived (system) health rule; the paper's by default. Its variables must be sensors.
     limits : RoverLimits
         The rover's actuator limits (also the filters' command model).
+    backend : {"auto", "numba", "numpy"}
+        The filter bank's implementation (:class:`~gnc.runtime.kalman.FilterBank`).
     """
 
     control_period: float = 0.1
@@ -223,6 +225,7 @@ class DriverConfig:
     health: HealthConfig = field(default_factory=HealthConfig)
     rule: RuleTable = PAPER_SYSTEM_HEALTH
     limits: RoverLimits = field(default_factory=RoverLimits)
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
         for name in ("control_period", "health_period", "record_period", "tolerance", "leg_timeout"):
@@ -414,6 +417,7 @@ def drive(
         np.square(np.asarray(config.initial_sigma, dtype=float)),
         noise=config.noise,
         rate_limits=(config.limits.accel_max, config.limits.alpha_max),
+        backend=config.backend,
     )
     monitor = HealthMonitor(bank, config.health, periods={s.name: 1.0 / s.rate_hz for s in sensors})
     levels = monitor.levels
