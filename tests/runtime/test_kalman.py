@@ -211,10 +211,11 @@ def _rms_position_error(result, filter_name):
     return float(np.sqrt(np.mean(err**2)))
 
 
-# Bounds: DGPS sigma 2 cm and map-matched LADAR (a few mm) give ~3 mm RMS measured (seeds 0, 1);
-# 1 cm leaves margin for other seeds while still failing a filter that ignores LADAR (GPS-only: ~1.1 cm).
-RMS_BOUND_ALL = 0.01
-RMS_BOUND_LADAR_ODOMETRY = 0.01
+# Bounds: with DGPS (sigma 2 cm) and map-matched LADAR the measured RMS over seeds 0-5 is 1.5-1.9 mm
+# (all sensors) and 1.3-1.5 mm (LADAR + odometry); 5 mm leaves margin for other seeds while failing
+# a filter without LADAR (GPS only: ~11 mm).
+RMS_BOUND_ALL = 0.005
+RMS_BOUND_LADAR_ODOMETRY = 0.005
 
 
 def test_nominal_rms_position_error_with_all_sensors(nominal_runs):
