@@ -382,6 +382,9 @@ class FilterBank:
                 raise ValueError(f"kind {kind!r}: observed state components must be contiguous")
             self._kind_slice[kind] = slice(int(idx[0]), int(idx[-1]) + 1)
             self._gate[kind] = _chi2_quantile(gate_probability, len(idx))
+        if self._kernels is not None and max(self._kind_dim.values()) > 3:
+            # The compiled update has fixed 3x3 work buffers; every kind defined so far fits.
+            raise ValueError("backend 'numba' supports measurements of at most 3 components")
 
         self.t = float(t0)
         self.x = np.tile(x0, (self.n_rows, 1))
