@@ -8,8 +8,11 @@ measurement stream: filter ``k`` uses exactly the sensors whose bit is set in ``
 it receives no measurement and is re-seeded from the last selected estimate when the healthy set
 becomes empty.
 
-All filters share one time axis, so prediction and the measurement algebra are vectorised across
-the bank: the state array has shape ``(2**n, 5)`` and the covariance array ``(2**n, 5, 5)``.
+All filters share one time axis, so one call predicts or updates the whole bank: the state array
+has shape ``(2**n, 5)`` and the covariance array ``(2**n, 5, 5)``. Two implementations of the same
+algebra exist: numpy, vectorised across the filters (at this size its cost is numpy's per-call
+overhead, ~40 us per measurement), and an optional numba-compiled loop
+(:mod:`gnc.runtime._bank_numba`, ~6 us), chosen by ``backend``; tests check that they agree.
 
 State and process model
 -----------------------
