@@ -93,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    # Passes recurse over goal trees and expressions; the parser bounds their nesting (GN005).
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), 5000))
     try:
         parser = build_parser()
         try:

@@ -71,6 +71,8 @@ class _Resolver:
         self.clocks: dict[str, str] = {}  # clock name -> the variable it degrades
         self.goals: dict[str, ir.Goal] = {}
         self.implicit: dict[str, ir.Goal] = {}
+        self._evaluating: set[str] = set()  # constants and sites being evaluated (cycle detection)
+        self._failed: set[str] = set()  # constants and sites whose error is reported
 
     # ------------------------------------------------------------------ driver
     def run(self) -> ir.GoalNetwork:
@@ -151,6 +153,8 @@ class _Resolver:
         try:
             return fn(*args)
         except _Skip:
+            if not self.bag.has_errors:  # a construct must never vanish without a diagnostic
+                raise RuntimeError(f"{fn.__name__} was abandoned without reporting an error") from None
             return None
 
     def _fail(self, code: str, message: str, span: Span | None, **kwargs):
@@ -220,17 +224,17 @@ class _Resolver:
                 self._fail("GN130", "'inf' is only allowed as the upper bound of an interval", expr.span)
             case ast.Name():
                 name, sym = self._lookup(expr, "const", "site", what=what)
-                if sym.kind == "site":
-                    if name not in self.sites:
+                table = self.sites if sym.kind == "site" else self.constants
+                if name not in table:
+                    if name in self._failed:
+                        raise _Skip  # its own error is reported already
+                    if name in self._evaluating:
+                        self._fail("GN131", f"'{name}' is defined in terms of itself", expr.span)
+                    resolve_decl = self._site_decl if sym.kind == "site" else self._const_decl
+                    self._guard(resolve_decl, sym.decl)
+                    if name not in table:
                         raise _Skip
-                    return self.sites[name].point
-                if name not in self.constants:
-                    if not isinstance(sym.decl, ast.ConstDecl) or sym.decl.span == getattr(self, "_evaluating", None):
-                        self._fail("GN131", f"constant '{name}' is defined in terms of itself", expr.span)
-                    self._guard(self._const_decl, sym.decl)
-                    if name not in self.constants:
-                        raise _Skip
-                return self.constants[name]
+                return table[name].point if sym.kind == "site" else table[name]
             case ast.Point(items=items):
                 values = [self._const_value(i, what) for i in items]
                 if any(isinstance(v, tuple) for v in values):
@@ -313,21 +317,30 @@ class _Resolver:
                 return self.types[type_name]
         raise TypeError(f"not a type: {body!r}")
 
-    def _const_decl(self, d: ast.ConstDecl) -> None:
-        if d.name in self.constants:
-            return
-        previous = getattr(self, "_evaluating", None)
-        self._evaluating = d.span
+    def _evaluate_decl(self, name: str, expr: ast.Expr, what: str):
+        """Evaluate a constant or site's expression once (forward references allowed, cycles not)."""
+        self._evaluating.add(name)
         try:
-            value = self._const_value(d.value)
+            return self._const_value(expr, what)
+        except _Skip:
+            self._failed.add(name)
+            raise
         finally:
-            self._evaluating = previous
+            self._evaluating.discard(name)
+
+    def _const_decl(self, d: ast.ConstDecl) -> None:
+        if d.name in self.constants or d.name in self._failed:
+            return
+        value = self._evaluate_decl(d.name, d.value, "a constant")
         if isinstance(value, tuple):
+            self._failed.add(d.name)
             self._fail("GN134", "a constant is a number; declare points with 'site'", d.value.span)
         self.constants[d.name] = value
 
     def _site_decl(self, d: ast.SiteDecl) -> None:
-        value = self._const_value(d.value, "a constant or site")
+        if d.name in self.sites or d.name in self._failed:
+            return
+        value = self._evaluate_decl(d.name, d.value, "a constant or site")
         if not isinstance(value, tuple):
             value = (value,)
         self.sites[d.name] = ir.Site(d.name, value, span=d.span)
@@ -487,7 +500,7 @@ class _Resolver:
                 return ir.Safing(span=cond.span)
             case ast.Active(goal=goal):
                 if goal not in self.scope.symbols or self.scope.symbols[goal].kind != "goal":
-                    self._fail("GN120", f"unknown goal '{goal}'", cond.span,
+                    self._fail("GN125", f"unknown goal '{goal}'", cond.span,
                                label=did_you_mean(goal, self._names_of("goal")))
                 return ir.GoalActive(goal, span=cond.span)
             case ast.Not(item=item):
@@ -606,7 +619,7 @@ class _Resolver:
         sym = self.scope.symbols.get(name.dotted)
         if sym is not None and sym.kind == "site":
             self._fail("GN134", "a site is a point; compare its coordinates with a component", name.span)
-        candidates = list(self.constants) + list(self.params) + list(self.clocks)
+        candidates = list(self.constants) + list(self.params) + list(self.clocks) + list(self.states)
         candidates += [c for v in self.states.values() for c in v.components]
         if focus is not None and isinstance(focus.domain, ir.VectorDomain):
             candidates += list(focus.domain.components)

@@ -19,7 +19,7 @@ from fractions import Fraction
 
 from gnc.diagnostics import Diagnostic, Note
 from gnc.ir import goalnet as ir
-from gnc.lowering.schedule import Choice, Schedule, build_schedule
+from gnc.lowering.schedule import Schedule, build_schedule
 
 MAX_SCENARIOS = 4096  # combinations of tactic choices examined per group and variable
 
@@ -71,10 +71,12 @@ def check_splitability(network: ir.GoalNetwork, schedule: Schedule) -> list[Diag
     reported: set[tuple[str, int]] = set()
     for owner in network.goals.values():
         for tactic in owner.tactics:
-            goals = _subtree(network, ir.elaboration_goals(tactic.body))
-            if not any(network.goals[g].var in csv for g in goals):
+            # The tactic introduces the time points of its own sequence/parallel structure (its
+            # direct goals); points deeper down are introduced by those goals' own tactics.
+            direct = ir.elaboration_goals(tactic.body)
+            if not any(network.goals[g].var in csv for g in _subtree(network, direct)):
                 continue
-            for g in goals:
+            for g in direct:
                 for point in (ir.TimePoint("start", g), ir.TimePoint("end", g)):
                     r = schedule.rank[point]
                     victim = inside.get(r)

@@ -153,6 +153,7 @@ def build_schedule(network: ir.GoalNetwork) -> Schedule:
             net.equal.append((_start(child), _preceding_start(network, parents, name), network.goals[child].span))
 
     mission_start, mission_end = _start(MISSION), _end(MISSION)
+    net.bounds.append((mission_start, mission_end, Fraction(0), None, None))
     for root in network.roots:
         visit(root, ())
         net.equal.append((mission_start, _start(root), None))
@@ -249,28 +250,46 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
     for s, e, lo, hi, why in net.bounds:
         a, b = uf.find(s), uf.find(e)
         if hi is not None:
-            _tighten(dist, a, b, hi)
+            _tighten(dist, a, b, hi, why)
             numeric |= hi > 0 or a == b
         if lo is not None:
-            _tighten(dist, b, a, -lo)
+            _tighten(dist, b, a, -lo, why)
             numeric |= lo > 0
         if a == b and ((lo is not None and lo > 0) or (hi is not None and hi < 0)):
             diagnostics.append(_inconsistent(network, s, e, why, "forces a goal to take no time but bounds it away "
                                              "from zero" if s.goal == e.goal else "contradicts an equality"))
     if diagnostics:
         return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
+    potentials = None
     if numeric:
         dist.remove_edges_from([(u, v) for u, v in dist.edges if u == v and dist[u][v]["weight"] >= 0])
-        if nx.negative_edge_cycle(dist, weight="weight"):
-            cycle = _find_negative_cycle(dist)
-            where = list(dict.fromkeys(_representative(members[c]) for c in cycle))
-            diagnostics.append(Diagnostic(
-                "GN201", "the temporal constraints are inconsistent: no schedule satisfies them all "
-                "(a negative cycle through " + ", ".join(str(p) for p in where) + ")",
-                _span_of(network, where[0]) if where else None,
-                notes=tuple(Note(f"{p} is constrained here", _span_of(network, p)) for p in where[1:4]),
-            ))
+        potentials = _potentials(dist)
+        if potentials is None:
+            diagnostics.append(_negative_cycle_diagnostic(network, dist, members))
             return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
+        # Entailed equalities are the zero-weight cycles: strongly connected through edges whose
+        # reduced weight w(u, v) + p(u) - p(v) is zero (one Bellman-Ford for the whole network).
+        zero = nx.DiGraph()
+        zero.add_nodes_from(dist)
+        zero.add_edges_from((u, v) for u, v, d in dist.edges(data=True)
+                            if d["weight"] + potentials[u] - potentials[v] == 0)
+        rep: dict = {}
+        for scc in nx.strongly_connected_components(zero):
+            first = min(scc, key=lambda c: _point_key(network)(_representative(members[c])))
+            for c in scc:
+                rep[c] = first
+        if any(rep[c] != c for c in rep):
+            merged_members: dict = {}
+            for c, pts in members.items():
+                merged_members.setdefault(rep[c], []).extend(pts)
+            members = merged_members
+            contracted = nx.DiGraph()
+            contracted.add_nodes_from(members)
+            for u, v, d in dist.edges(data=True):
+                if rep[u] != rep[v]:
+                    _tighten(contracted, rep[u], rep[v], d["weight"], d.get("why"))
+            dist = contracted
+            potentials = {rep[c]: p for c, p in potentials.items()}
     # Precedence: an edge u -> v of weight w <= 0 bounds v - u <= 0, so v comes no later than u.
     order_graph = nx.DiGraph()
     order_graph.add_nodes_from(members)
@@ -283,10 +302,10 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         open_pairs = [(a, b) for a, b in zip(order, order[1:]) if not order_graph.has_edge(a, b)]
         progressed = False
         for a, b in open_pairs:
-            if numeric and _entailed_before(dist, a, b, lengths_cache):
+            if numeric and _entailed_before(dist, potentials, a, b, lengths_cache):
                 order_graph.add_edge(a, b)
                 continue
-            if numeric and _entailed_before(dist, b, a, lengths_cache):
+            if numeric and _entailed_before(dist, potentials, b, a, lengths_cache):
                 order_graph.add_edge(b, a)
                 progressed = True
                 break
@@ -305,59 +324,74 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
             break
     if any(d.severity == "error" for d in diagnostics):
         return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
-    if numeric:
-        order = _merge_entailed_equal(dist, order, members, lengths_cache)
     classes = [sorted(members[c], key=_point_key(network)) for c in order]
     rank = {p: i for i, cls in enumerate(classes) for p in cls}
     return Schedule(network, classes, rank, contexts, diagnostics=diagnostics)
 
 
-def _tighten(graph, u, v, w) -> None:
+def _tighten(graph, u, v, w, why=None) -> None:
     if graph.has_edge(u, v):
-        graph[u][v]["weight"] = min(graph[u][v]["weight"], w)
+        if w < graph[u][v]["weight"]:
+            graph[u][v]["weight"] = w
+            graph[u][v]["why"] = why
     else:
-        graph.add_edge(u, v, weight=w)
+        graph.add_edge(u, v, weight=w, why=why)
 
 
-def _distances(dist, source, cache):
+def _potentials(dist):
+    """Shortest distances from a virtual source (a feasible schedule), or None on a negative cycle."""
     import networkx as nx
 
-    if source not in cache:
-        cache[source] = nx.single_source_bellman_ford_path_length(dist, source, weight="weight")
-    return cache[source]
-
-
-def _entailed_before(dist, a, b, cache) -> bool:
-    """Is ``a <= b`` entailed?  Yes iff the tightest bound on ``a - b`` is <= 0."""
-    d = _distances(dist, b, cache).get(a)
-    return d is not None and d <= 0
-
-
-def _merge_entailed_equal(dist, order, members, cache):
-    """Consecutive classes whose distance is entailed to be zero are one time point."""
-    merged = [order[0]]
-    for c in order[1:]:
-        prev = merged[-1]
-        d = _distances(dist, prev, cache).get(c)
-        if d is not None and d <= 0:
-            members[prev] = members[prev] + members[c]
-            continue
-        merged.append(c)
-    return merged
-
-
-def _find_negative_cycle(dist) -> list:
-    import networkx as nx
-
+    aug = dist.copy()
+    aug.add_node(_SOURCE)
+    aug.add_edges_from((_SOURCE, n, {"weight": 0}) for n in dist.nodes)
     try:
-        source = next(iter(dist.nodes))
-        aug = dist.copy()
-        aug.add_node("__src__")
-        for n in dist.nodes:
-            aug.add_edge("__src__", n, weight=0)
-        return [n for n in nx.find_negative_cycle(aug, "__src__", weight="weight") if n != "__src__"]
-    except (nx.NetworkXError, StopIteration):
-        return [source] if dist.nodes else []
+        lengths = nx.single_source_bellman_ford_path_length(aug, _SOURCE, weight="weight")
+    except nx.NetworkXUnbounded:
+        return None
+    lengths.pop(_SOURCE, None)
+    return lengths
+
+
+def _entailed_before(dist, potentials, a, b, cache) -> bool:
+    """Is ``a <= b`` entailed?  Yes iff the tightest bound on ``a - b`` (a path b -> a) is <= 0.
+
+    Dijkstra on the reduced weights (non-negative thanks to the potentials), cached per source.
+    """
+    import networkx as nx
+
+    if b not in cache:
+        def reduced(u, v, d):
+            return d["weight"] + potentials[u] - potentials[v]
+
+        cache[b] = nx.single_source_dijkstra_path_length(dist, b, weight=reduced)
+    d = cache[b].get(a)
+    return d is not None and d - potentials[b] + potentials[a] <= 0
+
+
+def _negative_cycle_diagnostic(network, dist, members) -> Diagnostic:
+    import networkx as nx
+
+    aug = dist.copy()
+    aug.add_node(_SOURCE)
+    aug.add_edges_from((_SOURCE, n, {"weight": 0}) for n in dist.nodes)
+    cycle = [n for n in nx.find_negative_cycle(aug, _SOURCE, weight="weight") if n != _SOURCE]
+    if len(cycle) > 1 and cycle[0] == cycle[-1]:
+        cycle = cycle[:-1]
+    points = list(dict.fromkeys(_representative(members[c]) for c in cycle))
+    spans = [dist[u][v].get("why") for u, v in zip(cycle, cycle[1:] + cycle[:1]) if dist.has_edge(u, v)]
+    spans = sorted({s for s in spans if s is not None}, key=lambda s: (s.file, s.line, s.col))
+    primary = spans[-1] if spans else (_span_of(network, points[0]) if points else None)
+    return Diagnostic(
+        "GN201",
+        "the temporal constraints are inconsistent: no schedule satisfies them all (they bound "
+        + ", ".join(str(p) for p in points) + " in a contradictory cycle)",
+        primary,
+        notes=tuple(Note("this bound is part of the contradiction", s) for s in spans[:-1]),
+    )
+
+
+_SOURCE = "<source>"
 
 
 def _inconsistent(network, s, e, why, what) -> Diagnostic:

@@ -13,7 +13,7 @@ from fractions import Fraction
 from functools import lru_cache
 from importlib import resources
 
-from lark import Lark, Token, Transformer, v_args
+from lark import Lark, Token, Transformer_NonRecursive, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
 
 from gnc.diagnostics import Diagnostic, DiagnosticBag, GncError, Span
@@ -58,6 +58,7 @@ def parse_text(text: str, file: str = "<input>") -> ast.Module:
                 break
             current = blanked
     bag.raise_if_errors()
+    _check_depth(tree, file)
     builder = _Builder(file, bag)
     try:
         decls = builder.transform(tree)
@@ -65,6 +66,28 @@ def parse_text(text: str, file: str = "<input>") -> ast.Module:
         raise exc.orig_exc from exc
     bag.raise_if_errors()
     return ast.Module(file, tuple(decls), tuple(_comments(text)))
+
+
+MAX_NESTING = 200
+
+
+def _check_depth(tree: Tree, file: str) -> None:
+    """Refuse pathologically nested input (later passes recurse over expressions) with a diagnostic.
+
+    Flat repetitions (``a then b then c``, ``x and y and z``) are made flat by the builder and do
+    not count; arithmetic stays binary, so a sum of more than about 200 terms is refused.
+    """
+    flat = {"elab_seq", "elab_par", "cond_or", "cond_and"}
+    stack = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_NESTING:
+            span = Span.from_meta(file, node.meta)
+            raise GncError(Diagnostic("GN005", f"nesting deeper than {MAX_NESTING} levels", span,
+                                      help="split the expression or the elaboration into named parts"))
+        for child in node.children:
+            if isinstance(child, Tree):
+                stack.append((child, depth + (0 if child.data == node.data and child.data in flat else 1)))
 
 
 def _comments(text: str) -> list[ast.Comment]:
@@ -181,7 +204,7 @@ def number(text: str) -> Fraction:
     return Fraction(text)
 
 
-class _Builder(Transformer):
+class _Builder(Transformer_NonRecursive):
     """Lark tree -> :mod:`gnc.ir.ast`.  Positions come from ``meta`` (rules) and tokens."""
 
     def __init__(self, file: str, bag: DiagnosticBag):
