@@ -269,8 +269,11 @@ class _Reader:
         # Automata may use variables declared after them; declarations are global in HyTech.
         for aut in pending_auts:
             self._automaton(aut)
+        before = len(self.bag.errors)
         for cmd in commands:
             self._command(cmd)
+        # a broken analysis section already explains why there is no question
+        self.analysis_errors = len(self.bag.errors) > before
 
     def _var_group(self, tree) -> None:
         names_tree, kind_tok = tree.children
@@ -350,8 +353,8 @@ class _Reader:
                 return []
             x = LinExpr.var(var)
             return [
-                Constraint(x - lo_e, ">" if str(lo_br) == "(" else ">=", span),
-                Constraint(x - hi_e, "<" if str(hi_br) == ")" else "<=", span),
+                Constraint(x - lo_e, ">" if lo_br.data == "open" else ">=", span),
+                Constraint(x - hi_e, "<" if hi_br.data == "open" else "<=", span),
             ]
         node = self.expr(tree.children[0])
         out = []
@@ -703,18 +706,21 @@ class _Reader:
     def _question(self, automata: tuple[Automaton, ...]) -> tuple[Region, Region]:
         questions = self.analysis.questions
         if not questions:
+            if getattr(self, "analysis_errors", False):
+                return Region(), Region()
             self.bag.error("HY111", "no reachability question: the analysis section must test a reach set "
                            "against a region", None,
                            help="e.g. `reached := reach forward from init_reg endreach; "
                            "if empty(reached & unsafe_reg) then prints \"safe\"; endif;`")
             return Region(), Region()
         init = questions[0][0].init
-        unsafe: list[_Disj] = []
-        for value, span in questions:
+        unsafe: list[_Disj] = list(questions[0][0].restrict)
+        for value, span in questions[1:]:
             if _canon(value.init) != _canon(init):
                 self.bag.error("HY117", "reachability questions from different initial regions; gnc checks one "
                                "initial region per file", span)
                 continue
+            # the same question asked twice (`if empty(...)` and `print ... hide`) is asked once
             for d in value.restrict:
                 if _canon([d]) not in [_canon([u]) for u in unsafe]:
                     unsafe.append(d)
