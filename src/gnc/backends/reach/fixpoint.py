@@ -478,25 +478,63 @@ class _State:
 
 @dataclass
 class _Search:
+    """The passed list: per location tuple, the stored states, indexed by their discrete values.
+
+    ``P <= Q`` requires every discrete variable that ``P`` fixes to lie in ``Q``'s range, and a
+    discrete variable that ``P`` leaves free to be free in ``Q`` too; states are filed under the
+    tuple of their fixed discrete values (``None`` where not fixed), and a new state is compared
+    only with the states filed under its key with some entries widened to ``None`` (an index,
+    not an approximation).  Counters, modes and ids kept in discrete variables then cost one
+    bucket each instead of a scan of all states of the location tuple.
+    """
+
     product: _Product
     states: list[_State] = field(default_factory=list)
-    passed: dict[tuple[str, ...], list[int]] = field(default_factory=dict)
+    passed: dict[tuple[str, ...], dict[tuple, list[int]]] = field(default_factory=dict)
     jumps_tried: int = 0
+    discrete_dims: tuple[int, ...] = ()
+
+    def key(self, poly) -> tuple:
+        from ppl import Linear_Expression, Variable
+
+        out = []
+        for i in self.discrete_dims:
+            e = Linear_Expression(Variable(i))
+            lo, hi = poly.minimize(e), poly.maximize(e)
+            if lo["bounded"] and hi["bounded"] and lo["inf_n"] * hi["sup_d"] == hi["sup_n"] * lo["inf_d"]:
+                out.append(Fraction(int(lo["inf_n"]), int(lo["inf_d"])))
+            else:
+                out.append(None)
+        return tuple(out)
 
     def add(self, st: _State) -> bool:
         """Store ``st`` unless an earlier state of its tuple contains it; retire the ones it contains."""
-        bucket = self.passed.setdefault(st.locs, [])
-        for j in bucket:
-            if self.states[j].poly.contains(st.poly):
-                return False
+        buckets = self.passed.setdefault(st.locs, {})
+        key = self.key(st.poly) if self.discrete_dims else ()
+        fixed = [i for i, v in enumerate(key) if v is not None]
+        if len(fixed) <= 8:
+            candidates = []
+            for mask in range(1 << len(fixed)):
+                k = list(key)
+                for b, i in enumerate(fixed):
+                    if mask >> b & 1:
+                        k[i] = None
+                candidates.append(tuple(k))
+        else:  # too many patterns: compare with every state of the tuple
+            candidates = list(buckets)
+        for k in candidates:
+            for j in buckets.get(k, ()):
+                if self.states[j].poly.contains(st.poly):
+                    return False
+        same = buckets.setdefault(key, [])
         keep = []
-        for j in bucket:
+        for j in same:
             if st.poly.contains(self.states[j].poly):
                 self.states[j].dead = True  # its successors are among st's
             else:
                 keep.append(j)
         keep.append(len(self.states))
-        self.passed[st.locs] = keep
+        buckets[key] = keep
         self.states.append(st)
         return True
 
@@ -540,7 +578,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
     t0 = time.perf_counter()
     product = _Product(system)
     space = product.space
-    search = _Search(product)
+    search = _Search(product, discrete_dims=tuple(
+        i for i, k in enumerate(space.kinds) if k == "discrete"))
     targets = _unsafe_targets(product, system)
     params = system.parameters
     waiting: deque[int] = deque()
