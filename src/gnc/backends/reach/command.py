@@ -57,29 +57,53 @@ def run_engines(system, limits, engine: str):
 
     if engine == "paths":
         return paths.check(system, limits)
+    def fixpoint_check(module):
+        return module.check(system, max_states=limits.max_states, timeout=limits.timeout)
+
     if engine == "fixpoint":
-        return _fixpoint().check(system, limits)
+        return _with_path_warnings(system, fixpoint_check(_fixpoint()), limits)
     if engine == "both":
         first = paths.check(system, limits)
-        second = _fixpoint().check(system, limits)
+        second = fixpoint_check(_fixpoint())
         verdicts = {first.verdict, second.verdict} - {"inconclusive"}
         if len(verdicts) > 1:
             raise RuntimeError(f"the engines disagree: paths says {first.verdict}, fixpoint says {second.verdict}")
         return first if first.verdict != "inconclusive" else second
-    # auto: the path engine; a cyclic product it cannot finish goes to the fixpoint engine if present
-    result = paths.check(system, limits)
-    if result.verdict == "inconclusive":
-        try:
-            from gnc.backends.reach import fixpoint
-        except ImportError:
-            return result
-        other = fixpoint.check(system, limits)
-        if other.verdict != "inconclusive":
-            from dataclasses import replace
+    # auto: the path engine decides acyclic products; cyclic ones go to the fixpoint engine first
+    from gnc.backends.reach.product import is_cyclic
 
-            return replace(other, warnings=result.warnings + tuple(w for w in other.warnings
-                                                                     if w not in result.warnings))
-    return result
+    if not is_cyclic(system):
+        return paths.check(system, limits)
+    try:
+        from gnc.backends.reach import fixpoint
+    except ImportError:
+        return paths.check(system, limits)
+    result = fixpoint_check(fixpoint)
+    if result.verdict == "inconclusive":
+        fallback = paths.check(system, limits)
+        if fallback.verdict != "inconclusive":
+            return fallback
+    return _with_path_warnings(system, result, limits)
+
+
+def _with_path_warnings(system, result, limits):
+    """Vacuity warnings from a bounded path exploration, for an answer of the fixpoint engine."""
+    from dataclasses import replace
+
+    from gnc.backends.reach.paths import Limits, PathEngine
+    from gnc.backends.reach.vacuity import vacuity_warnings
+
+    small = Limits(max_states=min(limits.max_states, 300), timeout=5.0)
+    engine = PathEngine(system, small)
+    outcome = engine.explore(stop_at_first=False, watch_blocking=True)
+    unreached = None
+    if result.verdict == "safe":
+        unreached = set(range(len(system.unsafe.disjuncts)))
+    elif result.reached_unsafe and result.unsafe_parameters_complete:
+        unreached = set(range(len(system.unsafe.disjuncts))) - set(result.reached_unsafe)
+    warnings = vacuity_warnings(system, engine.product, outcome, small, unreached or set())
+    extra = tuple(w for w in warnings if w not in result.warnings)
+    return replace(result, warnings=result.warnings + extra)
 
 
 def render_text(system, result, file: str) -> str:
@@ -93,8 +117,13 @@ def render_text(system, result, file: str) -> str:
         lines.append(f"{name}: safe: no unsafe state is reachable"
                      + (" for any parameter values admitted by the initial region" if system.parameters else ""))
     elif result.verdict == "unsafe":
-        lines.append(f"{name}: unsafe: a run reaches unsafe region {result.counterexample.unsafe_disjunct + 1}"
-                     if result.counterexample else f"{name}: unsafe")
+        if result.counterexample is not None:
+            from gnc.backends.reach.vacuity import describe_disjunct
+
+            d = system.unsafe.disjuncts[result.counterexample.unsafe_disjunct]
+            lines.append(f"{name}: unsafe: this run reaches the unsafe region {describe_disjunct(d)}")
+        else:
+            lines.append(f"{name}: unsafe")
     else:
         lines.append(f"{name}: inconclusive: {result.reason or 'a bound stopped the search'}")
     if result.counterexample is not None:
@@ -116,6 +145,7 @@ def render_text(system, result, file: str) -> str:
             conj = [" & ".join(format_constraint(c) for c in cj) or "True" for cj in result.unsafe_parameters]
             lines.append("  unsafe parameters: " + " | ".join(conj)
                          + ("" if result.unsafe_parameters_complete else "  (incomplete: the search was bounded)"))
+    work = f"{s.iterations} exact LPs" if s.engine == "paths" else f"{s.iterations} iterations"
     lines.append(f"  {s.symbolic_states} symbolic states, {s.locations_reached} of {s.locations_total} location "
-                 f"tuples reached, {s.iterations} exact LPs, {s.seconds:.3f} s ({s.engine} engine)")
+                 f"tuples reached, {work}, {s.seconds:.3f} s ({s.engine} engine)")
     return "\n".join(lines)

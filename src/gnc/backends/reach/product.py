@@ -131,3 +131,32 @@ class Product:
     def matches(self, locs: tuple[str, ...], located: tuple[tuple[str, str], ...]) -> bool:
         index = {a.name: i for i, a in enumerate(self.automata)}
         return all(locs[index[a]] == loc for a, loc in located)
+
+
+def is_cyclic(system: System) -> bool:
+    """Some automaton has a cycle of transitions other than self-loops that change nothing.
+
+    The product of acyclic automata is acyclic, so then every path is finite and the path engine
+    terminates; otherwise it may not (the fixpoint engine is the one for cycles).
+    """
+    for a in system.automata:
+        succ: dict[str, set[str]] = {loc.name: set() for loc in a.locations}
+        for loc in a.locations:
+            for t in loc.transitions:
+                identity = t.target == loc.name and all(
+                    r.expr.coeffs == ((r.var, Fraction(1)),) and r.expr.const == 0 for r in t.resets)
+                if not identity:
+                    succ[loc.name].add(t.target)
+        state: dict[str, int] = {}  # 1 on the stack, 2 done
+
+        def visit(n: str) -> bool:
+            state[n] = 1
+            for m in succ.get(n, ()):
+                if state.get(m) == 1 or (m not in state and visit(m)):
+                    return True
+            state[n] = 2
+            return False
+
+        if any(n not in state and visit(n) for n in succ):
+            return True
+    return False

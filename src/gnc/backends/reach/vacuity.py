@@ -24,6 +24,12 @@ from gnc.diagnostics import Diagnostic, Note
 from gnc.ir.automaton import System, Transition, format_number
 
 
+def describe_disjunct(d) -> str:
+    """``(goals=GetToP1 & health=FAIR & x >= 1)``."""
+    parts = [f"{a}={l}" for a, l in d.locations] + [str(c) for c in d.constraints]
+    return "(" + (" & ".join(parts) or "True") + ")"
+
+
 def _fmt_locs(system: System, locs) -> str:
     return "(" + ", ".join(f"{a.name}={l}" for a, l in zip(system.automata, locs)) + ")"
 
@@ -45,7 +51,13 @@ def listeners(system: System) -> dict[str, frozenset[int]]:
     return {lab: frozenset(ix) for lab, ix in out.items() if lab in emitted}
 
 
-def vacuity_warnings(system: System, product, outcome, limits) -> list[Diagnostic]:
+def vacuity_warnings(system: System, product, outcome, limits, unreached: set[int] | None = None
+                     ) -> list[Diagnostic]:
+    """The warnings for one exploration ``outcome`` of the path engine.
+
+    ``unreached`` are the unsafe disjuncts known to be unreachable (by default: those the
+    exploration did not hit, when it was complete); HY203 is only considered for them.
+    """
     out: list[Diagnostic] = []
     automata = system.automata
     listening = listeners(system)
@@ -95,7 +107,7 @@ def vacuity_warnings(system: System, product, outcome, limits) -> list[Diagnosti
             f"time-lock in {_fmt_locs(system, locs)}: time can pass at most {format_number(sup)} and no "
             "transition can be taken there",
             span, severity="warning"))
-    out.extend(_vacuous_unsafe(system, outcome, limits))
+    out.extend(_vacuous_unsafe(system, outcome, limits, unreached))
     return out
 
 
@@ -116,15 +128,17 @@ def offer_everything(system: System) -> System:
     return replace(system, automata=tuple(new_auts))
 
 
-def _vacuous_unsafe(system: System, outcome, limits) -> list[Diagnostic]:
+def _vacuous_unsafe(system: System, outcome, limits, unreached: set[int] | None) -> list[Diagnostic]:
     from gnc.backends.reach.paths import PathEngine
 
     if not outcome.blocked or not system.unsafe.disjuncts or not listeners(system):
         return []
-    reached = {h.disjunct for h in outcome.hits}
-    if not outcome.complete and not outcome.hits:
-        return []
-    unreached = [j for j in range(len(system.unsafe.disjuncts)) if j not in reached]
+    if unreached is None:
+        if not outcome.complete:
+            return []
+        reached = {h.disjunct for h in outcome.hits}
+        unreached = {j for j in range(len(system.unsafe.disjuncts)) if j not in reached}
+    unreached = sorted(unreached)
     if not unreached:
         return []
     opened = offer_everything(system)
@@ -137,11 +151,10 @@ def _vacuous_unsafe(system: System, outcome, limits) -> list[Diagnostic]:
     for j in unreached:
         if j in hits:
             d = system.unsafe.disjuncts[j]
-            where = ", ".join(f"{a}={l}" for a, l in d.locations) or "any location"
             path = " -> ".join(_fmt_locs(system, rec.locs) for rec in hits[j].trail)
             out.append(Diagnostic(
                 "HY203",
-                f"unsafe region {j + 1} ({where}) is unreachable only because labels are blocked: with every "
-                f"declared label offered everywhere it is reached by {path}",
+                f"the unsafe region {describe_disjunct(d)} is unreachable only because labels are blocked: "
+                f"if every automaton that reacts to a label offered it everywhere, {path} would reach it",
                 d.span, severity="warning"))
     return out
