@@ -55,7 +55,12 @@ def _parser():
     from lark import Lark
 
     grammar = resources.files("gnc.parser").joinpath("hytech.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=True)
+    options = dict(parser="lalr", propagate_positions=True, maybe_placeholders=True)
+    try:
+        # lark keys its cache on the grammar and options: building the LALR tables costs ~0.5 s
+        return Lark(grammar, cache=True, **options)
+    except OSError:  # no writable temporary folder: build the tables every time
+        return Lark(grammar, **options)
 
 
 # ---- expression nodes (the grammar's one expression language, before typing) -------------------

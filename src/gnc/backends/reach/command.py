@@ -93,7 +93,8 @@ def _with_path_warnings(system, result, limits):
     from gnc.backends.reach.paths import Limits, PathEngine
     from gnc.backends.reach.vacuity import vacuity_warnings
 
-    small = Limits(max_states=min(limits.max_states, 300), timeout=5.0)
+    # warnings only: a short look is enough (they are about what the exploration sees)
+    small = Limits(max_states=min(limits.max_states, 60), timeout=0.5)
     engine = PathEngine(system, small)
     outcome = engine.explore(stop_at_first=False, watch_blocking=True)
     unreached = None

@@ -61,18 +61,32 @@ def _normalise(r: Row) -> Row | None:
     return Row({k: c * scale for k, c in coeffs.items()}, r.rel, r.rhs * scale)
 
 
-def _drop_redundant(rows: list[Row], counter: _Counter) -> list[Row]:
-    unique: list[Row] = []
-    seen = set()
+def _dominance(rows: list[Row]) -> list[Row]:
+    """Normalised rows without syntactic redundancy: of parallel rows ``a x <= b`` keep the tightest."""
+    best: dict[tuple, Row] = {}
+    eqs: list[Row] = []
     for r in rows:
         n = _normalise(r)
         if n is None:
             continue
-        key = (tuple(sorted(n.coeffs.items(), key=lambda kv: repr(kv[0]))), n.rel, n.rhs)
-        if key not in seen:
-            seen.add(key)
-            unique.append(n)
-    kept = list(unique)
+        if n.rel == "=":
+            if n not in eqs:
+                eqs.append(n)
+            continue
+        key = tuple(sorted(n.coeffs.items(), key=lambda kv: repr(kv[0])))
+        old = best.get(key)
+        if old is None or n.rhs < old.rhs or (n.rhs == old.rhs and n.rel == "<"):
+            best[key] = n
+    return eqs + list(best.values())
+
+
+_LP_PRUNE_AT = 24  # rows; below this, exact LP redundancy removal waits for the end
+
+
+def _drop_redundant(rows: list[Row], counter: _Counter, force: bool = True) -> list[Row]:
+    kept = _dominance(rows)
+    if not force and len(kept) <= _LP_PRUNE_AT:
+        return kept
     i = 0
     while i < len(kept):
         r = kept[i]
@@ -89,11 +103,11 @@ def project(rows: Sequence[Row], keep: set, counter: _Counter | None = None) -> 
     counter = counter or _Counter()
     # equalities are substituted away first, always eliminating a column that is not kept
     current = _eliminate_unkept_equalities(list(rows), keep)
-    current = _drop_redundant(current, counter)
+    current = _drop_redundant(current, counter, force=False)
     while True:
         cols = {k for r in current for k in r.coeffs if k not in keep}
         if not cols:
-            return current
+            return _drop_redundant(current, counter)
         def cost(k):
             pos = sum(1 for r in current if r.coeffs.get(k, 0) > 0)
             neg = sum(1 for r in current if r.coeffs.get(k, 0) < 0)
@@ -119,7 +133,9 @@ def project(rows: Sequence[Row], keep: set, counter: _Counter | None = None) -> 
                         return [Row({}, "<", _ZERO)]
                     continue
                 rest.append(Row(coeffs, rel, rhs))
-        current = _drop_redundant(rest, counter)
+        current = _drop_redundant(rest, counter, force=False)
+        if not any(k not in keep for r in current for k in r.coeffs):
+            return _drop_redundant(current, counter)
 
 
 def _eliminate_unkept_equalities(rows: list[Row], keep: set) -> list[Row]:
