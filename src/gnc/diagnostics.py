@@ -125,11 +125,14 @@ def _excerpt(sources: "SourceMap", span: Span, label: str | None) -> list[str]:
     text = sources.line(span.file, span.line)
     if text is None:
         return []
+    raw = text
     text = text.expandtabs(4)
     gutter = len(str(span.line))
-    end_col = span.end_col if span.end_line == span.line else len(text) + 1
-    width = max(1, end_col - span.col)
-    caret = " " * (span.col - 1) + "^" * width
+    # Columns count characters of the raw line; tabs are expanded for display, carets with them.
+    start = len(raw[: span.col - 1].expandtabs(4))
+    end_col = span.end_col if span.end_line == span.line else len(raw) + 1
+    end = len(raw[: max(end_col - 1, span.col - 1)].expandtabs(4))
+    caret = " " * start + "^" * max(1, end - start)
     if label:
         caret += " " + label
     return [f" {span.line} | {text}", f" {' ' * gutter} | {caret}"]

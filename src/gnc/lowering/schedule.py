@@ -267,17 +267,22 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         if potentials is None:
             diagnostics.append(_negative_cycle_diagnostic(network, dist, members))
             return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
-        # Entailed equalities are the zero-weight cycles: strongly connected through edges whose
-        # reduced weight w(u, v) + p(u) - p(v) is zero (one Bellman-Ford for the whole network).
+        # Entailed equalities lie on zero-weight cycles: the components strongly connected through
+        # edges of zero reduced weight w(u, v) + p(u) - p(v) are rigid (every distance inside is
+        # fixed, d(u, v) = p(v) - p(u)), so their nodes of equal potential are equal time points.
         zero = nx.DiGraph()
         zero.add_nodes_from(dist)
         zero.add_edges_from((u, v) for u, v, d in dist.edges(data=True)
                             if d["weight"] + potentials[u] - potentials[v] == 0)
         rep: dict = {}
         for scc in nx.strongly_connected_components(zero):
-            first = min(scc, key=lambda c: _point_key(network)(_representative(members[c])))
+            by_potential: dict = {}
             for c in scc:
-                rep[c] = first
+                by_potential.setdefault(potentials[c], []).append(c)
+            for same in by_potential.values():
+                first = min(same, key=lambda c: _point_key(network)(_representative(members[c])))
+                for c in same:
+                    rep[c] = first
         if any(rep[c] != c for c in rep):
             merged_members: dict = {}
             for c, pts in members.items():
