@@ -1,12 +1,50 @@
-"""``gnc run``: fly the mission on the built-in rover (the goal executive is not built yet)."""
+"""``gnc run MISSION.gn``: fly the mission on the built-in rover with the goal executive.
+
+Text output: the event log, the result (``completed`` with the goals achieved and the site
+reached, or ``safed`` with the goal that failed, why and when), the corridor report and the
+real-time factor.  ``--format json`` prints :meth:`gnc.runtime.executive.RunResult.summary`.
+A run is not a verification: safing is a valid outcome (exit 0).  Exit 3 when the simulation
+budget (``--max-time``) runs out before the mission ends; 2 on bad input (a malformed or unknown
+``--inject``: ``RT0xx`` diagnostics with a did-you-mean).
+"""
 
 from __future__ import annotations
 
+import json
 import sys
+from pathlib import Path
 
 from gnc import exit_codes
 
 
 def run(args) -> int:
-    print("gnc: error: 'gnc run' is not implemented yet (the goal executive is planned work)", file=sys.stderr)
-    return exit_codes.INVALID
+    from gnc.parser.loader import load_file
+    from gnc.pipeline import analyse
+    from gnc.runtime.driver import parse_injections, plot_health, plot_position
+    from gnc.runtime.executive import TIMEOUT, ExecutiveConfig, prepare, result_text
+
+    program = load_file(args.file)
+    report = analyse(program)
+    mission = prepare(report)
+    injections = parse_injections(args.inject, sensors=mission.sensor_names)
+    config = ExecutiveConfig(max_time=args.max_time)
+    result = mission.fly(injections, seed=args.seed, config=config)
+    if args.trace:
+        result.trace.write(args.trace)
+    if args.plot:
+        what = result.site if result.outcome == "completed" else f"{result.outcome} ({result.safed_by or '-'})"
+        title = f"{Path(args.file).name}: {result.outcome}" + (f", reached {what}" if result.site and
+                                                               result.outcome == "completed" else "")
+        plot_position(result, mission.world, f"{args.plot}_position.png", title=title)
+        plot_health(result, f"{args.plot}_health.png", title=f"Health variables ({what})")
+    if args.format == "json":
+        data = result.summary()
+        data["file"] = args.file
+        if args.trace:
+            data["trace"] = args.trace
+        if args.plot:
+            data["plots"] = [f"{args.plot}_position.png", f"{args.plot}_health.png"]
+        print(json.dumps(data, indent=2))
+    else:
+        sys.stdout.write(result_text(result) + "\n")
+    return exit_codes.INCONCLUSIVE if result.outcome == TIMEOUT else exit_codes.OK
