@@ -1,0 +1,122 @@
+"""The flown executive agrees with the verified model: every run is a path of the lowered ``goals`` automaton.
+
+For each fault schedule the configurations the executive entered are mapped to the lowering's
+locations (by group and running goals), and every step between them must be a transition of
+``lower(report).system.automaton("goals")`` that the run's levels enable: a boundary transition
+whose guard holds at the completed goal's target with the level the executive saw, or, for a
+safing in the middle of a goal, the degradation label of the level reached.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gnc.lowering.automata import SAFING, SUCCESS, lower
+from gnc.pipeline import analyse_file
+from gnc.runtime.driver import Injection
+from gnc.runtime.executive import SAFED, prepare, result_text
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SCHEDULES = [
+    (),
+    (("gps", "fail", 5.0),),
+    (("gps", "degrade", 16.0),),
+    (("gps", "fail", 13.0),),  # late detection: safes at GetToP1's start or just after
+    (("ladar", "fail", 4.0),),
+    (("odometry", "degrade", 20.0),),
+    (("ladar", "fail", 3.0), ("odometry", "fail", 3.0)),  # system POOR during GetToC1
+    (("ladar", "fail", 3.0), ("odometry", "fail", 16.0)),  # FAIR ... POOR on the way to p1
+    (("gps", "fail", 4.0), ("ladar", "fail", 16.0)),  # to p2, then FAIR -> POOR there
+]
+
+
+@pytest.fixture(scope="module")
+def paper():
+    report = analyse_file(ROOT / "examples" / "two_sites.gn")
+    return report, prepare(report), lower(report)
+
+
+def _level_at(result, var: str, t: float) -> str:
+    cols = result.trace.columns
+    i = int(np.searchsorted(cols["t"], t - 1e-9))
+    return LEVELS[int(cols[f"level_{var}"][min(i, len(cols["t"]) - 1)])]
+
+
+LEVELS = ("FAILED", "POOR", "FAIR", "GOOD")
+
+
+def _values(lowered, point, levels):
+    vals = {lowered.names["position.x"]: Fraction(point[0]), lowered.names["position.y"]: Fraction(point[1])}
+    for name, d in lowered.degrading.items():
+        vals[d.level_var] = Fraction(d.rank(levels[name]))
+    return vals
+
+
+def _guard_holds(guard, vals) -> bool:
+    return all(c.holds(vals) for c in guard if set(c.variables) <= set(vals))
+
+
+def check_path(report, lowered, result) -> list[str]:
+    goals = lowered.system.automaton("goals")
+    by_config = {(c.group, c.running): name for name, c in lowered.locations.items()}
+    names = []
+    for v in result.visits:
+        names.append(SAFING if v.branches == ("Safing",) else by_config[(v.group, v.running)])
+    if result.outcome == "completed":
+        names.append(SUCCESS)
+    assert names[0] == goals.initial_location
+    for k, (a, b) in enumerate(zip(names, names[1:])):
+        loc = goals.location(a)
+        t = result.visits[k + 1].t if k + 1 < len(result.visits) else result.t_end
+        levels = {n: _level_at(result, n, t) for n in lowered.degrading}
+        # the target of the goal driving location a: where the model's exit guard is evaluated
+        driving = [g for g in result.visits[k].branches]
+        target = report.network.goals[driving[0]].constraint.point
+        here = [tr for tr in loc.transitions if tr.target == b]
+        assert here, f"{a} -> {b} is not a transition of the model"
+        boundary = [tr for tr in here if tr.label is None and _guard_holds(tr.guard, _values(lowered, target, levels))]
+        labelled = [tr for tr in here if tr.label is not None and any(
+            tr.label == d.labels.get(levels[n]) for n, d in lowered.degrading.items())]
+        assert boundary or labelled, f"{a} -> {b} at t={t:.2f} with {levels}: no enabled transition"
+    return names
+
+
+@pytest.mark.parametrize("schedule", SCHEDULES, ids=lambda s: "+".join(f"{a}_{b}@{c:g}" for a, b, c in s) or "nominal")
+def test_executive_runs_are_paths_of_the_goals_automaton(paper, schedule):
+    report, mission, lowered = paper
+    result = mission.fly([Injection(*i) for i in schedule], seed=3)
+    names = check_path(report, lowered, result)
+    assert names[-1] in (SUCCESS, SAFING), result_text(result)
+    if result.outcome == SAFED:
+        assert result.safed_by in {"GetToC1", "GetToP1", "GetToP2", "GetToC2"}
+
+
+def test_the_check_rejects_a_path_the_model_forbids(paper):
+    """A run doctored to reach p1 with a degraded system health must fail the check."""
+    report, mission, lowered = paper
+    result = mission.fly([Injection("gps", "fail", 5.0)], seed=3)
+    assert [v.name for v in result.visits] == ["GetToC1", "GetToP2"]
+    p1 = lowered.locations["GetToP1"]
+    forged = (result.visits[0], type(result.visits[1])(result.visits[1].t, p1.group, p1.running, ("GetToP1",)))
+    import dataclasses
+
+    doctored = dataclasses.replace(result, visits=forged)
+    with pytest.raises(AssertionError, match="no enabled transition"):
+        check_path(report, lowered, doctored)
+
+
+def test_agreement_on_a_timed_mission(timed_report):
+    report = timed_report(0, 4)
+    result = prepare(report).fly()
+    assert result.outcome == SAFED and result.failed_goal == "A"
+    lowered = lower(report)
+    clock = lowered.names["A.clock"]
+    timeout = [tr for tr in lowered.system.automaton("goals").location("A").transitions
+               if tr.target == SAFING and tr.label is None and any(clock in c.variables for c in tr.guard)]
+    assert timeout and all(c.holds({clock: Fraction(4)}) for c in timeout[0].guard if c.variables == (clock,))
+    assert result.t_fail == pytest.approx(4.0, abs=0.11)

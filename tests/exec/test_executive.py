@@ -1,0 +1,161 @@
+"""The goal executive on the paper's mission (Section V.A acceptance) and on small timed/other missions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gnc.diagnostics import GncError
+from gnc.pipeline import analyse_file
+from gnc.runtime.driver import Injection
+from gnc.runtime.executive import COMPLETED, SAFED, TIMEOUT, ExecutiveConfig, prepare, result_text
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "examples" / "two_sites.gn"
+
+
+@pytest.fixture(scope="module")
+def mission():
+    return prepare(analyse_file(PAPER))
+
+
+def _fly(mission, *injections, seed=0, **config):
+    return mission.fly([Injection(*i) for i in injections], seed=seed, config=ExecutiveConfig(**config))
+
+
+def test_world_comes_from_the_mission(mission):
+    legs = {leg.name: leg.half_width for leg in mission.world.legs}
+    assert legs == {"start->c1": 0.5, "c1->p1": 0.3, "c1->p2": 0.5}  # the goals' 'within'
+    assert mission.sensor_names == ("gps", "ladar", "odometry")
+    assert mission.usv_sensor == {"gps_health": "gps", "ladar_health": "ladar", "odometry_health": "odometry"}
+
+
+def test_nominal_reaches_p1(mission):
+    r = _fly(mission)
+    assert r.outcome == COMPLETED
+    assert r.reached == ("c1", "p1")
+    assert r.achieved == ("GetToC1", "GetToC2", "GetToP1")
+    assert [v.name for v in r.visits] == ["GetToC1", "GetToP1"]
+    assert r.corridor_ok and all(leg.arrived for leg in r.legs)
+    assert r.legs[-1].final_error <= 0.1 + 0.05  # the goal's tolerance, on the estimate; truth close
+    assert r.failed_goal is None and r.final_levels["system_health"] == "GOOD"
+    assert 15.0 < r.t_end < 40.0
+
+
+@pytest.mark.parametrize("sensor", ["ladar", "odometry"])
+@pytest.mark.parametrize("mode, t", [("fail", 3.0), ("fail", 18.0), ("degrade", 3.0)])
+def test_ladar_or_odometry_faults_still_reach_p1(mission, sensor, mode, t):
+    r = _fly(mission, (sensor, mode, t))
+    assert r.outcome == COMPLETED, result_text(r)
+    assert r.site == "p1" and r.corridor_ok
+    assert r.final_levels["system_health"] == "GOOD"
+    if mode == "fail":  # the monitor saw it: the fault was real, and harmless by the mission's rule
+        assert r.final_levels[f"{sensor}_health"] == "FAILED"
+
+
+@pytest.mark.parametrize("mode", ["fail", "degrade"])
+def test_gps_fault_before_getto_p1_reelaborates_to_p2(mission, mode):
+    r = _fly(mission, ("gps", mode, 5.0))
+    assert r.outcome == COMPLETED, result_text(r)
+    assert r.reached == ("c1", "p2")
+    assert [v.name for v in r.visits] == ["GetToC1", "GetToP2"]
+    kinds = [(e.kind, e.goal) for e in r.events]
+    assert ("fail", "GetToP1.before") in kinds
+    assert ("reelaborate", "GetToC2") in kinds
+    elaborated = [e.message for e in r.events if e.kind == "elaborate" and e.goal == "GetToC2"]
+    assert elaborated == ["GetToC2 elaborated with tactic 2 (GetToP2)"]
+    assert r.corridor_ok
+
+
+@pytest.mark.parametrize("mode", ["fail", "degrade"])
+def test_gps_fault_after_getto_p1_started_safes(mission, mode):
+    r = _fly(mission, ("gps", mode, 16.0))
+    assert r.outcome == SAFED, result_text(r)
+    assert r.failed_goal == "GetToP1.during" and r.safed_by == "GetToP1"
+    assert 16.0 < r.t_fail < 18.0  # detection latency of the health vote
+    assert "system_health is" in r.reason
+    assert [v.name for v in r.visits] == ["GetToC1", "GetToP1", "Safing"]
+    assert r.reached == ("c1",)
+    assert r.trace.columns["true_v"][-1] == 0.0  # stopped and holding
+    assert not r.legs[-1].arrived and r.corridor_ok
+
+
+def test_gps_failure_just_before_the_switch_is_detected_late_and_safes(mission):
+    # The paper saw one such run: the fault precedes start(GetToP1) but its detection follows it.
+    nominal_switch = next(v.t for v in _fly(mission).visits if v.name == "GetToP1")
+    r = _fly(mission, ("gps", "fail", nominal_switch - 0.5))
+    assert r.outcome == SAFED and r.safed_by == "GetToP1"
+    assert r.t_fail > nominal_switch - 0.5
+
+
+def test_same_seed_same_run_other_seed_other_noise(mission):
+    a = _fly(mission, ("gps", "degrade", 6.0), seed=7)
+    b = _fly(mission, ("gps", "degrade", 6.0), seed=7)
+    c = _fly(mission, ("gps", "degrade", 6.0), seed=8)
+    assert [str(e) for e in a.events] == [str(e) for e in b.events]
+    for name, col in a.trace.columns.items():
+        np.testing.assert_array_equal(col, b.trace.columns[name], err_msg=name)
+    assert not np.array_equal(a.trace.columns["est_x"], c.trace.columns["est_x"])
+    assert c.outcome == a.outcome == COMPLETED and c.site == "p2"
+
+
+def test_trace_has_locations_and_levels(mission):
+    r = _fly(mission, ("gps", "fail", 16.0))
+    cols = r.trace.columns
+    assert len(cols["t"]) == len(cols["location"]) == len(cols["level_system_health"])
+    assert [r.visits[i].name for i in np.unique(cols["location"])] == ["GetToC1", "GetToP1", "Safing"]
+    assert cols["location"][-1] == 2
+    health = ["FAILED", "POOR", "FAIR", "GOOD"]
+    assert cols["level_system_health"][0] == health.index("GOOD")
+    assert cols["level_system_health"][-1] == health.index("FAIR")
+    assert cols["level_gps_health"][-1] == health.index("FAILED")
+
+
+def test_unknown_sensor_is_a_diagnostic(mission):
+    with pytest.raises(GncError) as info:
+        mission.fly([Injection("gsp", "fail", 3.0)])
+    assert [d.code for d in info.value.diagnostics] == ["RT004"]
+    assert "did you mean 'gps'" in info.value.diagnostics[0].help
+
+
+@pytest.fixture()
+def timed(timed_report):
+    return lambda lb, ub: prepare(timed_report(lb, ub))
+
+
+def test_timed_goal_times_out_and_safes(timed):
+    r = timed(0, 3).fly()
+    assert r.outcome == SAFED and r.failed_goal == "A"
+    assert "timed out" in r.reason and r.t_fail == pytest.approx(3.0, abs=0.11)
+    assert any(e.kind == "timeout" for e in r.events)
+
+
+def test_timed_goal_waits_for_its_lower_bound(timed):
+    early = timed(0, 60).fly()
+    assert early.outcome == COMPLETED and early.reached == ("c1", "c2")
+    arrival = early.visits[1].t  # start of B = end of A
+    late = timed(arrival + 4.0, 60).fly()
+    assert late.outcome == COMPLETED
+    assert late.visits[1].t == pytest.approx(arrival + 4.0, abs=0.11)
+
+
+def test_entry_constraint_violated_at_a_boundary_safes(timed):
+    # gps degraded long before B starts: B's 'during gps_health >= FAIR' fails at B's start (step 4).
+    r = timed(0, 60).fly([Injection("gps", "degrade", 1.0)])
+    assert r.final_levels["gps_health"] == "POOR"
+    assert r.outcome == SAFED and r.failed_goal == "B.during" and r.safed_by == "B"
+    assert "at its start" in r.reason and r.reached == ("c1",)
+    assert r.t_fail == r.visits[-1].t and r.t_fail > 5.0
+
+
+def test_faults_the_rule_does_not_read_do_not_stop_a_goal(timed):
+    r = timed(0, 60).fly([Injection("ladar", "fail", 1.0), Injection("odometry", "fail", 1.0)])
+    assert r.final_levels["ladar_health"] == r.final_levels["odometry_health"] == "FAILED"
+    assert r.outcome == COMPLETED and r.reached == ("c1", "c2") and r.corridor_ok
+
+
+def test_budget_ends_a_run_with_timeout(mission):
+    r = _fly(mission, max_time=5.0)
+    assert r.outcome == TIMEOUT and r.t_end == pytest.approx(5.0, abs=0.11)
