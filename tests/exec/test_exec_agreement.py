@@ -9,6 +9,7 @@ safing in the middle of a goal, the degradation label of the level reached.
 
 from __future__ import annotations
 
+import itertools
 from fractions import Fraction
 from pathlib import Path
 
@@ -70,7 +71,7 @@ def check_path(report, lowered, result) -> list[str]:
     if result.outcome == "completed":
         names.append(SUCCESS)
     assert names[0] == goals.initial_location
-    for k, (a, b) in enumerate(zip(names, names[1:])):
+    for k, (a, b) in enumerate(itertools.pairwise(names)):
         loc = goals.location(a)
         t = result.visits[k + 1].t if k + 1 < len(result.visits) else result.t_end
         levels = {n: _level_at(result, n, t) for n in lowered.degrading}

@@ -10,7 +10,14 @@ import pytest
 from gnc.diagnostics import GncError
 from gnc.pipeline import analyse_file
 from gnc.runtime.driver import Injection
-from gnc.runtime.executive import COMPLETED, SAFED, TIMEOUT, ExecutiveConfig, prepare, result_text
+from gnc.runtime.executive import (
+    COMPLETED,
+    SAFED,
+    TIMEOUT,
+    ExecutiveConfig,
+    prepare,
+    result_text,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "examples" / "two_sites.gn"

@@ -58,7 +58,7 @@ def test_trace_files(tmp_path, capsys):
     assert rows[-1]["level_gps_health"] == "0"  # FAILED
     pq = tmp_path / "run.parquet"
     assert main(["run", PAPER, "--trace", str(pq), "--max-time", "2"]) == 3  # budget: inconclusive
-    import pyarrow.parquet as parquet
+    from pyarrow import parquet
 
     table = parquet.read_table(pq)
     assert "location" in table.column_names and table.num_rows >= 20
@@ -92,7 +92,7 @@ def test_campaign_json(capsys):
     assert len(rows) == 1 + 3 * 2 * 2 and len(data["times"]) == 2
     nominal = rows[0]
     assert nominal["sensor"] is None and nominal["outcome"] == "completed" and nominal["site"] == "p1"
-    early, late = data["times"]
+    early, _ = data["times"]
     for row in rows[1:]:
         assert row["corridor_ok"] is True
         if row["sensor"] != "gps":

@@ -19,7 +19,13 @@ from gnc.diagnostics import Diagnostic, GncError
 
 def run(args) -> int:
     from gnc.pipeline import analyse_file
-    from gnc.runtime.campaign import Case, campaign_cases, injection_times, run_case, run_cases
+    from gnc.runtime.campaign import (
+        Case,
+        campaign_cases,
+        injection_times,
+        run_case,
+        run_cases,
+    )
     from gnc.runtime.executive import prepare
 
     if args.times < 1:

@@ -55,20 +55,26 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 import numpy as np
 
-from gnc.diagnostics import Diagnostic, GncError
+from gnc.diagnostics import Diagnostic, GncError, did_you_mean
 from gnc.ir import goalnet as ir
 from gnc.lowering.restrictions import StaticReport
 from gnc.lowering.schedule import Choice, Schedule
-from gnc.runtime.driver import DriverConfig, Injection, Trace, _Recorder, validate_injections
+from gnc.runtime.driver import (
+    DriverConfig,
+    Injection,
+    Trace,
+    _Recorder,
+    validate_injections,
+)
 from gnc.runtime.health import Health, HealthMonitor, healthy_set
 from gnc.runtime.kalman import FilterBank
-from gnc.runtime.rover import STOP, Command, Rover, RoverLimits, WaypointController
+from gnc.runtime.rover import STOP, Command, Rover, WaypointController
 from gnc.runtime.sensors import DGPS, Ladar, Odometry
 from gnc.runtime.types import RoverState, Sensor
 from gnc.runtime.world import Leg, World, world_from_route
@@ -84,6 +90,8 @@ __all__ = [
     "RunResult",
     "Visit",
     "prepare",
+    "result_text",
+    "visited_locations",
 ]
 
 COMPLETED, SAFED, TIMEOUT = "completed", "safed", "timeout"
@@ -448,8 +456,6 @@ def prepare(report: StaticReport) -> Mission:
         allowed = _SENSOR_OPTIONS[decl.kind]
         for key, _ in decl.options:
             if key not in allowed:
-                from gnc.diagnostics import did_you_mean
-
                 problems.append(Diagnostic("RT010", f"sensor '{decl.name}' ({decl.kind}) has no option '{key}'",
                                            decl.span, help=did_you_mean(key, allowed)
                                            or f"options are {', '.join(allowed)}"))
@@ -842,17 +848,17 @@ class _Flight:
                 if name not in self.ignored:
                     self.ignored.add(name)
                     self.log(t, "fail", f"{name} violated ({self._why(name)}); on fail ignore", name)
-            if g.duration is not None and not g.is_implicit and g.duration[1] is not None:
-                if t - self.started_at[name] >= float(g.duration[1]) - _EPS and not self._complete(name, t):
-                    self.log(t, "timeout", f"{name} timed out after {float(g.duration[1]):g} s", name)
-                    raise _Safe(name, f"{name} timed out (duration ub {float(g.duration[1]):g} s)")
+            ub = g.duration[1] if g.duration is not None and not g.is_implicit else None
+            if ub is not None and t - self.started_at[name] >= float(ub) - _EPS and not self._complete(name, t):
+                self.log(t, "timeout", f"{name} timed out after {float(ub):g} s", name)
+                raise _Safe(name, f"{name} timed out (duration ub {float(ub):g} s)")
         self._watch_before(t)
 
     def _complete(self, name: str, t: float) -> bool:
         g = self.net.goals[name]
-        if g.duration is not None and not g.is_implicit and g.duration[0]:
-            if t - self.started_at[name] < float(g.duration[0]) - _EPS:
-                return False
+        lb = g.duration[0] if g.duration is not None and not g.is_implicit else 0
+        if lb and t - self.started_at[name] < float(lb) - _EPS:
+            return False
         if self.drive is not None and self.drive[0] == name:
             return name in self.arrived
         if g.kind == "achieve" and isinstance(g.constraint, ir.LevelSet):
@@ -1065,5 +1071,3 @@ def visited_locations(result: RunResult) -> list[str]:
         names.append("Success")
     return names
 
-
-__all__ += ["result_text", "visited_locations"]
