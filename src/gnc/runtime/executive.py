@@ -69,6 +69,7 @@ from gnc.runtime.driver import (
     DriverConfig,
     Injection,
     Trace,
+    _deviation,
     _Recorder,
     validate_injections,
 )
@@ -378,6 +379,11 @@ class _LegSpec:
     end: tuple[float, float]
     leg: Leg | None  # None: zero length (the goal is achieved where it starts)
     checked: bool  # the goal gave a corridor
+
+    @property
+    def geometry(self) -> tuple[float, float, float, float]:
+        """``(Ax, Ay, Bx - Ax, By - Ay)`` for the driver's fast deviation."""
+        return (self.start[0], self.start[1], self.end[0] - self.start[0], self.end[1] - self.start[1])
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -973,14 +979,13 @@ class _Flight:
                         outcome = SAFED
                         self.log(t, "safing", "rover at rest; holding")
                 bank.set_control(t, command.v, command.omega)
-            if self.drive is not None and self.drive[2].leg is not None:
-                self.leg_dev = max(self.leg_dev, self.drive[2].leg.deviation(state.position))
+            spec = self.drive[2] if self.drive is not None else None
+            dev = _deviation(spec.geometry, state.x, state.y) if spec is not None and spec.leg is not None else 0.0
+            self.leg_dev = max(self.leg_dev, dev)
             if nxt[i_rec] <= due:
                 ks[i_rec] += 1
                 nxt[i_rec] = ks[i_rec] * periods[i_rec]
-                spec = self.drive[2] if self.drive is not None else None
                 li = leg_index.get(spec.leg.name, -1) if spec is not None and spec.leg is not None else -1
-                dev = spec.leg.deviation(state.position) if li >= 0 else 0.0
                 system = Health[self.levels[system_var]] if system_var else min(self.sensor_levels.values())
                 recorder.add(state, selected, self.sensor_levels, system, li, dev)
                 extra["location"].append(len(self.visits) - 1)
