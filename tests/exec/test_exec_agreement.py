@@ -121,3 +121,16 @@ def test_agreement_on_a_timed_mission(timed_report):
                if tr.target == SAFING and tr.label is None and any(clock in c.variables for c in tr.guard)]
     assert timeout and all(c.holds({clock: Fraction(4)}) for c in timeout[0].guard if c.variables == (clock,))
     assert result.t_fail == pytest.approx(4.0, abs=0.11)
+
+
+@pytest.mark.parametrize("schedule", [(), (("ladar", "fail", 1.0),)], ids=["nominal", "ladar_fail"])
+def test_guarded_tactics_agree(guarded_report, schedule):
+    result = prepare(guarded_report).fly([Injection(*i) for i in schedule])
+    names = check_path(guarded_report, lower(guarded_report), result)
+    assert names == ["A", "Down" if schedule else "Up", SUCCESS]
+
+
+def test_two_controllable_variables_agree(camera_report):
+    report = camera_report(3)
+    result = prepare(report).fly()
+    assert check_path(report, lower(report), result) == ["A_Pan", "B", SUCCESS]

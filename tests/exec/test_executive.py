@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gnc.diagnostics import GncError
-from gnc.pipeline import analyse_file
+from gnc.pipeline import analyse_file, analyse_text
 from gnc.runtime.driver import Injection
 from gnc.runtime.executive import (
     COMPLETED,
@@ -166,3 +166,43 @@ def test_faults_the_rule_does_not_read_do_not_stop_a_goal(timed):
 def test_budget_ends_a_run_with_timeout(mission):
     r = _fly(mission, max_time=5.0)
     assert r.outcome == TIMEOUT and r.t_end == pytest.approx(5.0, abs=0.11)
+
+
+def test_tactic_guard_is_read_on_the_estimated_levels(guarded_report):
+    mission = prepare(guarded_report)
+    nominal = mission.fly()
+    assert nominal.outcome == COMPLETED and nominal.reached == ("c1", "up")
+    r = mission.fly([Injection("ladar", "fail", 1.0)])
+    assert r.outcome == COMPLETED and r.reached == ("c1", "down")
+    assert "Choose: tactic 1 (Up) is not viable: its guard is false" in [e.message for e in r.events]
+    assert {leg.name for leg in mission.world.legs} == {"start->c1", "c1->up", "c1->down"}
+
+
+def test_second_controllable_variable_completes_with_the_slower_goal(camera_report):
+    quick = prepare(camera_report(1)).fly()
+    slow = prepare(camera_report(3)).fly()
+    for r in (quick, slow):
+        assert r.outcome == COMPLETED and r.achieved == ("A", "Pan", "B") and r.reached == ("c1", "c2")
+        assert [v.name for v in r.visits] == ["A_Pan", "B"]
+    # rate 1/4 rad/s: 3 rad (within 1/20) takes 11.8 s, longer than the drive to c1 (~8 s)
+    assert slow.visits[1].t == pytest.approx((3 - 0.05) / 0.25, abs=0.11)
+    assert quick.visits[1].t < slow.visits[1].t
+    cam = slow.trace.columns["csv_camera"]
+    assert np.all(np.diff(cam) <= 0.25 * 0.1 + 1e-12) and cam[-1] == pytest.approx(2.95, abs=0.03)
+
+
+def test_runtime_limits_are_diagnostics():
+    text = "use rover\nstate mast : controllable Pose initially (0, 0)\nsite a = (1, 0)\n" \
+           "goal G : achieve position at a within 0.5\n"
+    with pytest.raises(GncError) as info:
+        prepare(analyse_text(text, str(ROOT / "examples" / "two_poses.gn")))
+    assert [d.code for d in info.value.diagnostics] == ["RT011"]
+
+
+def test_changes_outside_the_verified_model_are_noted(mission, timed):
+    paper = _fly(mission, ("ladar", "fail", 3.0))
+    assert mission.modelled == {"system_health", "gps_health", "ladar_health", "odometry_health"}
+    assert not any("verified model" in e.message for e in paper.events)
+    r = timed(0, 60).fly([Injection("ladar", "fail", 1.0)])  # no verify block: nothing is modelled
+    notes = [e.message for e in r.events if "verified model" in e.message]
+    assert notes and notes[0].startswith("ladar_health changed")

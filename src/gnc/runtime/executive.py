@@ -213,7 +213,8 @@ class RunResult:
         Level of every discrete state variable at the end.
     trace : Trace
         The trace (:class:`gnc.runtime.driver.Trace` with extra columns ``location`` — index into
-        ``visits`` — and ``level_<var>``, the rank of each discrete variable's level).
+        ``visits`` —, ``level_<var>``, the rank of each discrete variable's level, and ``csv_<var>``
+        for each scalar actuator).
     wall_time : float
         Wall-clock time of the flight loop (s).
     """
@@ -403,6 +404,16 @@ class Mission:
         Every leg an achieve-at goal may drive, for every tactic choice.
     usv_sensor : mapping of str to str
         Uncontrollable level variable -> the sensor whose health vote estimates it.
+    speed : tuple of float
+        The pose's speed bounds ``speed in [lo, hi]`` (m/s): ``hi`` is the rover's ``v_max``.
+    axes : mapping of str to (float, float)
+        Scalar controllable variables (a camera or antenna angle): initial value and largest rate
+        ``|dx/dt| <= hi`` of their ``rate in [lo, hi]``.  Each is a rate-limited integrator driven
+        straight at its goal's target, ``x <- x + clip(target - x, -hi dt, hi dt)`` every control
+        step, known exactly (no sensor: its estimate is its commanded value).
+    modelled : frozenset of str
+        Level variables whose changes the verified model covers: those with a ``degrades`` model
+        and those a modelled dependent variable reads (the log notes a change of any other).
     """
 
     report: StaticReport
@@ -412,6 +423,8 @@ class Mission:
     legs: Mapping[tuple[str, tuple[float, float]], _LegSpec]
     usv_sensor: Mapping[str, str]
     speed: tuple[float, float]
+    axes: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    modelled: frozenset[str] = frozenset()
 
     @property
     def network(self) -> ir.GoalNetwork:
@@ -468,13 +481,21 @@ def prepare(report: StaticReport) -> Mission:
     if not net.sensors:
         problems.append(Diagnostic("RT011", "the mission declares no sensor (write 'use rover' for the built-in ones)"))
     poses = [v for v in net.states.values() if v.category == "controllable" and isinstance(v.domain, ir.VectorDomain)]
-    others = [v for v in net.states.values() if v.category == "controllable" and v not in poses]
+    scalars = [v for v in net.states.values() if v.category == "controllable" and isinstance(v.domain, ir.RealDomain)]
     if len(poses) != 1:
         problems.append(Diagnostic("RT011", f"the runtime flies one rover: the mission needs exactly one controllable "
                                    f"vector state variable, it has {len(poses)}"))
-    for v in others:
-        problems.append(Diagnostic("RT011", f"the runtime has no actuator for the controllable variable '{v.name}'",
-                                   v.span))
+    axes: dict[str, tuple[float, float]] = {}
+    for v in scalars:
+        if v.initial is None or isinstance(v.initial, str):
+            problems.append(Diagnostic("RT011", f"the runtime needs the initial value of '{v.name}' ('initially ...')",
+                                       v.span))
+            continue
+        _, hi = v.rate or (Fraction(0), Fraction(1))
+        if not hi > 0:
+            problems.append(Diagnostic("RT011", f"'{v.name}' cannot move: its rate bound is {hi}", v.span))
+            continue
+        axes[v.name] = (float(v.initial[0]), float(hi))
     usv_sensor: dict[str, str] = {}
     health_names = {h.name for h in Health}
     for v in net.states.values():
@@ -494,12 +515,12 @@ def prepare(report: StaticReport) -> Mission:
     pose = poses[0]
     if pose.initial is None or isinstance(pose.initial, str) or len(pose.initial) != 2:
         raise _rt("RT011", f"the runtime needs the initial point of '{pose.name}' ('initially (x, y)')", pose.span)
-    components = set(pose.components)
+    components = set(pose.components) | set(axes)
     for cond in _conditions(net):
         for var in _linear_vars(cond):
             if var not in components:
                 raise _rt("RT011", f"the runtime cannot read '{var}' in a condition (only the components of "
-                          f"'{pose.name}' are estimated)", getattr(cond, "span", None))
+                          f"'{pose.name}' and the scalar actuators are known)", getattr(cond, "span", None))
     logic = _Logic(report)
     start = (float(pose.initial[0]), float(pose.initial[1]))
     specs = _enumerate_legs(logic, pose.name, start)
@@ -527,7 +548,24 @@ def prepare(report: StaticReport) -> Mission:
         leg = world.leg(point_name[a], point_name[b]) if a != b else None
         legs[(goal, a)] = _LegSpec(goal, a, b, leg, checked)
     speed = tuple(float(s) for s in (pose.speed or (Fraction(1, 10), Fraction(1))))
-    return Mission(report, world, pose.name, start, legs, usv_sensor, speed)
+    return Mission(report, world, pose.name, start, legs, usv_sensor, speed, axes, _modelled(net))
+
+
+def _modelled(net: ir.GoalNetwork) -> frozenset[str]:
+    """Variables with a degradation model, and the variables their rules read (transitively)."""
+    out: set[str] = set()
+    stack = [d.var for d in net.verify.degradations]
+    while stack:
+        name = stack.pop()
+        if name in out:
+            continue
+        out.add(name)
+        rule = net.states[name].rule
+        if isinstance(rule, tuple):
+            for case in rule:
+                if case.when is not None:
+                    stack.extend(ir.condition_vars(case.when))
+    return frozenset(out)
 
 
 def _conditions(net: ir.GoalNetwork) -> list[ir.Condition]:
@@ -627,9 +665,12 @@ class _Flight:
         self.started_at: dict[str, float] = {}
         self.arrived: set[str] = set()
         self.ignored: set[str] = set()
+        self.unmodelled: set[str] = set()
         self.before_failed: set[str] = set()
         self.where = mission.start  # the pose's planned point at the current group's start
         self.drive: tuple[str, WaypointController, _LegSpec] | None = None
+        self.axis = {name: value for name, (value, _) in mission.axes.items()}
+        self.axis_goal: dict[str, tuple[str, float, float]] = {}  # var -> (goal, target, tolerance)
         self.leg_dev = 0.0
         self.leg_t0 = 0.0
         self.levels: dict[str, str] = {}
@@ -680,7 +721,7 @@ class _Flight:
 
     def _continuous(self) -> dict[str, float]:
         cx, cy = self.net.states[self.m.pose].components
-        return {cx: float(self.estimate[0]), cy: float(self.estimate[1])}
+        return {cx: float(self.estimate[0]), cy: float(self.estimate[1]), **self.axis}
 
     def _compute_levels(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
         memo: dict[str, str] = {}
@@ -734,18 +775,23 @@ class _Flight:
         for g in ending:
             if not self._ok(g):
                 raise _Safe(g, f"{g} does not hold at its end: {self._why(g)}")
-        self._stop_driving(t, arrived=True)
+        if self.drive is not None and self.drive[0] in ending:
+            self._stop_driving(t, arrived=True)
+        for var, (goal_name, _, _) in list(self.axis_goal.items()):
+            if goal_name in ending:
+                del self.axis_goal[var]
         for g in ending:
             goal = self.net.goals[g]
             if goal.kind == "achieve" and not goal.is_implicit:
                 self.achieved.append(g)
                 where = ""
-                if isinstance(goal.constraint, ir.AtPoint):
+                if isinstance(goal.constraint, ir.AtPoint) and goal.var == self.m.pose:
                     site = goal.constraint.site or g
                     self.reached.append(site)
                     where = f" at {site}"
-                    if goal.var == self.m.pose:
-                        self.where = (float(goal.constraint.point[0]), float(goal.constraint.point[1]))
+                    self.where = (float(goal.constraint.point[0]), float(goal.constraint.point[1]))
+                elif isinstance(goal.constraint, ir.AtPoint):
+                    where = f" ({goal.var} = {self.axis.get(goal.var, float('nan')):.3f})"
                 self.log(t, "achieve", f"{g} achieved{where}", g)
         if self.group + 1 >= len(self.sched.groups):
             self.running = frozenset()
@@ -787,7 +833,10 @@ class _Flight:
         self.log(t, "note", f"location {visit.name} (group {group + 1})")
         for name in visit.branches:
             goal = self.net.goals[name]
-            if goal.var == self.m.pose and isinstance(goal.constraint, ir.AtPoint):
+            if goal.var in self.axis and isinstance(goal.constraint, ir.AtPoint):
+                self.axis_goal[goal.var] = (name, float(goal.constraint.point[0]), float(goal.constraint.tolerance))
+            elif goal.var == self.m.pose and isinstance(goal.constraint, ir.AtPoint) \
+                    and (self.drive is None or self.drive[0] != name):
                 spec = self.m.legs[(name, self.where)]
                 lo, hi = self.m.speed
                 ctrl = WaypointController(spec.start, spec.end, float(goal.constraint.tolerance),
@@ -867,6 +916,8 @@ class _Flight:
             return False
         if self.drive is not None and self.drive[0] == name:
             return name in self.arrived
+        if any(goal == name for goal, _, _ in self.axis_goal.values()):
+            return name in self.arrived
         if g.kind == "achieve" and isinstance(g.constraint, ir.LevelSet):
             return self._ok(name)
         return True
@@ -911,6 +962,8 @@ class _Flight:
         recorder = _Recorder(bank, names, len(m.world.legs))
         discrete = [n for n, v in self.net.states.items() if v.is_discrete]
         extra: dict[str, list] = {"location": []} | {f"level_{n}": [] for n in discrete}
+        extra |= {f"csv_{n}": [] for n in self.axis}
+        axis_t = 0.0
         system_var = next((n for n, v in self.net.states.items() if v.is_discrete and v.category == "dependent"
                            and set(v.domain.levels) <= {h.name for h in Health}), None)
         leg_index = {leg.name: i for i, leg in enumerate(m.world.legs)}
@@ -956,13 +1009,22 @@ class _Flight:
                 n_changes = len(monitor.changes)
                 new_levels = self._compute_levels(self.sensor_levels)
                 for name, level in new_levels.items():
-                    if level != self.levels.get(name) and name not in m.usv_sensor:
+                    if level == self.levels.get(name):
+                        continue
+                    if name not in m.usv_sensor:
                         self.log(t, "health", f"{name} {self.levels.get(name)} -> {level} (derived)", None)
+                    if name not in m.modelled and name not in self.unmodelled:
+                        self.unmodelled.add(name)
+                        self.log(t, "note", f"{name} changed, but the verified model keeps it at its initial "
+                                 "level (no 'degrades' for it, or for a variable derived from it, in 'verify')")
                 self.levels = new_levels
             if nxt[i_ctrl] <= due:
                 ks[i_ctrl] += 1
                 nxt[i_ctrl] = ks[i_ctrl] * periods[i_ctrl]
                 bank.predict(t)
+                if self.failure is None:  # safing holds the actuators where they are
+                    self._move_axes(t - axis_t)
+                axis_t = t
                 self.estimate = bank.x[selected, :3].copy()
                 if outcome is None and self.failure is None:
                     try:
@@ -991,6 +1053,8 @@ class _Flight:
                 extra["location"].append(len(self.visits) - 1)
                 for n in discrete:
                     extra[f"level_{n}"].append(self.net.states[n].domain.rank(self.levels[n]))
+                for n, value in self.axis.items():
+                    extra[f"csv_{n}"].append(value)
             if outcome is not None:
                 break
             if t >= self.config.max_time:
@@ -1004,7 +1068,7 @@ class _Flight:
         trace = recorder.finish(tuple(leg.name for leg in m.world.legs))
         columns = dict(trace.columns)
         for key, values in extra.items():
-            columns[key] = np.asarray(values, dtype=np.int64)
+            columns[key] = np.asarray(values, dtype=float if key.startswith("csv_") else np.int64)
         trace = Trace(columns=columns, filters=trace.filters, sensors=trace.sensors, legs=trace.legs)
         f = self.failure
         return RunResult(
@@ -1033,12 +1097,21 @@ class _Flight:
                 command = ctrl.command(self.estimate)
                 if command is STOP and self.rover.at_rest and name not in self.arrived:
                     self.arrived.add(name)
+            for var, (name, target, tol) in self.axis_goal.items():
+                if abs(self.axis[var] - target) <= tol:
+                    self.arrived.add(name)
             if not self._group_complete(t):
                 return command, False
             if self._boundary(t):
                 return STOP, True
             self._monitor(t)
         return STOP, False
+
+    def _move_axes(self, dt: float) -> None:
+        """Scalar actuators: ``x <- x + clip(target - x, -hi dt, hi dt)`` (rate-limited, exact)."""
+        for var, (_, target, _) in self.axis_goal.items():
+            step = self.m.axes[var][1] * dt
+            self.axis[var] += min(max(target - self.axis[var], -step), step)
 
     def _start_safing(self, t: float, safe: _Safe) -> None:
         self.failure = safe
