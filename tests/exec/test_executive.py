@@ -206,3 +206,17 @@ def test_changes_outside_the_verified_model_are_noted(mission, timed):
     r = timed(0, 60).fly([Injection("ladar", "fail", 1.0)])  # no verify block: nothing is modelled
     notes = [e.message for e in r.events if "verified model" in e.message]
     assert notes and notes[0].startswith("ladar_health changed")
+
+
+def test_a_region_left_by_the_estimate_is_reported_not_a_fault():
+    text = """use rover
+site c1 = (3, 0)
+goal Tour : maintain position on route
+    elaborates A with Fence
+goal A : achieve position at c1 within 0.5
+goal Fence : maintain position where position.y <= 0
+"""
+    r = prepare(analyse_text(text, str(ROOT / "examples" / "fence.gn"))).fly()
+    assert r.outcome == COMPLETED and r.reached == ("c1",)
+    notes = [e for e in r.events if e.goal == "Fence" and e.kind == "note"]
+    assert len(notes) == 1 and "left the region of Fence" in notes[0].message  # estimate noise crosses y = 0

@@ -22,11 +22,16 @@ chosen.  At a group boundary (time point of rank ``r``):
 Between boundaries every running goal's constraint is monitored at every control step (levels of
 uncontrollable variables from the health monitor, dependent ones through the mission's rule, the
 first case whose condition holds); a violated goal with ``on fail safe`` (the default) starts the
-fault response: stop, hold, result ``safed``.  ``on fail ignore`` logs the violation and carries on.
-A timed goal (``duration [lb, ub]``) cannot complete before ``lb`` and fails at ``ub`` (timeout:
-Safing).  Completion of a group: every achieve-at branch goal ending there has arrived — the
-waypoint controller, closing the loop on the selected filter's estimate, stopped within the goal's
-``tolerance`` and the rover is at rest — and every timed goal ending there has run ``lb``.
+fault response: stop, hold, result ``safed``.  ``on fail ignore`` logs the violation and carries on
+while the goal runs (as the model's failure edges do); the boundary checks 1 and 4 still apply, as
+in the model.  A timed goal (``duration [lb, ub]``) cannot complete before ``lb`` and fails at ``ub``
+(timeout: Safing).  Completion of a group: every achieve-at branch goal ending there has arrived —
+the waypoint controller, closing the loop on the selected filter's estimate, stopped within the
+goal's ``tolerance`` and the rover is at rest; a scalar actuator (a camera angle: a rate-limited
+integrator at the top of its ``rate in [lo, hi]``) is within ``tolerance`` of its target — and every
+timed goal ending there has run ``lb``.  Continuous constraints (``on route``, regions) are not
+fault conditions in the model, so neither are they here: a region left by the estimate is noted in
+the log, and ``on route`` is judged on the truth (below).
 
 Preceding goals of a tactic not yet chosen (the paper's ``GetToP1.before``) are watched from their
 start: when one fails the log says so and that the parent will re-elaborate with its next tactic;
@@ -35,7 +40,9 @@ at the boundary; since estimated levels never rise and the model's degradations 
 for monotone rules (the paper's) the two agree.
 
 The run also monitors the **true** rover against the corridor of the leg it drives and reports
-whether it ever left it (the mission's success criterion, which the executive cannot see).
+whether it ever left it (the mission's success criterion, which the executive cannot see).  A level
+change the verified model does not cover (a variable without ``degrades`` in ``verify`` that no
+modelled variable reads) is noted in the log: the run has left the model's assumptions.
 
 Loop order at one instant (as :func:`gnc.runtime.driver.drive`): due sensors measure and update the
 bank; the health vote, levels and filter selection; at a control step, goal monitoring, completion,
@@ -731,13 +738,17 @@ class _Flight:
         return self._holds(cond, self.sensor_levels, dict(self.levels))
 
     def _ok(self, name: str) -> bool:
+        """Does goal ``name``'s constraint hold, as the model judges it (levels only)?"""
         g = self.net.goals[name]
-        match g.constraint:
-            case ir.LevelSet(allowed=allowed):
-                return self.levels[g.var] in allowed
-            case ir.Region(constraints=cons):
-                values = self._continuous()
-                return all(c.holds(values) for c in cons)
+        if isinstance(g.constraint, ir.LevelSet):
+            return self.levels[g.var] in g.constraint.allowed
+        return True  # continuous constraints are the controllers' job, not fault conditions (the model's view)
+
+    def _in_region(self, name: str) -> bool:
+        g = self.net.goals[name]
+        if isinstance(g.constraint, ir.Region):
+            values = self._continuous()
+            return all(c.holds(values) for c in g.constraint.constraints)
         return True
 
     def _why(self, name: str) -> str:
@@ -903,6 +914,10 @@ class _Flight:
                 if name not in self.ignored:
                     self.ignored.add(name)
                     self.log(t, "fail", f"{name} violated ({self._why(name)}); on fail ignore", name)
+            elif not self._in_region(name) and name not in self.ignored:
+                self.ignored.add(name)
+                self.log(t, "note", f"the estimate of {g.var} left the region of {name} (not a fault condition "
+                         "of the verified model; reported only)", name)
             ub = g.duration[1] if g.duration is not None and not g.is_implicit else None
             if ub is not None and t - self.started_at[name] >= float(ub) - _EPS and not self._complete(name, t):
                 self.log(t, "timeout", f"{name} timed out after {float(ub):g} s", name)
