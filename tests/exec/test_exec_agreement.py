@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gnc.lowering.automata import SAFING, SUCCESS, lower
 from gnc.pipeline import analyse_file
@@ -134,3 +136,15 @@ def test_two_controllable_variables_agree(camera_report):
     report = camera_report(3)
     result = prepare(report).fly()
     assert check_path(report, lower(report), result) == ["A_Pan", "B", SUCCESS]
+
+
+@settings(max_examples=8, deadline=None, derandomize=True)
+@given(faults=st.lists(st.tuples(st.sampled_from(["gps", "ladar", "odometry"]), st.sampled_from(["fail", "degrade"]),
+                                 st.floats(0.0, 26.0).map(lambda t: round(t, 1))), min_size=1, max_size=3),
+       seed=st.integers(0, 2**16))
+def test_any_fault_schedule_is_a_path_of_the_model(paper, faults, seed):
+    report, mission, lowered = paper
+    result = mission.fly([Injection(*f) for f in faults], seed=seed)
+    names = check_path(report, lowered, result)
+    assert names[-1] in (SUCCESS, SAFING)
+    assert result.outcome in ("completed", "safed")

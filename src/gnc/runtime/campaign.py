@@ -104,8 +104,6 @@ def run_cases(report: StaticReport, cases: Sequence[Case], seed: int = 0, max_ti
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    # forkserver/spawn: numba and BLAS threads do not survive fork well; the report is small to send.
-    ctx = multiprocessing.get_context("forkserver" if "forkserver" in multiprocessing.get_all_start_methods()
-                                      else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method)) as pool:
         return list(pool.map(run_case, [report] * n, cases, [seed] * n, [max_time] * n))
