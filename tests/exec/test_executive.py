@@ -220,3 +220,19 @@ goal Fence : maintain position where position.y <= 0
     assert r.outcome == COMPLETED and r.reached == ("c1",)
     notes = [e for e in r.events if e.goal == "Fence" and e.kind == "note"]
     assert len(notes) == 1 and "left the region of Fence" in notes[0].message  # estimate noise crosses y = 0
+
+
+def test_leaving_the_corridor_is_reported_on_the_truth():
+    text = """use rover
+site c1 = (3, 0)
+site c2 = (3, 1)
+goal Tour : maintain position on route
+    elaborates A then B
+goal A : achieve position at c1 within 1/2
+goal B : achieve position at c2 within 1/1000
+"""
+    r = prepare(analyse_text(text, str(ROOT / "examples" / "narrow.gn"))).fly()
+    assert r.outcome == COMPLETED  # the executive cannot see the truth; the report can
+    assert [leg.left_corridor for leg in r.legs] == [False, True] and not r.corridor_ok
+    assert r.legs[1].max_deviation > 1e-3
+    assert "LEFT THE CORRIDOR" in result_text(r)
