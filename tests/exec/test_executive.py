@@ -236,3 +236,29 @@ goal B : achieve position at c2 within 1/1000
     assert [leg.left_corridor for leg in r.legs] == [False, True] and not r.corridor_ok
     assert r.legs[1].max_deviation > 1e-3
     assert "LEFT THE CORRIDOR" in result_text(r)
+
+
+@pytest.mark.parametrize("args, code", [("(hz = 10, sigma = 1/100)", None), ("(hzz = 10)", "RT010")])
+def test_sensor_options(args, code):
+    text = f"""type Health = levels FAILED < POOR < FAIR < GOOD
+sensor gps : dgps{args}
+sensor odo : odometry
+state gps_health : uncontrollable Health estimated by health_vote(gps) initially GOOD
+state position : controllable vector(x, y) speed in [1/10, 1] initially (0, 0)
+site a = (2, 0)
+goal G : achieve position at a within 1/2
+    during gps_health >= FAIR
+"""
+    report = analyse_text(text, str(ROOT / "examples" / "options.gn"))
+    if code:
+        with pytest.raises(GncError) as info:
+            prepare(report)
+        assert [d.code for d in info.value.diagnostics] == [code] and "did you mean 'hz'" in \
+            info.value.diagnostics[0].help
+        return
+    mission = prepare(report)
+    gps = mission.sensors()[0]
+    assert (gps.name, gps.rate_hz, gps.sigma) == ("gps", 10.0, 0.01)
+    r = mission.fly()
+    assert r.outcome == COMPLETED and r.reached == ("a",)  # two sensors: a 3-filter bank
+    assert len(r.trace.filters) == 3

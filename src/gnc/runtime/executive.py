@@ -52,7 +52,8 @@ row.  Then the rover is integrated to the next event under the held command.
 Runtime error codes
 -------------------
 =======  =====================================================================
-RT010    unknown sensor option
+RT010    unknown sensor option (options: ``hz`` all; ``sigma`` dgps, ladar (range noise);
+         ``beams``, ``range`` ladar; ``tau`` odometry)
 RT011    the runtime cannot fly this network (no pose, two poses, a continuous
          condition it cannot read, a level type it cannot estimate)
 =======  =====================================================================
@@ -372,10 +373,11 @@ def _rt(code: str, message: str, span=None, help: str | None = None) -> GncError
     return GncError(Diagnostic(code, message, span, help=help))
 
 
+# Sensor declaration options -> constructor arguments: ``sensor gps : dgps(hz = 10, sigma = 1/50)``.
 _SENSOR_OPTIONS = {
-    "dgps": {"rate": "rate_hz", "sigma": "sigma"},
-    "ladar": {"rate": "rate_hz", "beams": "beams", "range": "max_range", "sigma": "sigma_r"},
-    "odometry": {"rate": "rate_hz", "tau": "tau"},
+    "dgps": {"hz": "rate_hz", "sigma": "sigma"},
+    "ladar": {"hz": "rate_hz", "beams": "beams", "range": "max_range", "sigma": "sigma_r"},
+    "odometry": {"hz": "rate_hz", "tau": "tau"},
 }
 _SENSOR_CLASSES = {"dgps": DGPS, "ladar": Ladar, "odometry": Odometry}
 
