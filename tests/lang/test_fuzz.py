@@ -142,12 +142,24 @@ def structured_networks(draw) -> str:
 def _front_end(text: str, file: str = "examples/fuzz.gn") -> None:
     """Parse, resolve and check; a GncError is a fine answer if its diagnostics render."""
     try:
-        analyse_text(text, file)
+        report = analyse_text(text, file)
     except GncError as exc:
         assert exc.diagnostics, "a GncError without diagnostics"
         rendered = render_all(exc.diagnostics, exc.sources)
         assert re.search(r"error\[GN\d{3}\]", rendered), rendered
         json.dumps([d.to_json() for d in exc.diagnostics])
+        return
+    # Accepted: nothing the file declares may have been dropped silently.
+    from gnc.ir import ast
+
+    module = parse_text(text, file)
+    for decl in module.decls:
+        if isinstance(decl, ast.GoalDecl):
+            assert decl.name in report.network.goals, f"goal {decl.name} vanished"
+        elif isinstance(decl, ast.SiteDecl):
+            assert decl.name in report.network.sites, f"site {decl.name} vanished"
+        elif isinstance(decl, ast.StateDecl):
+            assert set(decl.names) <= set(report.network.states), f"state {decl.names} vanished"
 
 
 def _cli(*argv: str) -> tuple[int, str, str]:
