@@ -38,18 +38,29 @@ state system_health : dependent Health =
 """
 
 
-def generate(n: int) -> str:
-    """A goal network with exactly ``n`` explicit goals (``n >= 2``); implicit goals come on top."""
+def generate(n: int, phase: int | None = None) -> str:
+    """A goal network with exactly ``n`` explicit goals (``n >= 2``); implicit goals come on top.
+
+    ``phase=None``: the root elaborates one flat sequence of all legs.  ``phase=K``: the root
+    elaborates a sequence of phases (maintain goals on route), each a sequence of at most ``K``
+    legs, so no elaboration is longer than ``max(K, n / K)`` (the phases count in ``n``).
+    """
     if n < 2:
         raise ValueError(f"a generated network needs at least 2 goals, got n={n}")
+    if phase is not None and (phase < 2 or n < 3):
+        raise ValueError(f"a phased network needs phase >= 2 and n >= 3, got phase={phase}, n={n}")
     sites: list[str] = []
     goals: list[str] = []
     legs: list[str] = []
     budget = n - 1  # the root is one goal
+    chunks: list[list[str]] = []  # the legs of each phase
     leg = 0
     while budget > 0:
         leg += 1
         name = f"Leg{leg}"
+        # A new phase costs one goal; the last leg joins the last phase when nothing is left for one.
+        new_phase = phase is not None and (not chunks or len(chunks[-1]) >= phase) and (budget >= 2 or not chunks)
+        budget -= int(new_phase)
         alternatives = 2 + leg % 2 if leg % 3 == 0 else 0
         if alternatives and budget >= alternatives + 1:
             lines = [f"goal {name} : achieve position"]
@@ -76,7 +87,17 @@ def generate(n: int) -> str:
             goals.append("\n".join(lines))
             budget -= 1
         legs.append(name)
-    root = "goal Mission : maintain position on route\n    elaborates " + " then ".join(legs)
+        if phase is not None:
+            if new_phase:
+                chunks.append([])
+            chunks[-1].append(name)
+    if phase is None:
+        root = "goal Mission : maintain position on route\n    elaborates " + " then ".join(legs)
+    else:
+        names = [f"Phase{k + 1}" for k in range(len(chunks))]
+        root = "goal Mission : maintain position on route\n    elaborates " + " then ".join(names)
+        goals += [f"goal {name} : maintain position on route\n    elaborates " + " then ".join(chunk)
+                  for name, chunk in zip(names, chunks)]
     timing = f"timing start(Mission) -> end(Mission) in [0, {100 * n}]"
     return "\n\n".join([HEADER.format(n=n).rstrip(), "\n".join(sites), root] + goals + [timing]) + "\n"
 
@@ -89,6 +110,10 @@ def compile_ir(text: str, file: str) -> str:
     return convert(analyse_text(text, file))
 
 
+def count_goals(text: str) -> int:
+    return sum(line.startswith("goal ") for line in text.splitlines())
+
+
 def time_one(text: str, file: str, repeat: int) -> float:
     """Best wall time of ``repeat`` runs, in seconds (the minimum is the least noisy estimate)."""
     best = float("inf")
@@ -99,34 +124,17 @@ def time_one(text: str, file: str, repeat: int) -> float:
     return best
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
-    parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--write", type=Path, help="also write the generated networks into this folder")
-    parser.add_argument("--profile", type=int, metavar="N", help="profile one compile of size N (cProfile)")
-    args = parser.parse_args(argv)
-
-    texts = {n: generate(n) for n in args.sizes}
-    if args.write:
-        args.write.mkdir(parents=True, exist_ok=True)
-        for n, text in texts.items():
-            (args.write / f"generated_{n}.gn").write_text(text, encoding="utf-8")
-    if args.profile:
-        text = generate(args.profile)
-        compile_ir(text, "warm.gn")
-        profiler = cProfile.Profile()
-        profiler.enable()
-        compile_ir(text, f"generated_{args.profile}.gn")
-        profiler.disable()
-        pstats.Stats(profiler, stream=sys.stdout).sort_stats("cumulative").print_stats(30)
-        return 0
-
-    compile_ir(texts[min(texts)], "warm.gn")  # imports and lark's parser construction, once
+def run_shape(texts: dict[int, str], repeat: int) -> None:
+    """Time every size of one shape and print the table and the overall growth ratio."""
     rows = []
     print(f"{'goals':>6} {'lines':>6} {'time (ms)':>10} {'ms/goal':>8} {'growth vs prev':>15}")
     for n in sorted(texts):
-        seconds = time_one(texts[n], f"generated_{n}.gn", args.repeat)
+        assert count_goals(texts[n]) == n, (n, count_goals(texts[n]))
+        try:
+            seconds = time_one(texts[n], f"generated_{n}.gn", repeat)
+        except RecursionError:  # /work/notes/lang-bugs.md #8: the parser's tree builder recurses
+            print(f"{n:>6} {texts[n].count(chr(10)):>6}     failed: RecursionError (nesting as deep as the sequence)")
+            continue
         growth = ""
         if rows:
             n0, t0 = rows[-1]
@@ -137,6 +145,37 @@ def main(argv: list[str] | None = None) -> int:
         (n0, t0), (n1, t1) = rows[0], rows[-1]
         print(f"growth {n0} -> {n1} goals: time x{t1 / t0:.1f} for size x{n1 / n0:.0f}, "
               f"ratio {(t1 / t0) / (n1 / n0):.2f} (1 = linear)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--phase", type=int, default=20, help="legs per phase of the phased shape")
+    parser.add_argument("--write", type=Path, help="also write the generated networks into this folder")
+    parser.add_argument("--profile", type=int, metavar="N", help="profile one compile of size N (cProfile)")
+    args = parser.parse_args(argv)
+
+    texts = {n: generate(n) for n in args.sizes}
+    if args.write:
+        args.write.mkdir(parents=True, exist_ok=True)
+        for n, text in texts.items():
+            (args.write / f"generated_{n}.gn").write_text(text, encoding="utf-8")
+    if args.profile:
+        text = generate(args.profile, args.phase)
+        compile_ir(text, "warm.gn")
+        profiler = cProfile.Profile()
+        profiler.enable()
+        compile_ir(text, f"generated_{args.profile}.gn")
+        profiler.disable()
+        pstats.Stats(profiler, stream=sys.stdout).sort_stats("cumulative").print_stats(30)
+        return 0
+
+    compile_ir(texts[min(texts)], "warm.gn")  # imports and lark's parser construction, once
+    for shape, phase in (("flat: the root elaborates one sequence of legs", None),
+                         (f"phased: the root elaborates phases of {args.phase} legs", args.phase)):
+        print(shape)
+        run_shape({n: generate(n, phase) for n in args.sizes}, args.repeat)
     return 0
 
 
