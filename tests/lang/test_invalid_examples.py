@@ -104,3 +104,21 @@ def test_check_static_golden(path, gnc, golden):
     assert run.status == 0, run.err
     assert run.out.startswith(f"examples/{path.name}: valid goal network")
     golden(f"check/{path.stem}.txt", run.out)
+
+
+TARGETS = ("hytech", "tables", "dot")
+
+
+@pytest.mark.parametrize("target", TARGETS)
+@pytest.mark.parametrize("path", VALID, ids=_ids(VALID))
+def test_every_implemented_target_accepts_every_valid_example(path, target, gnc):
+    run = gnc("compile", f"examples/{path.name}", "--target", target)
+    assert run.status == 0, run.err
+    assert f"examples/{path.name}" in run.out  # generated text says where it came from
+
+
+@pytest.mark.parametrize("path", INVALID[:5], ids=_ids(INVALID[:5]))
+def test_targets_reject_invalid_examples(path, gnc):
+    for target in TARGETS:
+        run = gnc("compile", f"examples/invalid/{path.name}", "--target", target)
+        assert run.status == 2 and run.out == "" and "error[GN" in run.err
