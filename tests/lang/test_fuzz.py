@@ -266,7 +266,8 @@ def test_mutated_examples_through_the_cli_exit_0_or_2(case, tmp_path_factory):
     name, text = case
     path = tmp_path_factory.mktemp("mut") / name
     path.write_text(text, encoding="utf-8")
-    for argv in (["check", str(path), "--static"], ["compile", str(path), "--target", "ir"], ["fmt", str(path)],
+    for argv in (["check", str(path), "--static"], ["compile", str(path), "--target", "ir"],
+                 ["compile", str(path), "--target", "hytech"], ["fmt", str(path)],
                  ["check", str(path), "--static", "--format", "json"]):
         status, out, err = _cli(*argv)
         assert status in (0, 2), (argv, err)
