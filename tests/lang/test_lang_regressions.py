@@ -1,4 +1,4 @@
-"""Regressions of name resolution found while writing the examples (see /work/notes/lang-bugs.md).
+"""Regressions of the front end found while writing the examples (see /work/notes/lang-bugs.md).
 
 Each test states the behaviour the language reference documents; a known bug is a strict xfail,
 so its fix shows up as XPASS and the marker is removed.
@@ -48,3 +48,16 @@ def test_a_misspelt_discrete_variable_in_a_condition_has_a_hint():
 def test_a_program_without_goals_is_valid():
     report, codes = _outcome("use rover\nsite c1 = (6, 0)\n")
     assert codes == []
+
+
+@pytest.mark.xfail(strict=True, reason="lang-bugs.md #11: the caret ignores tab expansion of the quoted line")
+def test_the_caret_stands_under_the_span_in_a_line_with_tabs():
+    from gnc.diagnostics import render_all
+
+    text = "use rover\nsite c1 = (6, 0)\ngoal G : achieve position at c1\n\tduring\tgps_health >= BLUE\n"
+    with pytest.raises(GncError) as info:
+        analyse_text(text, "t.gn")
+    lines = render_all(info.value.diagnostics, info.value.sources).splitlines()
+    quoted, caret = lines[1], lines[2]
+    start = caret.index("^")
+    assert quoted[start:start + 4] == "BLUE"
