@@ -19,8 +19,7 @@ def _outcome(text: str):
         return None, [d.code for d in exc.diagnostics]
 
 
-@pytest.mark.xfail(strict=True, reason="lang-bugs.md #5: a site defined from a later site is silently dropped")
-def test_a_site_defined_from_a_later_site_is_resolved_or_reported():
+def test_a_site_defined_from_a_later_site_is_resolved_or_reported():  # lang-bugs.md #5
     report, codes = _outcome("use rover\nsite a = b + (1, 0)\nsite b = (1, 1)\ngoal G : achieve position at a\n")
     # Either the forward reference resolves (G is kept) or resolution reports it (a GN1xx code).
     assert any(c.startswith("GN1") for c in codes) or (report is not None and "G" in report.network.goals)
@@ -39,12 +38,9 @@ def test_a_misspelt_discrete_variable_in_a_condition_has_a_hint():
         analyse_text(text, "t.gn")
     (diag,) = info.value.diagnostics
     assert diag.code == "GN120"
-    if diag.label is None:
-        pytest.xfail("lang-bugs.md #1: no did-you-mean for discrete state variables")
     assert diag.label == "did you mean 'system_health'?"
 
 
-@pytest.mark.xfail(strict=True, reason="lang-bugs.md #7: a program without goals fails with GN202 on the mission")
 def test_a_program_without_goals_is_valid():
     report, codes = _outcome("use rover\nsite c1 = (6, 0)\n")
     assert codes == []
@@ -61,3 +57,22 @@ def test_the_caret_stands_under_the_span_in_a_line_with_tabs():
     quoted, caret = lines[1], lines[2]
     start = caret.index("^")
     assert quoted[start:start + 4] == "BLUE"
+
+
+@pytest.mark.xfail(strict=True, raises=Exception, reason="lang-bugs.md #12: NetworkXUnfeasible on an exact bound")
+def test_an_exact_timing_bound_over_a_sequence_is_valid():  # lang-bugs.md #12
+    text = ("use rover\ngoal G0 : maintain position where x <= 1\n    elaborates G1 then G2\n"
+            "goal G1 : maintain position where x <= 1\ngoal G2 : maintain position where x <= 1\n"
+            "timing start(G0) -> end(G0) in [1, 1]\n")
+    report, codes = _outcome(text)
+    assert codes == []
+    assert len(report.schedule.classes) == 3
+
+
+def test_a_thousand_legs_in_one_sequence():  # lang-bugs.md #8: no RecursionError
+    legs = [f"L{i}" for i in range(1000)]
+    text = ("use rover\ngoal R : maintain position on route\n    elaborates " + " then ".join(legs) + "\n"
+            + "".join(f"goal {leg} : achieve position at ({i}, 0)\n" for i, leg in enumerate(legs)))
+    report, codes = _outcome(text)
+    assert codes == []
+    assert len(report.schedule.classes) == 1001
