@@ -283,13 +283,19 @@ class _Lowering:
         names = list(self.degrading)
         rows = {tuple(a[n] for n in names) for a in assignments}
 
+        order = [self.degrading[n].levels for n in names]
+
+        def key(row: tuple) -> tuple:
+            return tuple(order[i].index(v) if v is not None else -1 for i, v in enumerate(row))
+
         def split(rows: set[tuple], depth: int) -> list[dict[str, frozenset[str]]]:
+            # Iterate in level order, never in set order: the output must not depend on hashing.
             if not rows:
                 return []
             if depth == len(names):
                 return [{}]
-            by_value: dict[str, frozenset] = {}
-            for r in rows:
+            by_value: dict[str, set] = {}
+            for r in sorted(rows, key=key):
                 by_value.setdefault(r[depth], set()).add(r[depth + 1:])
             groups: dict[frozenset, set[str]] = {}
             for value, rest in by_value.items():
@@ -710,7 +716,8 @@ class _Lowering:
                             locs = set()
             for loc in sorted(locs, key=all_locs.index):
                 for cube in self._cubes(assigns):
-                    for combo in itertools.product(*[sorted(levels) for levels in cube.values()]):
+                    for combo in itertools.product(*[sorted(levels, key=self.degrading[v].levels.index)
+                                                     for v, levels in cube.items()]):
                         atoms = ((GOALS, loc),) + tuple((self.degrading[v].automaton, lv)
                                                         for v, lv in zip(cube, combo))
                         out.append(ha.RegionDisjunct(atoms, tuple(cons), span=unsafe.span))
