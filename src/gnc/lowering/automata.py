@@ -447,7 +447,8 @@ class _Lowering:
             return list(ha.rate_interval(comps[i], a, b, goal.span)) + rates
         p = nonzero[0]
         for j in nonzero[1:]:  # stay on the line: d_p * dv_j - d_j * dv_p = 0
-            rates.append(ha.Constraint(ha.LinExpr.of({comps[j]: d[p], comps[p]: -d[j]}), "=", goal.span))
+            rates.append(_normalised(ha.Constraint(ha.LinExpr.of({comps[j]: d[p], comps[p]: -d[j]}), "=",
+                                                   goal.span)))
         norm2 = sum((k * k for k in d), Fraction(0))
         norm = _exact_sqrt(norm2)
         if norm is None:
@@ -457,8 +458,8 @@ class _Lowering:
         else:
             low = high = norm
         along = ha.LinExpr.of({c: k for c, k in zip(comps, d)})  # d . v = |v| |d| on the line
-        rates.append(ha.Constraint(along - lo * low, ">=", goal.span))
-        rates.append(ha.Constraint(along - hi * high, "<=", goal.span))
+        rates.append(_normalised(ha.Constraint(along - lo * low, ">=", goal.span)))
+        rates.append(_normalised(ha.Constraint(along - hi * high, "<=", goal.span)))
         return rates
 
     # -------------------------------------------------------------- construction

@@ -9,11 +9,11 @@ var
 automaton goals
 synclabs: ;
 initially DriveToRock_StowCamera & x = 0 & y = 0 & camera = 0;
-loc DriveToRock_StowCamera: while x + 2/5*y <= 29/5 wait {5*dy = 2*dx, 5*dx + 2*dy >= 1077/2000, 5*dx + 2*dy <= 2693/500, dcamera = 0}  -- examples/camera_pan.gn:21
+loc DriveToRock_StowCamera: while x + 2/5*y <= 29/5 wait {dx = 5/2*dy, dx + 2/5*dy >= 1077/10000, dx + 2/5*dy <= 2693/2500, dcamera = 0}  -- examples/camera_pan.gn:21
   when x + 2/5*y >= 29/5 do {t_HoldAtRock' = 0} goto HoldAtRock_PanToRock;
 loc HoldAtRock_PanToRock: while camera <= 3/4 & t_HoldAtRock <= 60 wait {dx = 0, dy = 0, dcamera in [-1/2, 1/2]}  -- examples/camera_pan.gn:26
   when camera >= 3/4 & t_HoldAtRock >= 5 goto DriveHome_StowAgain;
-loc DriveHome_StowAgain: while x + 2/5*y >= 0 wait {2*dx = 5*dy, -1077/2000 >= 5*dx + 2*dy, -2693/500 <= 5*dx + 2*dy, dcamera = 0}  -- examples/camera_pan.gn:32
+loc DriveHome_StowAgain: while x + 2/5*y >= 0 wait {dx = 5/2*dy, dx + 2/5*dy <= -1077/10000, dx + 2/5*dy >= -2693/2500, dcamera = 0}  -- examples/camera_pan.gn:32
   when x + 2/5*y <= 0 goto Success;
 loc Success: while True wait {dx = 0, dy = 0, dcamera = 0}
 loc Safing: while True wait {dx = 0, dy = 0, dcamera = 0}

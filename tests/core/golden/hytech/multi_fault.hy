@@ -39,7 +39,7 @@ loc GetToC1: while x <= 4 wait {dx in [1/10, 1], dy = 0}  -- examples/multi_faul
   when gps_health_level = 3 & ladar_health_level >= 1 sync odometry_health_Failed goto GetToC1;
   when gps_health_level = 3 & ladar_health_level = 0 sync odometry_health_Failed goto Safing;
   when gps_health_level <= 2 sync odometry_health_Failed goto Safing;
-loc NarrowToC2: while x + 1/2*y <= 9 wait {4*dy = 2*dx, 4*dx + 2*dy >= 559/1250, 4*dx + 2*dy <= 4473/1000}  -- examples/multi_fault.gn:27
+loc NarrowToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, dx + 1/2*dy <= 4473/4000}  -- examples/multi_fault.gn:27
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level >= 1 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level = 2 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level <= 1 goto Safing;
@@ -58,7 +58,7 @@ loc NarrowToC2: while x + 1/2*y <= 9 wait {4*dy = 2*dx, 4*dx + 2*dy >= 559/1250,
   when gps_health_level = 3 & ladar_health_level >= 1 sync odometry_health_Failed goto NarrowToC2;
   when gps_health_level = 3 & ladar_health_level = 0 sync odometry_health_Failed goto Safing;
   when gps_health_level <= 2 sync odometry_health_Failed goto Safing;
-loc WideToC2: while x + 1/2*y <= 9 wait {4*dy = 2*dx, 4*dx + 2*dy >= 559/1250, 4*dx + 2*dy <= 4473/1000}  -- examples/multi_fault.gn:31
+loc WideToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, dx + 1/2*dy <= 4473/4000}  -- examples/multi_fault.gn:31
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level >= 1 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level = 2 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level <= 2 & ladar_health_level >= 1 & odometry_health_level = 2 goto GetToC3;
@@ -86,7 +86,7 @@ loc WideToC2: while x + 1/2*y <= 9 wait {4*dy = 2*dx, 4*dx + 2*dy >= 559/1250, 4
   when gps_health_level = 3 & ladar_health_level >= 1 sync odometry_health_Failed goto WideToC2;
   when gps_health_level = 3 & ladar_health_level = 0 sync odometry_health_Failed goto Safing;
   when gps_health_level <= 2 sync odometry_health_Failed goto Safing;
-loc GetToC3: while x <= 1/2*y + 12 wait {2*dx + 4*dy = 0, 4*dx >= 2*dy + 559/1250, 4*dx <= 2*dy + 4473/1000}  -- examples/multi_fault.gn:34
+loc GetToC3: while x <= 1/2*y + 12 wait {dx + 2*dy = 0, dx >= 1/2*dy + 559/5000, dx <= 1/2*dy + 4473/4000}  -- examples/multi_fault.gn:34
   when x >= 1/2*y + 12 goto Success;
   when True sync gps_health_Fair goto GetToC3;
   when True sync gps_health_Poor goto GetToC3;

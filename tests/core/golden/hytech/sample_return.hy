@@ -9,9 +9,9 @@ synclabs: ;
 initially GetToStaging & x = 0 & y = 0;
 loc GetToStaging: while x <= 4 wait {dx in [1/10, 1], dy = 0}  -- examples/sample_return.gn:20
   when x >= 4 goto SampleAtS1;
-loc SampleAtS1: while x + 3/4*y <= 41/4 wait {4*dy = 3*dx, 4*dx + 3*dy >= 1/2, 4*dx + 3*dy <= 5}  -- examples/sample_return.gn:29
+loc SampleAtS1: while x + 3/4*y <= 41/4 wait {dx = 4/3*dy, dx + 3/4*dy >= 1/8, dx + 3/4*dy <= 5/4}  -- examples/sample_return.gn:29
   when x + 3/4*y >= 41/4 goto GetHome;
-loc GetHome: while x + 3/8*y >= 0 wait {3*dx = 8*dy, -534/625 >= 8*dx + 3*dy, -1709/200 <= 8*dx + 3*dy}  -- examples/sample_return.gn:40
+loc GetHome: while x + 3/8*y >= 0 wait {dx = 8/3*dy, dx + 3/8*dy <= -267/2500, dx + 3/8*dy >= -1709/1600}  -- examples/sample_return.gn:40
   when x + 3/8*y <= 0 goto Success;
 loc Success: while True wait {dx = 0, dy = 0}
 loc Safing: while True wait {dx = 0, dy = 0}
