@@ -70,13 +70,16 @@ __all__ = [
     "DriverConfig",
     "Injection",
     "LegOutcome",
+    "Recorder",
     "Trace",
+    "deviation",
     "drive",
     "parse_injection",
     "parse_injections",
     "plot_health",
     "plot_position",
     "validate_injections",
+    "warm_start",
 ]
 
 
@@ -430,8 +433,9 @@ def drive(
     ks = [0] * len(periods)
     nxt = [0.0] * len(periods)
     i_ctrl, i_health, i_rec = n_s, n_s + 1, n_s + 2
-    recorder = _Recorder(bank, names, len(legs))
+    recorder = Recorder(bank, names, len(legs))
     selected = estimate.index
+    warm = [hasattr(s, "set_prior") for s in sensors]
 
     outcomes: list[LegOutcome] = []
     command = STOP
@@ -450,6 +454,8 @@ def drive(
                 if nxt[i] <= due_t:
                     ks[i] += 1
                     nxt[i] = ks[i] * periods[i]
+                    if warm[i]:
+                        warm_start(sensors[i], bank, selected, t)
                     m = sensors[i].measure(state, world, rngs[i])
                     if m is not None:
                         bank.update(m)
@@ -468,7 +474,7 @@ def drive(
                 bank.set_control(t, command.v, command.omega)
                 if command is STOP and rover.at_rest:
                     arrived = True
-            dev = _deviation(leg_geom, state.x, state.y)
+            dev = deviation(leg_geom, state.x, state.y)
             max_dev = max(max_dev, dev)
             if nxt[i_rec] <= due_t:
                 ks[i_rec] += 1
@@ -501,16 +507,77 @@ def drive(
     )
 
 
-def _deviation(geom: tuple[float, float, float, float], x: float, y: float) -> float:
-    """:meth:`Leg.deviation` of one point in plain floats (called at every event)."""
+def warm_start(sensor: Sensor, bank: FilterBank, selected: int, t: float) -> None:
+    """Warm-start a matching sensor's next output from filter ``selected`` predicted to ``t`` (s).
+
+    A scan matcher converges only from a guess inside its basin (a few cm and degrees here). Its
+    own constant-velocity extrapolation is not one when the motion changes (a turn in place from
+    rest), and after a failed match it keeps extrapolating a stale rate, so the sensor never
+    recovers. The filter's prediction uses the commanded speed and turn rate and every healthy
+    sensor (the role of a real rover's odometry prior), so it is. It is only a starting point: the match is
+    made against the map and the measurement is the matched pose, not the prior.
+
+    Parameters
+    ----------
+    sensor : Sensor
+        A sensor with ``set_prior(pose)`` (:class:`~gnc.runtime.sensors.Ladar`).
+    bank : FilterBank
+        The filter bank; it is predicted to ``t`` (what its next update would do anyway).
+    selected : int
+        Index of the filter whose estimate seeds the match (the selected one).
+    t : float
+        Time of the coming measurement (s).
+    """
+    bank.predict(t)
+    pose = bank.x[selected, :3].copy()
+    pose[2] = math.remainder(float(pose[2]), math.tau)  # the bank may carry an unwrapped heading
+    sensor.set_prior(pose)
+
+
+def deviation(geom: tuple[float, float, float, float], x: float, y: float) -> float:
+    """:meth:`Leg.deviation <gnc.runtime.world.Leg.deviation>` of one point, in plain floats.
+
+    With ``geom = (Ax, Ay, Bx - Ax, By - Ay)`` (m)::
+
+        s = clip(((x - Ax) dx + (y - Ay) dy) / (dx^2 + dy^2), 0, 1),
+        dev = |(x, y) - (A + s (dx, dy))|
+
+    It is called at every event of a drive, where the array version costs ~20 times more.
+
+    Parameters
+    ----------
+    geom : tuple of float
+        The leg's start point and direction vector (m); the direction must not be zero.
+    x, y : float
+        The point (m).
+
+    Returns
+    -------
+    float
+        Distance from the leg's segment (m).
+    """
     ax, ay, dx, dy = geom
     s = ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)
     s = 0.0 if s < 0.0 else min(s, 1.0)
     return math.hypot(x - ax - s * dx, y - ay - s * dy)
 
 
-class _Recorder:
-    """Accumulates trace rows in preallocated blocks (row appends would dominate a fast run)."""
+class Recorder:
+    """Accumulates the rows of a drive's :class:`Trace` (raw copies; columns are built once, at the end).
+
+    Each :meth:`add` keeps the true state, every filter's state and covariance diagonal and the
+    health levels of one instant; :meth:`finish` wraps headings to ``(-pi, pi]``, splits the
+    columns and returns the :class:`Trace` (row appends into arrays would dominate a fast run).
+
+    Parameters
+    ----------
+    bank : FilterBank
+        The filter bank whose rows are recorded (read at every :meth:`add`).
+    sensors : sequence of str
+        Sensor names, in the bank's order (they name the ``health_<sensor>`` columns).
+    n_legs : int
+        Number of legs of the route (the ``leg`` column indexes them; kept for the caller's checks).
+    """
 
     def __init__(self, bank: FilterBank, sensors: Sequence[str], n_legs: int) -> None:
         self.bank = bank
@@ -533,6 +600,23 @@ class _Recorder:
         }
 
     def add(self, state: RoverState, selected: int, levels, system: Health, leg: int, dev: float) -> None:
+        """Record one row.
+
+        Parameters
+        ----------
+        state : RoverState
+            The true state.
+        selected : int
+            Index of the selected filter (0: dead reckoning).
+        levels : mapping of str to Health
+            Every sensor's health.
+        system : Health
+            The derived (system) health.
+        leg : int
+            Index of the current leg (-1: none).
+        dev : float
+            True deviation from the current leg (m).
+        """
         bank = self.bank
         # Raw copies only; headings are wrapped and columns split once, in finish().
         head = [state.t, state.x, state.y, state.theta, state.v, state.omega]
@@ -541,6 +625,7 @@ class _Recorder:
         self.rows.append((head, bank.x.copy(), bank.P.diagonal(axis1=1, axis2=2).copy(), tail))
 
     def finish(self, legs: tuple[str, ...]) -> Trace:
+        """The :class:`Trace` of the rows so far, for a route of ``legs`` (names)."""
         n = len(self.rows)
         rows = self.bank.n_rows
         head = np.array([r[0] for r in self.rows], dtype=float).reshape(n, 6)

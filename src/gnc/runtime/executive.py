@@ -76,17 +76,18 @@ from gnc.lowering.schedule import Choice, Schedule
 from gnc.runtime.driver import (
     DriverConfig,
     Injection,
+    Recorder,
     Trace,
-    _deviation,
-    _Recorder,
+    deviation,
     validate_injections,
+    warm_start,
 )
 from gnc.runtime.health import Health, HealthMonitor, healthy_set
 from gnc.runtime.kalman import FilterBank
 from gnc.runtime.rover import STOP, Command, Rover, WaypointController
 from gnc.runtime.sensors import DGPS, Ladar, Odometry
 from gnc.runtime.types import RoverState, Sensor
-from gnc.runtime.world import Leg, World, world_from_route
+from gnc.runtime.world import Leg, Site, World, room_world, world_from_route
 
 __all__ = [
     "COMPLETED",
@@ -404,7 +405,8 @@ class Mission:
     ----------
     report : StaticReport
     world : World
-        Sites and legs from the mission, walls and pillars from :func:`world_from_route`.
+        Sites and legs from the mission, walls and pillars from :func:`world_from_route` (or, for a
+        mission that drives no leg, the room of :func:`~gnc.runtime.world.room_world` around the start).
     pose : str
         The rover's controllable state variable (e.g. ``position``).
     start : tuple of float
@@ -550,8 +552,8 @@ def prepare(report: StaticReport) -> Mission:
     world_legs = [(point_name[a], point_name[b], w) for (a, b), w in seen.items()]
     if world_legs:
         world = world_from_route(sites, world_legs)
-    else:  # nothing to drive: an empty room
-        world = World(np.zeros((0, 4)), {})
+    else:  # nothing to drive: a room around the start, so that the LADAR still has a map to match
+        world = room_world(Site(point_name[start], *start))
     legs = {}
     for (goal, a), (_, b, _w, checked) in specs.items():
         leg = world.leg(point_name[a], point_name[b]) if a != b else None
@@ -976,7 +978,8 @@ class _Flight:
         self.levels = self._compute_levels(self.sensor_levels)
         selected = bank.select(healthy_set(self.sensor_levels)).index
         self.estimate = bank.x[selected, :3].copy()
-        recorder = _Recorder(bank, names, len(m.world.legs))
+        recorder = Recorder(bank, names, len(m.world.legs))
+        warm = [hasattr(s, "set_prior") for s in sensors]
         discrete = [n for n, v in self.net.states.items() if v.is_discrete]
         extra: dict[str, list] = {"location": []} | {f"level_{n}": [] for n in discrete}
         extra |= {f"csv_{n}": [] for n in self.axis}
@@ -1011,6 +1014,8 @@ class _Flight:
                 if nxt[i] <= due:
                     ks[i] += 1
                     nxt[i] = ks[i] * periods[i]
+                    if warm[i]:
+                        warm_start(sensors[i], bank, selected, t)
                     meas = sensors[i].measure(state, m.world, rngs[i])
                     if meas is not None:
                         bank.update(meas)
@@ -1059,7 +1064,7 @@ class _Flight:
                         self.log(t, "safing", "rover at rest; holding")
                 bank.set_control(t, command.v, command.omega)
             spec = self.drive[2] if self.drive is not None else None
-            dev = _deviation(spec.geometry, state.x, state.y) if spec is not None and spec.leg is not None else 0.0
+            dev = deviation(spec.geometry, state.x, state.y) if spec is not None and spec.leg is not None else 0.0
             self.leg_dev = max(self.leg_dev, dev)
             if nxt[i_rec] <= due:
                 ks[i_rec] += 1

@@ -21,6 +21,8 @@ Factories
 checkpoint ``c1 = (6, 0)``, then either ``p1 = (6, 4)`` down a tighter corridor or ``p2 = (6, -4)``
 down a wider one. :func:`world_from_route` builds any route from sites and legs and furnishes it
 with walls and pillars (outside every corridor) so that a range sensor sees structure everywhere.
+:func:`room_world` is the world of a mission that drives nowhere: a walled room with pillars
+around one site (the rover still localises against it).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ __all__ = [
     "World",
     "paper_world",
     "polygon_segments",
+    "room_world",
     "world_from_route",
 ]
 
@@ -481,13 +484,23 @@ def world_from_route(
     if not leg_objs:
         raise ValueError("legs: a route needs at least one leg")
     margin = 0.5 * pillar_offset
-    # a site shared by several legs is a junction: walls stop there and no end wall closes it
-    uses: dict[str, int] = {}
+    # Furnish each stretch of ground once: legs A->B and B->A (an out-and-back mission) are one
+    # corridor, as wide as the wider of them. Furnishing both would let the wider one cut away the
+    # narrower one's pillars and walls, and would count both end sites as junctions, leaving a
+    # featureless tube open at both ends (along-track unobservable for the scan matcher).
+    stretches: dict[frozenset[str], Leg] = {}
     for leg in leg_objs:
-        for name in (leg.start.name, leg.end.name):
+        key = frozenset((leg.start.name, leg.end.name))
+        other = stretches.get(key)
+        if other is None or leg.half_width > other.half_width:
+            stretches[key] = leg if other is None else Leg(other.start, other.end, leg.half_width)
+    # a site shared by several stretches is a junction: walls stop there and no end wall closes it
+    uses: dict[str, int] = {}
+    for key in stretches:
+        for name in key:
             uses[name] = uses.get(name, 0) + 1
     pieces: list[np.ndarray] = []
-    for leg in leg_objs:
+    for leg in stretches.values():
         a, b, u = leg.start.point, leg.end.point, leg.direction
         nrm = np.array([-u[1], u[0]])
         off = leg.half_width + wall_clearance
@@ -515,6 +528,48 @@ def world_from_route(
     if extra_segments is not None:
         segs = np.vstack([segs, np.asarray(extra_segments, dtype=float).reshape(-1, 4)])
     return World(segs, site_map, tuple(leg_objs))
+
+
+def room_world(
+    site: Site,
+    *,
+    half_size: float = 3.0,
+    pillar_size: float = 0.2,
+    pillars: tuple[tuple[float, float], ...] = ((1.3, 0.6), (-0.9, 1.5), (-1.6, -0.7), (0.4, -1.7), (2.1, -1.2)),
+) -> World:
+    """A square room of side ``2 half_size`` centred on ``site``, with square pillars, and no leg.
+
+    The world of a mission that never drives (its position goals are only regions or ``on route``,
+    or it has none): the LADAR still needs structure to match. The walls alone would leave the
+    pose observable but symmetric; the pillars, at irregular offsets from the centre (m), break the
+    symmetry and keep every match well conditioned. They stand more than 1 m from the centre,
+    clear of a rover that holds its position there.
+
+    Parameters
+    ----------
+    site : Site
+        The room's centre (the rover's initial position).
+    half_size : float
+        Distance from the centre to each wall (m); must exceed every pillar's reach.
+    pillar_size : float
+        Side of a square pillar (m).
+    pillars : tuple of (float, float)
+        Pillar centres relative to ``site`` (m).
+
+    Returns
+    -------
+    World
+        With ``sites = {site.name: site}`` and no legs.
+    """
+    reach = max((max(abs(dx), abs(dy)) for dx, dy in pillars), default=0.0) + pillar_size
+    if not half_size > reach:
+        raise ValueError(f"half_size must exceed the pillars' reach {reach:g} m, got {half_size!r}")
+    cx, cy, r, h = site.x, site.y, float(half_size), 0.5 * pillar_size
+    pieces = [polygon_segments([(cx - r, cy - r), (cx + r, cy - r), (cx + r, cy + r), (cx - r, cy + r)])]
+    for dx, dy in pillars:
+        px, py = cx + dx, cy + dy
+        pieces.append(polygon_segments([(px - h, py - h), (px + h, py - h), (px + h, py + h), (px - h, py + h)]))
+    return World(np.vstack(pieces), {site.name: site})
 
 
 def paper_world(
