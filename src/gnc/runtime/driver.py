@@ -10,7 +10,8 @@ Loop
 The simulation is event driven on exact multiples of each period (no accumulated floating-point
 drift): sensors at their ``rate_hz``, the controller every ``control_period``, the health vote every
 ``health_period``, the trace every ``record_period``. At one instant the order is: every due sensor
-measures the true state and its measurement updates the bank (in sensor order); the health vote
+measures the true state and its measurement updates the bank (in sensor order; a scan matcher is
+first warm-started from the selected filter's prediction, :func:`warm_start`); the health vote
 (which reads the bank's statistics), the derived health and the filter selection; the controller
 command on the selected filter's pose (also given to the bank for command-aware prediction); the
 trace row. Then the rover is integrated to the next instant under the held command. A leg ends when

@@ -450,6 +450,12 @@ def world_from_route(
     plain corridor leaves the along-track direction unobservable). Every piece of obstacle that would
     come within ``half_width + pillar_offset / 2`` of *any* leg is cut away, so junctions stay open.
 
+    Legs over the same pair of sites (``A -> B`` and ``B -> A``: an out-and-back mission, often with
+    a wider corridor home) are one *stretch*, furnished once at the wider half-width, and a site is
+    a junction only when several stretches meet there. (Furnishing each leg let the wider one cut
+    away the narrower one's pillars, and made both end sites junctions without end walls.) The
+    legs of the returned world keep their own half-widths.
+
     Parameters
     ----------
     sites : mapping name -> (x, y), or sequence of Site
