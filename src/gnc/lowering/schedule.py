@@ -240,6 +240,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         for other in scc[1:]:
             uf.union(scc[0], other)
     diagnostics: list[Diagnostic] = []
+    point_key = _point_key(network)
     # Bounds between merged classes: the distance graph (edge u -> v, weight w: v - u <= w).
     dist = nx.DiGraph()
     members: dict = {}
@@ -280,7 +281,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
             for c in scc:
                 by_potential.setdefault(potentials[c], []).append(c)
             for same in by_potential.values():
-                first = min(same, key=lambda c: _point_key(network)(_representative(members[c])))
+                first = min(same, key=lambda c: point_key(_representative(members[c])))
                 for c in same:
                     rep[c] = first
         if any(rep[c] != c for c in rep):
@@ -329,7 +330,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
             break
     if any(d.severity == "error" for d in diagnostics):
         return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
-    classes = [sorted(members[c], key=_point_key(network)) for c in order]
+    classes = [sorted(members[c], key=point_key) for c in order]
     rank = {p: i for i, cls in enumerate(classes) for p in cls}
     return Schedule(network, classes, rank, contexts, diagnostics=diagnostics)
 
@@ -344,18 +345,29 @@ def _tighten(graph, u, v, w, why=None) -> None:
 
 
 def _potentials(dist):
-    """Shortest distances from a virtual source (a feasible schedule), or None on a negative cycle."""
+    """Shortest distances from a virtual source (a feasible schedule), or None on a negative cycle.
+
+    The weights are scaled to integers (by the LCM of their denominators) for the Bellman-Ford
+    run, which is exact and several times faster than Fraction arithmetic.
+    """
+    import math
+
     import networkx as nx
 
-    aug = dist.copy()
+    scale = 1
+    for _, _, w in dist.edges(data="weight"):
+        scale = math.lcm(scale, Fraction(w).denominator)
+    aug = nx.DiGraph()
+    aug.add_nodes_from(dist.nodes)
+    aug.add_weighted_edges_from((u, v, int(w * scale)) for u, v, w in dist.edges(data="weight"))
     aug.add_node(_SOURCE)
-    aug.add_edges_from((_SOURCE, n, {"weight": 0}) for n in dist.nodes)
+    aug.add_weighted_edges_from((_SOURCE, n, 0) for n in dist.nodes)
     try:
         lengths = nx.single_source_bellman_ford_path_length(aug, _SOURCE, weight="weight")
     except nx.NetworkXUnbounded:
         return None
     lengths.pop(_SOURCE, None)
-    return lengths
+    return {n: Fraction(d, scale) for n, d in lengths.items()}
 
 
 def _entailed_before(dist, potentials, a, b, cache) -> bool:
