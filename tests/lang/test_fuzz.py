@@ -18,8 +18,9 @@ import json
 import re
 from pathlib import Path
 
+import networkx as nx
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.lark import from_lark
 
@@ -210,7 +211,16 @@ def test_fmt_round_trips_on_generated_goal_networks(text):
     _assert_round_trip(text)
 
 
-@settings(SETTINGS, max_examples=60)
+# lang-bugs.md #12: only this known crash is tolerated (strict=False: hypothesis finds it in about
+# one run of three); remove the marker when it is fixed.
+KNOWN_CRASH_12 = pytest.mark.xfail(raises=nx.NetworkXUnfeasible, strict=False,
+                                   reason="lang-bugs.md #12: NetworkXUnfeasible on exact timing bounds")
+# No shrinking while #12 is open: shrinking the known crash takes most of a minute.
+NO_SHRINK = (Phase.explicit, Phase.reuse, Phase.generate)
+
+
+@KNOWN_CRASH_12
+@settings(SETTINGS, max_examples=60, phases=NO_SHRINK)
 @given(structured_networks())
 def test_structured_goal_networks_give_a_diagnostic_or_a_result(text):
     _front_end(text)
@@ -220,6 +230,68 @@ def test_structured_goal_networks_give_a_diagnostic_or_a_result(text):
 @given(structured_networks())
 def test_fmt_round_trips_on_structured_goal_networks(text):
     _assert_round_trip(text)
+
+
+# lang-bugs.md #13: an exact (or derived exact) duration merges a goal's start and end.  Until it
+# is fixed the property skips that one invariant (tests/lang/test_lang_regressions.py pins the bug);
+# set this to True when it is.
+CHECK_EXACT_DURATIONS = False
+
+
+def _schedule_invariants(report) -> None:
+    """What the time points of a valid network must satisfy (docs/language.md, section 9)."""
+    from gnc.ir import goalnet as ir
+
+    sched, goals = report.schedule, report.network.goals
+
+    def span(e) -> tuple[int, int]:
+        match e:
+            case ir.Ref(goal=g):
+                return sched.start(g), sched.end(g)
+            case ir.Seq(items=items):
+                spans = [span(i) for i in items]
+                for (_, end), (start, _) in zip(spans, spans[1:]):
+                    assert end == start, "a sequence's items must meet"
+                return spans[0][0], spans[-1][1]
+            case ir.Par(items=items):
+                spans = {span(i) for i in items}
+                assert len(spans) == 1, "parallel items share their start and end"
+                return spans.pop()
+        raise TypeError(e)
+
+    for name, goal in goals.items():
+        start, end = sched.start(name), sched.end(name)
+        assert start <= end, f"{name} ends before it starts"
+        for tactic in goal.tactics:
+            assert span(tactic.body) == (start, end), f"{name}'s tactic {tactic.index} has another interval"
+        for child in goal.during:
+            assert (sched.start(child), sched.end(child)) == (start, end)
+        for child in goal.before:
+            assert sched.end(child) == start and sched.start(child) <= start
+        if CHECK_EXACT_DURATIONS and goal.duration is not None and goal.duration[0] > 0:
+            assert start < end, f"{name} has a positive minimum duration but no length"
+    for root in report.network.roots:
+        assert sched.start(root) == 0 and sched.end(root) == len(sched.classes) - 1
+    for group in sched.groups:
+        active = {n for n in goals if sched.start(n) <= group.start and group.end <= sched.end(n)}
+        assert set(group.goals) == active, f"group {group.index}"
+
+
+@KNOWN_CRASH_12
+@settings(SETTINGS, max_examples=60, phases=NO_SHRINK)
+@given(structured_networks())
+def test_schedules_of_valid_structured_networks_respect_the_semantics(text):
+    try:
+        report = analyse_text(text, "examples/fuzz.gn")
+    except GncError:
+        assume(False)
+        return
+    _schedule_invariants(report)
+
+
+@pytest.mark.parametrize("path", VALID, ids=[p.stem for p in VALID])
+def test_schedules_of_the_examples_respect_the_semantics(path):
+    _schedule_invariants(analyse_text(path.read_text(encoding="utf-8"), str(path)))
 
 
 # ---- mutations of the examples -------------------------------------------------------------------

@@ -76,3 +76,10 @@ def test_a_thousand_legs_in_one_sequence():  # lang-bugs.md #8: no RecursionErro
     report, codes = _outcome(text)
     assert codes == []
     assert len(report.schedule.classes) == 1001
+
+
+@pytest.mark.xfail(strict=True, reason="lang-bugs.md #13: an exact duration merges start and end")
+def test_an_exact_duration_is_not_an_instant():
+    report, codes = _outcome("use rover\ngoal G0 : maintain position where x <= 1\n    duration [1, 1]\n")
+    assert codes == []
+    assert report.schedule.start("G0") < report.schedule.end("G0")
