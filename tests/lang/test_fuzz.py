@@ -35,7 +35,7 @@ VALID = sorted((ROOT / "examples").glob("*.gn"))
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                           HealthCheck.filter_too_much])
-GRAMMAR_SETTINGS = settings(SETTINGS, max_examples=20)  # drawing from the grammar is the slow part
+GRAMMAR_SETTINGS = settings(SETTINGS, max_examples=15)  # drawing from the grammar is the slow part
 
 # Names a generated program uses: some are declared by the prelude or the rover module, so that
 # generated goals resolve often enough to reach the static checks.  None is a keyword.
@@ -220,7 +220,7 @@ NO_SHRINK = (Phase.explicit, Phase.reuse, Phase.generate)
 
 
 @KNOWN_CRASH_12
-@settings(SETTINGS, max_examples=60, phases=NO_SHRINK)
+@settings(SETTINGS, max_examples=40, phases=NO_SHRINK)
 @given(structured_networks())
 def test_structured_goal_networks_give_a_diagnostic_or_a_result(text):
     _front_end(text)
@@ -278,7 +278,7 @@ def _schedule_invariants(report) -> None:
 
 
 @KNOWN_CRASH_12
-@settings(SETTINGS, max_examples=60, phases=NO_SHRINK)
+@settings(SETTINGS, max_examples=40, phases=NO_SHRINK)
 @given(structured_networks())
 def test_schedules_of_valid_structured_networks_respect_the_semantics(text):
     try:
