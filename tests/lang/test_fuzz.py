@@ -18,9 +18,8 @@ import json
 import re
 from pathlib import Path
 
-import networkx as nx
 import pytest
-from hypothesis import HealthCheck, Phase, assume, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.lark import from_lark
 
@@ -211,16 +210,7 @@ def test_fmt_round_trips_on_generated_goal_networks(text):
     _assert_round_trip(text)
 
 
-# lang-bugs.md #12: only this known crash is tolerated (strict=False: hypothesis finds it in about
-# one run of three); remove the marker when it is fixed.
-KNOWN_CRASH_12 = pytest.mark.xfail(raises=nx.NetworkXUnfeasible, strict=False,
-                                   reason="lang-bugs.md #12: NetworkXUnfeasible on exact timing bounds")
-# No shrinking while #12 is open: shrinking the known crash takes most of a minute.
-NO_SHRINK = (Phase.explicit, Phase.reuse, Phase.generate)
-
-
-@KNOWN_CRASH_12
-@settings(SETTINGS, max_examples=40, phases=NO_SHRINK)
+@settings(SETTINGS, max_examples=40)
 @given(structured_networks())
 def test_structured_goal_networks_give_a_diagnostic_or_a_result(text):
     _front_end(text)
@@ -230,12 +220,6 @@ def test_structured_goal_networks_give_a_diagnostic_or_a_result(text):
 @given(structured_networks())
 def test_fmt_round_trips_on_structured_goal_networks(text):
     _assert_round_trip(text)
-
-
-# lang-bugs.md #13: an exact (or derived exact) duration merges a goal's start and end.  Until it
-# is fixed the property skips that one invariant (tests/lang/test_lang_regressions.py pins the bug);
-# set this to True when it is.
-CHECK_EXACT_DURATIONS = False
 
 
 def _schedule_invariants(report) -> None:
@@ -268,7 +252,7 @@ def _schedule_invariants(report) -> None:
             assert (sched.start(child), sched.end(child)) == (start, end)
         for child in goal.before:
             assert sched.end(child) == start and sched.start(child) <= start
-        if CHECK_EXACT_DURATIONS and goal.duration is not None and goal.duration[0] > 0:
+        if goal.duration is not None and goal.duration[0] > 0:
             assert start < end, f"{name} has a positive minimum duration but no length"
     for root in report.network.roots:
         assert sched.start(root) == 0 and sched.end(root) == len(sched.classes) - 1
@@ -277,8 +261,7 @@ def _schedule_invariants(report) -> None:
         assert set(group.goals) == active, f"group {group.index}"
 
 
-@KNOWN_CRASH_12
-@settings(SETTINGS, max_examples=40, phases=NO_SHRINK)
+@settings(SETTINGS, max_examples=40)
 @given(structured_networks())
 def test_schedules_of_valid_structured_networks_respect_the_semantics(text):
     try:

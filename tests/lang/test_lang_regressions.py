@@ -46,8 +46,7 @@ def test_a_program_without_goals_is_valid():
     assert codes == []
 
 
-@pytest.mark.xfail(strict=True, reason="lang-bugs.md #11: the caret ignores tab expansion of the quoted line")
-def test_the_caret_stands_under_the_span_in_a_line_with_tabs():
+def test_the_caret_stands_under_the_span_in_a_line_with_tabs():  # lang-bugs.md #11
     from gnc.diagnostics import render_all
 
     text = "use rover\nsite c1 = (6, 0)\ngoal G : achieve position at c1\n\tduring\tgps_health >= BLUE\n"
@@ -59,7 +58,6 @@ def test_the_caret_stands_under_the_span_in_a_line_with_tabs():
     assert quoted[start:start + 4] == "BLUE"
 
 
-@pytest.mark.xfail(strict=True, raises=Exception, reason="lang-bugs.md #12: NetworkXUnfeasible on an exact bound")
 def test_an_exact_timing_bound_over_a_sequence_is_valid():  # lang-bugs.md #12
     text = ("use rover\ngoal G0 : maintain position where x <= 1\n    elaborates G1 then G2\n"
             "goal G1 : maintain position where x <= 1\ngoal G2 : maintain position where x <= 1\n"
@@ -78,8 +76,7 @@ def test_a_thousand_legs_in_one_sequence():  # lang-bugs.md #8: no RecursionErro
     assert len(report.schedule.classes) == 1001
 
 
-@pytest.mark.xfail(strict=True, reason="lang-bugs.md #13: an exact duration merges start and end")
-def test_an_exact_duration_is_not_an_instant():
+def test_an_exact_duration_is_not_an_instant():  # lang-bugs.md #13
     report, codes = _outcome("use rover\ngoal G0 : maintain position where x <= 1\n    duration [1, 1]\n")
     assert codes == []
     assert report.schedule.start("G0") < report.schedule.end("G0")
