@@ -47,7 +47,8 @@ def test_valid_example_end_to_end(path):
     fmt = gnc("fmt", "--check", rel)
     assert fmt.returncode == 0, fmt.stderr
 
-    data = json.loads(gnc("check", rel, "--static", "--format", "json").stdout)
+
+def _assert_static_json(data: dict) -> None:
     assert set(data) == JSON_KEYS
     assert data["valid"] is True and data["diagnostics"] == []
     assert data["state_variables"]["position"] == "controllable"
@@ -56,6 +57,21 @@ def test_valid_example_end_to_end(path):
     for group in data["groups"]:
         assert {"from", "to", "goals"} <= set(group)
         assert group["to"] == group["from"] + 1 and group["goals"]
+
+
+def test_check_json_as_a_subprocess():
+    proc = gnc("check", "examples/two_sites.gn", "--static", "--format", "json")
+    assert proc.returncode == 0
+    _assert_static_json(json.loads(proc.stdout))
+
+
+@pytest.mark.parametrize("path", VALID, ids=[p.stem for p in VALID])
+def test_check_json_shape_of_every_example(path, capsys, monkeypatch):
+    from gnc.cli import main  # in-process: the subprocess path is covered above
+
+    monkeypatch.chdir(ROOT)
+    assert main(["check", str(path.relative_to(ROOT)), "--static", "--format", "json"]) == 0
+    _assert_static_json(json.loads(capsys.readouterr().out))
 
 
 def test_compile_writes_the_output_file(tmp_path):
@@ -78,10 +94,6 @@ def test_invalid_example_end_to_end(path, tmp_path):
     assert check.returncode == 2 and check.stdout == ""
     assert f"{rel}:" in check.stderr and "error[GN" in check.stderr
     _no_traceback(check)
-    data = json.loads(gnc("check", rel, "--static", "--format", "json").stdout)
-    assert set(data) == JSON_KEYS and data["valid"] is False and data["diagnostics"]
-    for d in data["diagnostics"]:
-        assert {"code", "severity", "message", "span", "label", "notes", "help"} <= set(d)
     out = tmp_path / "x.ir"
     compiled = gnc("compile", rel, "--target", "ir", "-o", str(out))
     assert compiled.returncode == 2 and not out.exists()  # no partial output on failure

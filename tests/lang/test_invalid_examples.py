@@ -80,11 +80,13 @@ def test_invalid_example_json_diagnostics(path, gnc):
     run = gnc("check", f"examples/invalid/{path.name}", "--static", "--format", "json")
     assert run.status == 2
     data = json.loads(run.out)
+    assert set(data) == {"valid", "time_points", "groups", "state_variables", "diagnostics"}
     assert data["valid"] is False
     codes = [d["code"] for d in data["diagnostics"]]
     text = gnc("check", f"examples/invalid/{path.name}", "--static")
     assert codes == _CODE.findall(text.err)
     for d in data["diagnostics"]:
+        assert {"code", "severity", "message", "span", "label", "notes", "help"} <= set(d)
         assert d["span"] is None or d["span"]["file"].endswith(".gn")
 
 
