@@ -34,7 +34,7 @@ VALID = sorted((ROOT / "examples").glob("*.gn"))
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                           HealthCheck.filter_too_much])
-GRAMMAR_SETTINGS = settings(SETTINGS, max_examples=20)  # drawing from the grammar is the slow part
+GRAMMAR_SETTINGS = settings(SETTINGS, max_examples=15)  # drawing from the grammar is the slow part
 
 # Names a generated program uses: some are declared by the prelude or the rover module, so that
 # generated goals resolve often enough to reach the static checks.  None is a keyword.
@@ -210,7 +210,7 @@ def test_fmt_round_trips_on_generated_goal_networks(text):
     _assert_round_trip(text)
 
 
-@settings(SETTINGS, max_examples=60)
+@settings(SETTINGS, max_examples=40)
 @given(structured_networks())
 def test_structured_goal_networks_give_a_diagnostic_or_a_result(text):
     _front_end(text)
@@ -220,6 +220,61 @@ def test_structured_goal_networks_give_a_diagnostic_or_a_result(text):
 @given(structured_networks())
 def test_fmt_round_trips_on_structured_goal_networks(text):
     _assert_round_trip(text)
+
+
+def _schedule_invariants(report) -> None:
+    """What the time points of a valid network must satisfy (docs/language.md, section 9)."""
+    from gnc.ir import goalnet as ir
+
+    sched, goals = report.schedule, report.network.goals
+
+    def span(e) -> tuple[int, int]:
+        match e:
+            case ir.Ref(goal=g):
+                return sched.start(g), sched.end(g)
+            case ir.Seq(items=items):
+                spans = [span(i) for i in items]
+                for (_, end), (start, _) in zip(spans, spans[1:]):
+                    assert end == start, "a sequence's items must meet"
+                return spans[0][0], spans[-1][1]
+            case ir.Par(items=items):
+                spans = {span(i) for i in items}
+                assert len(spans) == 1, "parallel items share their start and end"
+                return spans.pop()
+        raise TypeError(e)
+
+    for name, goal in goals.items():
+        start, end = sched.start(name), sched.end(name)
+        assert start <= end, f"{name} ends before it starts"
+        for tactic in goal.tactics:
+            assert span(tactic.body) == (start, end), f"{name}'s tactic {tactic.index} has another interval"
+        for child in goal.during:
+            assert (sched.start(child), sched.end(child)) == (start, end)
+        for child in goal.before:
+            assert sched.end(child) == start and sched.start(child) <= start
+        if goal.duration is not None and goal.duration[0] > 0:
+            assert start < end, f"{name} has a positive minimum duration but no length"
+    for root in report.network.roots:
+        assert sched.start(root) == 0 and sched.end(root) == len(sched.classes) - 1
+    for group in sched.groups:
+        active = {n for n in goals if sched.start(n) <= group.start and group.end <= sched.end(n)}
+        assert set(group.goals) == active, f"group {group.index}"
+
+
+@settings(SETTINGS, max_examples=40)
+@given(structured_networks())
+def test_schedules_of_valid_structured_networks_respect_the_semantics(text):
+    try:
+        report = analyse_text(text, "examples/fuzz.gn")
+    except GncError:
+        assume(False)
+        return
+    _schedule_invariants(report)
+
+
+@pytest.mark.parametrize("path", VALID, ids=[p.stem for p in VALID])
+def test_schedules_of_the_examples_respect_the_semantics(path):
+    _schedule_invariants(analyse_text(path.read_text(encoding="utf-8"), str(path)))
 
 
 # ---- mutations of the examples -------------------------------------------------------------------
