@@ -96,3 +96,31 @@ def test_maximize(rows, objective, expected):
     assert (status, value) == expected
     if status == "optimal":
         assert check_point(rows, point)
+
+
+@st.composite
+def large_systems(draw):
+    """Chains like path systems: many columns, equalities and strict rows (HiGHS proposes)."""
+    n = draw(st.integers(3, 8))
+    rows = []
+    for _ in range(draw(st.integers(40, 60))):
+        support = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=3, unique=True))
+        coeffs = {j: F(draw(st.integers(-3, 3))) for j in support}
+        rows.append(Row({j: c for j, c in coeffs.items() if c}, draw(st.sampled_from(["<=", "<=", "<", "="])),
+                        F(draw(st.integers(-6, 12)), draw(st.integers(1, 3)))))
+    return n, rows
+
+
+@settings(max_examples=60, deadline=None)
+@given(large_systems())
+def test_highs_front_agrees_with_the_exact_simplex_and_is_certified(case):
+    from gnc.backends.reach.floatlp import FloatLP
+
+    n, rows = case
+    front = FloatLP()
+    fast = front.feasible(rows)
+    assert fast.feasible == feasible(rows).feasible
+    if fast.feasible:
+        assert check_point(rows, fast.point)
+    else:
+        assert check_certificate(rows, fast.certificate)

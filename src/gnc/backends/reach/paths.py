@@ -42,6 +42,8 @@ Col = Hashable
 Aff = dict  # Col | None -> Fraction; the key None holds the constant
 
 _ZERO = Fraction(0)
+#: systems with at least this many rows go to HiGHS first (answers still certified exactly)
+FLOAT_LP_ROWS = 40
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,10 +125,22 @@ class PathEngine:
         self._modes: dict[tuple[str, ...], tuple[str, ...]] = {}
         self._ids = 0
         self.lps = 0
+        self._float = None  # the HiGHS front (floatlp.FloatLP), made when a system is large
 
     # -- LP ----------------------------------------------------------------------------------
     def feasible(self, rows) -> exact.LPResult:
+        """Certified feasibility: exact simplex for small systems, HiGHS + exact certificates for large."""
         self.lps += 1
+        if len(rows) >= FLOAT_LP_ROWS:
+            if self._float is None:
+                try:
+                    from gnc.backends.reach.floatlp import FloatLP
+
+                    self._float = FloatLP()
+                except ImportError:
+                    self._float = False
+            if self._float:
+                return self._float.feasible(rows)
         return exact.feasible(rows)
 
     # -- time elapse ---------------------------------------------------------------------------
@@ -293,15 +307,55 @@ class PathEngine:
         return entry, rows
 
     def _sup_dwell(self, node: _Node, mode: str) -> Fraction | None:
-        """The largest dwell in ``node`` when it is bounded (a time-lock candidate), else ``None``."""
+        """A bound on the dwell in ``node`` when time cannot pass forever (a time-lock), else ``None``.
+
+        The bound is proposed by an LP (exact for small systems, HiGHS for large ones) and then
+        confirmed exactly: the dwell exceeding it must be infeasible (certified).
+        """
         if mode == "zero" and self.modes(node.locs) == ("zero",):
             return _ZERO
         dwell, exit_state, erows = self.elapse(node.locs, node.entry, "general")
         rows = list(node.rows) + erows + [_constraint_row(c, exit_state) for c in self.product.invariant(node.locs)]
+        objective = {k: v for k, v in dwell.items() if k is not None}
+        bound = self._propose_sup(rows, objective)
+        if bound is None:
+            return None
+        beyond = rows + [_row({**{k: -v for k, v in objective.items()}, None: bound}, "<")]  # dwell > bound
+        if self.feasible(beyond).feasible:
+            return None
+        return bound
+
+    def _propose_sup(self, rows: list[Row], objective: dict) -> Fraction | None:
         closed = [Row(r.coeffs, "<=" if r.rel == "<" else r.rel, r.rhs) for r in rows]
         self.lps += 1
-        status, _pt, value = exact.maximize(closed, {k: v for k, v in dwell.items() if k is not None})
-        return value if status == "optimal" else None
+        if len(rows) < FLOAT_LP_ROWS:
+            status, _pt, value = exact.maximize(closed, objective)
+            return value if status == "optimal" else None
+        try:
+            import numpy as np
+            from scipy.optimize import linprog
+        except ImportError:
+            status, _pt, value = exact.maximize(closed, objective)
+            return value if status == "optimal" else None
+        keys = sorted({k for r in closed for k in r.coeffs} | set(objective), key=repr)
+        index = {k: i for i, k in enumerate(keys)}
+        a_ub, b_ub, a_eq, b_eq = [], [], [], []
+        for r in closed:
+            vec = np.zeros(len(keys))
+            for k, c in r.coeffs.items():
+                vec[index[k]] = float(c)
+            (a_eq if r.rel == "=" else a_ub).append(vec)
+            (b_eq if r.rel == "=" else b_ub).append(float(r.rhs))
+        cost = np.zeros(len(keys))
+        for k, c in objective.items():
+            cost[index[k]] = -float(c)
+        res = linprog(cost, A_ub=np.array(a_ub) if a_ub else None, b_ub=b_ub or None,
+                      A_eq=np.array(a_eq) if a_eq else None, b_eq=b_eq or None,
+                      bounds=[(None, None)] * len(keys), method="highs")
+        if res.status != 0:
+            return None
+        # a little above the float optimum, as a simple rational: confirmed (or not) exactly
+        return Fraction(-res.fun + 1e-6).limit_denominator(1000)
 
     # -- counterexamples -----------------------------------------------------------------------
     def counterexample(self, hit: _Hit, robust: bool = True) -> Counterexample:

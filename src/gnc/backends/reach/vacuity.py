@@ -131,7 +131,10 @@ def offer_everything(system: System) -> System:
 def _vacuous_unsafe(system: System, outcome, limits, unreached: set[int] | None) -> list[Diagnostic]:
     from gnc.backends.reach.paths import PathEngine
 
-    if not outcome.blocked or not system.unsafe.disjuncts or not listeners(system):
+    listening = listeners(system)
+    # only a listener's block can make a region vacuously unreachable
+    if not system.unsafe.disjuncts or not any(
+            can and any(j in listening.get(b.label, ()) for j in b.blocking) for _locs, b, can in outcome.blocked):
         return []
     if unreached is None:
         if not outcome.complete:
