@@ -189,11 +189,15 @@ def test_never_a_traceback_on_mutated_fig8(cut, length, insert):
 
 
 def test_grammar_fuzz_only_gnc_errors():
+    from importlib import resources
+
     from hypothesis.extra.lark import from_lark
+    from lark import Lark
 
-    from gnc.parser.hytech import _parser
-
-    strategy = from_lark(_parser(), explicit={"WS": st.just(" "), "COMMENT": st.just("-- c\n")})
+    # an uncached parser: from_lark needs the grammar object, which a cached parser does not keep
+    grammar = resources.files("gnc.parser").joinpath("hytech.lark").read_text(encoding="utf-8")
+    parser = Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=True)
+    strategy = from_lark(parser, explicit={"WS": st.just(" "), "COMMENT": st.just("-- c\n")})
 
     @settings(max_examples=80, deadline=None, suppress_health_check=list(HealthCheck))
     @given(strategy)
