@@ -27,7 +27,7 @@ def test_fig8_safe_text(capsys):
     assert code == 0
     assert "safe: no unsafe state is reachable for any parameter values" in out
     assert "unsafe parameters: none" in out
-    assert "warning[HY201]: health cannot take 'Fair' from GOOD" in err
+    assert "warning[HY201]: health cannot take 'Fair' from GOOD to FAIR while goals is in GetToC1, GetToP2" in err
 
 
 def test_unsafe_json_contract(capsys):
@@ -74,11 +74,25 @@ def test_bad_bounds_are_usage_errors(capsys):
     assert run(capsys, DATA / "fig8.hy", "--timeout", "-1")[0] == 2
 
 
-@pytest.mark.skipif(importlib.util.find_spec("gnc.backends.reach.fixpoint") is not None,
-                    reason="the fixpoint engine is present")
-def test_fixpoint_engine_missing_is_a_usage_error(capsys):
+def test_fixpoint_engine_missing_is_a_usage_error(capsys, monkeypatch):
+    import gnc.backends.reach as reach
+
+    monkeypatch.setitem(sys.modules, "gnc.backends.reach.fixpoint", None)  # import fails
+    monkeypatch.delattr(reach, "fixpoint", raising=False)
     code, _out, err = run(capsys, DATA / "fig8.hy", "--engine", "fixpoint")
     assert code == 2 and "fixpoint engine is not available" in err
+
+
+@pytest.mark.skipif(importlib.util.find_spec("gnc.backends.reach.fixpoint") is None, reason="no fixpoint engine")
+def test_auto_hands_cycles_to_the_fixpoint_engine(capsys):
+    code, out, _ = run(capsys, DATA / "cyclic_clock.hy")
+    assert code == 0 and "(fixpoint engine)" in out
+
+
+def test_both_engines_agree_on_fig8(capsys):
+    pytest.importorskip("ppl")
+    code, out, _ = run(capsys, DATA / "fig8.hy", "--engine", "both")
+    assert code == 0 and "safe" in out
 
 
 def test_whole_command_in_a_fresh_process():

@@ -22,7 +22,8 @@ def test_fig8_explains_that_health_cannot_degrade_in_gettoc1_and_gettop2():
     fair = [w for w in blocked if "'Fair'" in w.message]
     assert len(fair) == 1
     msg = fair[0].message
-    assert msg.startswith("health cannot take 'Fair' from GOOD") and "GetToC1" in msg and "GetToP2" in msg
+    assert msg == ("health cannot take 'Fair' from GOOD to FAIR while goals is in GetToC1, GetToP2 or Success: "
+                   "goals declares 'Fair' but does not offer it there")
     assert "GetToP1" not in msg  # goals offers Fair there (its fault response)
     assert {n.span.line for n in fair[0].notes} >= {23, 30}  # the goals locations GetToC1 and GetToP2
     assert fair[0].span.line == 12 and fair[0].severity == "warning"
@@ -44,7 +45,8 @@ def test_dropped_fault_response_is_flagged_as_vacuous():
 def test_blocked_timelock_and_vacuous_region():
     _system, warnings = warnings_of("sync_blocked.hy")
     assert [w.code for w in warnings] == ["HY201", "HY202", "HY203"]
-    assert "A cannot take 'go' from Idle (to Done) while B is in Wait" == warnings[0].message
+    assert warnings[0].message == ("A cannot take 'go' from Idle to Done while B is in Wait: "
+                                   "B declares 'go' but does not offer it there")
     assert "time can pass at most 10" in warnings[1].message
 
 

@@ -24,6 +24,11 @@ from gnc.diagnostics import Diagnostic, Note
 from gnc.ir.automaton import System, Transition, format_number
 
 
+def _or_list(items) -> str:
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " or " + items[-1]
+
+
 def describe_disjunct(d) -> str:
     """``(goals=GetToP1 & health=FAIR & x >= 1)``."""
     parts = [f"{a}={l}" for a, l in d.locations] + [str(c) for c in d.constraints]
@@ -79,7 +84,8 @@ def vacuity_warnings(system: System, product, outcome, limits, unreached: set[in
         by_aut: dict[int, list[str]] = {}
         for j, l in blockers:
             by_aut.setdefault(j, []).append(l)
-        parts = [f"{automata[j].name} is in {' or '.join(ls)}" for j, ls in by_aut.items()]
+        parts = [f"{automata[j].name} is in {_or_list(ls)}" for j, ls in by_aut.items()]
+        who = _or_list([automata[j].name for j in by_aut]).replace(" or ", " and ")
         targets = sorted({t.target for t in g["trans"]})
         notes = tuple(
             Note(f"'{automata[j].name}' declares '{label}' but does not offer it in {l}",
@@ -88,8 +94,9 @@ def vacuity_warnings(system: System, product, outcome, limits, unreached: set[in
         )
         out.append(Diagnostic(
             "HY201",
-            f"{automata[i].name} cannot take '{label}' from {loc} (to {', '.join(targets)}) while "
-            + " and ".join(parts),
+            f"{automata[i].name} cannot take '{label}' from {loc} to {', '.join(targets)} while "
+            + " and ".join(parts) + f": {who} {'declares' if len(by_aut) == 1 else 'declare'} '{label}' "
+            "but does not offer it there",
             g["trans"][0].label_span or g["trans"][0].span,
             severity="warning",
             notes=notes,
@@ -101,12 +108,13 @@ def vacuity_warnings(system: System, product, outcome, limits, unreached: set[in
         if locs in seen:
             continue
         seen.add(locs)
-        span = automata[0].location(locs[0]).span if automata else None
+        spans = [a.location(l).span for a, l in zip(automata, locs)]
         out.append(Diagnostic(
             "HY202",
             f"time-lock in {_fmt_locs(system, locs)}: time can pass at most {format_number(sup)} and no "
             "transition can be taken there",
-            span, severity="warning"))
+            spans[0] if spans else None, severity="warning",
+            notes=tuple(Note(f"{a.name} is in {l} here", sp) for a, l, sp in zip(automata[1:], locs[1:], spans[1:]))))
     out.extend(_vacuous_unsafe(system, outcome, limits, unreached))
     return out
 
