@@ -13,7 +13,6 @@ from __future__ import annotations
 from gnc.ir.automaton import (
     Automaton,
     Constraint,
-    LinExpr,
     Location,
     Region,
     RegionDisjunct,

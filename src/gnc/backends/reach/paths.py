@@ -34,7 +34,7 @@ from typing import Hashable
 
 from gnc.backends.reach import exact
 from gnc.backends.reach.exact import Row, rows_from
-from gnc.backends.reach.product import FIXED_RATE, Blocked, Move, Product
+from gnc.backends.reach.product import FIXED_RATE, Move, Product
 from gnc.backends.reach.result import CheckResult, Counterexample, Jump, Stats, Step
 from gnc.ir.automaton import Constraint, LinExpr, System
 
@@ -235,63 +235,76 @@ class PathEngine:
             if not node.via_zero_dwell:
                 if not self.feasible(node.rows).feasible:
                     continue
+            enabled = False
             for mode in self.modes(node.locs):
                 out.states += 1
                 if out.states > self.limits.max_states:
                     out.complete, out.reason = False, f"more than {self.limits.max_states} symbolic states"
-                    break
-                dwell, exit_state, erows = self.elapse(node.locs, node.entry, mode)
-                rows = node.rows + tuple(erows)
-                if mode != "zero":
-                    rows += tuple(_constraint_row(c, exit_state) for c in self.product.invariant(node.locs))
-                    if mode == "positive" and not self.feasible(rows).feasible:
-                        continue
-                out.reached.add(node.locs)
-                for j, disj in unsafe:
-                    if not self.product.matches(node.locs, disj.locations):
-                        continue
-                    urows = rows + tuple(_constraint_row(c, exit_state) for c in disj.constraints)
-                    if self.feasible(urows).feasible:
-                        trail = node.trail + (_StepRec(node.locs, node.entry, dwell, exit_state, None),)
-                        out.hits.append(_Hit(j, urows, trail))
-                        if stop_at_first:
-                            out.lps = self.lps
-                            out.complete = False
-                            out.reason = "stopped at the first counterexample"
-                            return out
-                moves, blocked = self.product.moves(node.locs)
-                if watch_blocking:
-                    for b in blocked:
-                        can = False
-                        for combo in cartesian(*b.offers):
-                            guard = [c for t in combo for c in t.guard]
-                            if self.feasible(rows + tuple(_constraint_row(c, exit_state) for c in guard)).feasible:
-                                can = True
-                                break
-                        out.blocked.append((node.locs, b, can))
-                any_enabled = False
-                for move in moves:
-                    if move.is_identity_on(node.locs):
-                        any_enabled = True  # a self-loop that changes nothing: subsumed
-                        continue
-                    grows = tuple(_constraint_row(c, exit_state) for c in move.guard)
-                    entry, rrows = self._reset(exit_state, move)
-                    inv = tuple(_constraint_row(c, entry) for c in self.product.invariant(move.target))
-                    child_rows = rows + grows + tuple(rrows) + inv
-                    if not self.feasible(child_rows).feasible:
-                        continue  # prefix pruning
-                    any_enabled = True
-                    step = _StepRec(node.locs, node.entry, dwell, exit_state, move)
-                    queue.append(_Node(move.target, entry, child_rows, node.trail + (step,), True))
-                if not any_enabled and watch_blocking and mode != "positive":
-                    sup = self._sup_dwell(node, mode)
-                    if sup is not None:
-                        out.timelocks.append((node.locs, sup))
-            else:
-                continue
-            break
+                    out.lps = self.lps
+                    return out
+                status = self._expand(node, mode, out, queue, unsafe, stop_at_first, watch_blocking)
+                if status == "stop":
+                    out.lps = self.lps
+                    return out
+                enabled = enabled or status == "enabled"
+            if not enabled and watch_blocking:
+                # neither mode offers a move: a time-lock if the dwell is bounded
+                sup = self._sup_dwell(node, "general" if self.modes(node.locs) != ("zero",) else "zero")
+                if sup is not None:
+                    out.timelocks.append((node.locs, sup))
         out.lps = self.lps
         return out
+
+    def _expand(self, node: _Node, mode: str, out: ExploreOutcome, queue, unsafe, stop_at_first: bool,
+                watch_blocking: bool) -> str:
+        """One time step of ``node`` in ``mode``, its unsafe tests and its moves.
+
+        Returns ``stop`` (first counterexample found), ``enabled`` (some move or a subsumed
+        self-loop is possible), ``none`` (no move) or ``empty`` (this mode has no state).
+        """
+        dwell, exit_state, erows = self.elapse(node.locs, node.entry, mode)
+        rows = node.rows + tuple(erows)
+        if mode != "zero":
+            rows += tuple(_constraint_row(c, exit_state) for c in self.product.invariant(node.locs))
+            if mode == "positive" and not self.feasible(rows).feasible:
+                return "empty"
+        out.reached.add(node.locs)
+        for j, disj in unsafe:
+            if not self.product.matches(node.locs, disj.locations):
+                continue
+            urows = rows + tuple(_constraint_row(c, exit_state) for c in disj.constraints)
+            if self.feasible(urows).feasible:
+                trail = node.trail + (_StepRec(node.locs, node.entry, dwell, exit_state, None),)
+                out.hits.append(_Hit(j, urows, trail))
+                if stop_at_first:
+                    out.complete = False
+                    out.reason = "stopped at the first counterexample"
+                    return "stop"
+        moves, blocked = self.product.moves(node.locs)
+        if watch_blocking:
+            for b in blocked:
+                can = False
+                for combo in cartesian(*b.offers):
+                    guard = [c for t in combo for c in t.guard]
+                    if self.feasible(rows + tuple(_constraint_row(c, exit_state) for c in guard)).feasible:
+                        can = True
+                        break
+                out.blocked.append((node.locs, b, can))
+        enabled = False
+        for move in moves:
+            if move.is_identity_on(node.locs):
+                enabled = True  # a self-loop that changes nothing: its successors are subsumed
+                continue
+            grows = tuple(_constraint_row(c, exit_state) for c in move.guard)
+            entry, rrows = self._reset(exit_state, move)
+            inv = tuple(_constraint_row(c, entry) for c in self.product.invariant(move.target))
+            child_rows = rows + grows + tuple(rrows) + inv
+            if not self.feasible(child_rows).feasible:
+                continue  # prefix pruning
+            enabled = True
+            step = _StepRec(node.locs, node.entry, dwell, exit_state, move)
+            queue.append(_Node(move.target, entry, child_rows, node.trail + (step,), True))
+        return "enabled" if enabled else "none"
 
     def _reset(self, exit_state: dict, move: Move) -> tuple[dict, list[Row]]:
         entry = dict(exit_state)
