@@ -111,6 +111,7 @@ class _Dictionary:
         self.defs: dict[int, tuple[Fraction, dict[int, Fraction]]] = {}  # free variables, basic
         self.obj: tuple[Fraction, dict[int, Fraction]] = (_ZERO, {})
         self.pivots = 0
+        self.slack_range: tuple[int | None, int | None, int | None] = (None, None, None)
 
     def pivot(self, leaving: int, entering: int, from_defs: bool = False) -> None:
         source = self.defs if from_defs else self.rows
@@ -265,6 +266,7 @@ def _solve_ineqs(ineqs, objective: Mapping[Key, Fraction] | None, limit: int):
         d.rows[x0] = d.pivot(worst, x0)
         d.simplex(limit)
         if d.obj[0] < 0:
+            d.slack_range = (n, n + m, n + m + 2 if has_strict else None)
             return "infeasible", None, None, d
         if x0 in d.rows:  # degenerate: x0 = 0 basic; pivot it out on any nonzero column
             c0, cs = d.rows[x0]
@@ -279,6 +281,7 @@ def _solve_ineqs(ineqs, objective: Mapping[Key, Fraction] | None, limit: int):
             d.defs[b][1].pop(x0, None)
     # phase 2
     status = "optimal"
+    d.slack_range = (n, n + m, n + m + 2 if has_strict else None)
     if objective or has_strict:
         obj_c: dict[int, Fraction] = {}
         if objective:
@@ -334,10 +337,61 @@ def feasible(rows: Sequence[Row], limit: int = 100_000, certify: bool = True) ->
         return LPResult(True, point, None, pivots)
     if not certify:
         return LPResult(False, None, None, pivots)
-    cert = farkas_certificate(rows, limit)
+    cert = None
+    if prepared.contradiction:
+        cert = _equality_certificate(rows)
+    else:
+        cert = _dictionary_certificate(rows, prepared, d)
+    if cert is None or not check_certificate(rows, cert):
+        cert = farkas_certificate(rows, limit)  # the slow, general way
     if cert is None or not check_certificate(rows, cert):
         raise CertificationError("no exact certificate of infeasibility could be found")
     return LPResult(False, None, cert, pivots)
+
+
+def _dictionary_certificate(rows: Sequence[Row], prepared: "_Prepared", d: "_Dictionary"):
+    r"""Read the certificate off the final objective row, then lift it over the equalities.
+
+    At the end of phase 1 (or of maximising :math:`\varepsilon`) the objective is
+    :math:`\zeta + \sum_i c_i w_i` with every :math:`c_i \le 0` over the slacks
+    :math:`w_i = b_i - a_i x\ (- \varepsilon)`; as an identity in :math:`x` this says that
+    :math:`y = -c` combines the (presolved) inequalities into :math:`0 \le y^\top b < 0` (or the
+    strict variant).  Equalities eliminated by the presolve get the multipliers that cancel the rest.
+    """
+    lo, hi, _eps_row = d.slack_range
+    if lo is None:
+        return None
+    y_pre = {i - lo: -c for i, c in d.obj[1].items() if lo <= i < hi and c != 0}
+    if any(v < 0 for v in y_pre.values()):
+        return None
+    ineq_positions = [i for i, r in enumerate(rows) if r.rel != "="]
+    eq_positions = [i for i, r in enumerate(rows) if r.rel == "="]
+    cert: dict[int, Fraction] = {}
+    residual: dict = {}
+    for j, y in y_pre.items():
+        i = ineq_positions[j]
+        cert[i] = y
+        for k, c in rows[i].coeffs.items():
+            residual[k] = residual.get(k, _ZERO) + y * c
+    if any(v != 0 for v in residual.values()):
+        z = solve_combination([rows[e].coeffs for e in eq_positions], {k: -v for k, v in residual.items()})
+        if z is None:
+            return None
+        for local, value in z.items():
+            if value != 0:
+                cert[eq_positions[local]] = value
+    return cert
+
+
+def _equality_certificate(rows: Sequence[Row]):
+    """The equalities alone are contradictory: ``sum z_e (a_e, b_e) = (0, -1)``."""
+    eq_positions = [i for i, r in enumerate(rows) if r.rel == "="]
+    marker = object()
+    vectors = [{**rows[e].coeffs, marker: rows[e].rhs} for e in eq_positions]
+    z = solve_combination(vectors, {marker: -_ONE})
+    if z is None:
+        return None
+    return {eq_positions[local]: v for local, v in z.items() if v != 0}
 
 
 def farkas_certificate(rows: Sequence[Row], limit: int = 100_000) -> dict[int, Fraction] | None:
@@ -399,3 +453,37 @@ def maximize(rows: Sequence[Row], objective: Mapping[Key, Fraction], limit: int 
         return "unbounded", point, None
     value = sum((c * point.get(k, _ZERO) for k, c in objective.items()), _ZERO)
     return "optimal", point, value
+
+
+def solve_combination(vectors, target) -> dict[int, Fraction] | None:
+    """Exact ``z`` with ``sum_e z_e vectors[e] == target`` (free unknowns 0), or ``None``."""
+    # one equation per coordinate: sum_e z_e v_e[k] = target[k]
+    keys = sorted({k for v in vectors for k in v} | set(target), key=repr)
+    equations = [({e: v[k] for e, v in enumerate(vectors) if v.get(k)}, target.get(k, Fraction(0))) for k in keys]
+    pivots: list[tuple[int, dict, Fraction]] = []
+    remaining = [eq for eq in equations]
+    while remaining:
+        coeffs, rhs = remaining.pop()
+        coeffs = {e: c for e, c in coeffs.items() if c != 0}
+        if not coeffs:
+            if rhs != 0:
+                return None
+            continue
+        e = min(coeffs)
+        a = coeffs.pop(e)
+        expr = {f: -c / a for f, c in coeffs.items()}
+        const = rhs / a
+        pivots.append((e, expr, const))
+        nxt = []
+        for cs, r in remaining:
+            m = cs.pop(e, None)
+            if m is not None:
+                for f, c in expr.items():
+                    cs[f] = cs.get(f, Fraction(0)) + m * c
+                r = r - m * const
+            nxt.append((cs, r))
+        remaining = nxt
+    z: dict[int, Fraction] = {}
+    for e, expr, const in reversed(pivots):
+        z[e] = const + sum((c * z.get(f, Fraction(0)) for f, c in expr.items()), Fraction(0))
+    return z

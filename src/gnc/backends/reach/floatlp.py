@@ -164,7 +164,7 @@ class FloatLP:
             for k, c in rows[i].coeffs.items():
                 residual[k] = residual.get(k, Fraction(0)) + y * c
         if any(v != 0 for v in residual.values()):
-            z = _solve_combination([rows[e].coeffs for e in eq_positions], {k: -v for k, v in residual.items()})
+            z = exact.solve_combination([rows[e].coeffs for e in eq_positions], {k: -v for k, v in residual.items()})
             if z is None:
                 return None
             for local, value in z.items():
@@ -173,40 +173,6 @@ class FloatLP:
         if not check_certificate(rows, cert):
             return None
         return LPResult(False, None, cert)
-
-
-def _solve_combination(vectors, target) -> dict[int, Fraction] | None:
-    """Exact ``z`` with ``sum_e z_e vectors[e] == target`` (free unknowns 0), or ``None``."""
-    # one equation per coordinate: sum_e z_e v_e[k] = target[k]
-    keys = sorted({k for v in vectors for k in v} | set(target), key=repr)
-    equations = [({e: v[k] for e, v in enumerate(vectors) if v.get(k)}, target.get(k, Fraction(0))) for k in keys]
-    pivots: list[tuple[int, dict, Fraction]] = []
-    remaining = [eq for eq in equations]
-    while remaining:
-        coeffs, rhs = remaining.pop()
-        coeffs = {e: c for e, c in coeffs.items() if c != 0}
-        if not coeffs:
-            if rhs != 0:
-                return None
-            continue
-        e = min(coeffs)
-        a = coeffs.pop(e)
-        expr = {f: -c / a for f, c in coeffs.items()}
-        const = rhs / a
-        pivots.append((e, expr, const))
-        nxt = []
-        for cs, r in remaining:
-            m = cs.pop(e, None)
-            if m is not None:
-                for f, c in expr.items():
-                    cs[f] = cs.get(f, Fraction(0)) + m * c
-                r = r - m * const
-            nxt.append((cs, r))
-        remaining = nxt
-    z: dict[int, Fraction] = {}
-    for e, expr, const in reversed(pivots):
-        z[e] = const + sum((c * z.get(f, Fraction(0)) for f, c in expr.items()), Fraction(0))
-    return z
 
 
 def _complete(point: dict, rows) -> None:

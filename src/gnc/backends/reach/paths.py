@@ -43,7 +43,7 @@ Aff = dict  # Col | None -> Fraction; the key None holds the constant
 
 _ZERO = Fraction(0)
 #: systems with at least this many rows go to HiGHS first (answers still certified exactly)
-FLOAT_LP_ROWS = 40
+FLOAT_LP_ROWS = 56
 
 
 @dataclass(frozen=True, slots=True)
