@@ -179,3 +179,36 @@ def test_random_runs_never_reach_what_the_checker_calls_unreachable(name):
             for d in system.unsafe.disjuncts:
                 hit = all(locs[index[a]] == l for a, l in d.locations) and all(c.holds(values) for c in d.constraints)
                 assert not hit, (locs, values)
+
+
+def test_programmatic_system_without_source_text():
+    """The lowering builds the IR directly; a two-location timer with a parametric deadline."""
+    from gnc.ir.automaton import (Automaton, LinExpr, Location, Region, RegionDisjunct, Reset, System,
+                                  Transition, Variable, rate_interval)
+
+    work = Location("Work", (constraint("t", "<=", "d"),), rate_interval("p", 1, 2),
+                    (Transition("Done", (constraint("p", ">=", 10),), None, (Reset("t", LinExpr.constant(0)),)),))
+    done = Location("Done", (), rate_interval("p", 0, 0))
+    system = System(
+        (Variable("t", "clock"), Variable("p", "analog"), Variable("d", "parameter")),
+        (Automaton("job", (), (work, done), "Work", ()),),
+        Region((RegionDisjunct((("job", "Work"),), (constraint("t", "=", 0), constraint("p", "=", 0),
+                                                    constraint("d", ">=", 0))),)),
+        Region((RegionDisjunct((("job", "Work"),), (constraint("t", ">=", 6),)),)),
+    )
+    result = paths.check(system)
+    # progress p in [t, 2t] reaches 10 by t = 5 at the earliest, so Work at t >= 6 needs d >= 6
+    assert result.verdict == "unsafe"
+    assert result.unsafe_parameters == ((constraint("d", ">=", 6),),)
+    assert replay(system, result.counterexample) == []
+
+
+def test_ill_formed_programmatic_system_is_reported_not_crashed():
+    from gnc.diagnostics import GncError
+    from gnc.ir.automaton import Automaton, Location, Region, RegionDisjunct, System, Transition, Variable
+
+    bad = System((Variable("x"),), (Automaton("A", (), (Location("L", (), (), (Transition("Nowhere"),)),), "L"),),
+                 Region((RegionDisjunct(),)), Region((RegionDisjunct((), (constraint("y", ">", 0),)),)))
+    with pytest.raises(GncError) as info:
+        paths.check(bad)
+    assert {d.code for d in info.value.diagnostics} == {"HY101", "HY102"}

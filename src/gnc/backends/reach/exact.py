@@ -16,9 +16,10 @@ The solver is a dictionary-form simplex (Chvátal) over :class:`fractions.Fracti
 (so it terminates), sparse rows, equalities eliminated by exact Gaussian substitution first, free
 variables pivoted into the basis before phase 1, and strict rows handled by maximising a common slack
 :math:`\varepsilon \le 1` (feasible with the strict rows iff :math:`\max \varepsilon > 0`).  The
-certificate of an infeasible system is found by solving the alternative system with the same solver;
-because both kinds of answer are verified independently of how they were found, a bug in the pivoting
-can make the solver fail (:class:`CertificationError`), never make it lie.
+certificate of an infeasible system is read off the final objective row (the multipliers of the
+slacks) and lifted over the eliminated equalities; if that fails, the alternative system is solved
+with the same solver.  Because both kinds of answer are verified independently of how they were
+found, a bug in the pivoting can make the solver fail (:class:`CertificationError`), never lie.
 """
 
 from __future__ import annotations

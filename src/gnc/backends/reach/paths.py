@@ -409,6 +409,11 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
     """Decide the safety question of ``system`` with the path engine."""
     from gnc.backends.reach.params import parameter_region
 
+    from gnc.diagnostics import GncError
+
+    problems = [d for d in system.validate() if d.severity == "error"]
+    if problems:  # a programmatic producer (the lowering) built an ill-formed system
+        raise GncError(problems)
     t0 = time.monotonic()
     engine = PathEngine(system, limits)
     parametric = bool(system.parameters)
