@@ -63,7 +63,14 @@ def run_engines(system, limits, engine: str):
     if engine == "fixpoint":
         return _with_path_warnings(system, fixpoint_check(_fixpoint()), limits)
     if engine == "both":
-        first = paths.check(system, limits)
+        from gnc.backends.reach.product import is_cyclic
+
+        # on a cycle the path engine can only be inconclusive: do not let it use the whole budget
+        path_limits = limits
+        if is_cyclic(system):
+            budget = 5.0 if limits.timeout is None else min(limits.timeout, 5.0)
+            path_limits = paths.Limits(min(limits.max_states, 100), budget)
+        first = paths.check(system, path_limits)
         second = fixpoint_check(_fixpoint())
         verdicts = {first.verdict, second.verdict} - {"inconclusive"}
         if len(verdicts) > 1:

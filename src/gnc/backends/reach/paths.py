@@ -417,8 +417,14 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
     t0 = time.monotonic()
     engine = PathEngine(system, limits)
     parametric = bool(system.parameters)
-    outcome = engine.explore(stop_at_first=not parametric, watch_blocking=vacuity)
-    cex = engine.counterexample(outcome.hits[0]) if outcome.hits else None
+    try:
+        outcome = engine.explore(stop_at_first=not parametric, watch_blocking=vacuity)
+        cex = engine.counterexample(outcome.hits[0]) if outcome.hits else None
+    except exact.CertificationError as exc:
+        # the exact LP could not confirm an answer (e.g. its pivot limit): no verdict, not a guess
+        stats = Stats(iterations=engine.lps, seconds=time.monotonic() - t0, engine="paths",
+                      locations_total=engine.product.size)
+        return CheckResult("inconclusive", stats=stats, reason=f"exact arithmetic could not confirm an answer: {exc}")
     region = None
     region_complete = True
     if parametric:
