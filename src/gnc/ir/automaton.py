@@ -16,7 +16,8 @@ Coefficients are :class:`fractions.Fraction`.
   :func:`rate_equals` build the usual ``dx in [a, b]`` / ``dx = c``.
 * :class:`Variable` ``(name, kind)``, ``kind`` in :data:`VARIABLE_KINDS`.
 * :class:`Reset` ``(var, expr)`` -- ``var' = expr`` (``expr`` over the pre-jump values).
-* :class:`Transition` ``(target, guard, label, resets)``; ``label=None`` interleaves.
+* :class:`Transition` ``(target, guard, label, resets)``; ``label=None`` interleaves
+  (optional ``target_span``/``label_span`` narrow the diagnostics).
 * :class:`Location` ``(name, invariant, rates, transitions)``.
 * :class:`Automaton` ``(name, synclabs, locations, initial_location, initial_constraints)`` with
   ``location(name)`` and ``location_names``.
@@ -27,7 +28,10 @@ Coefficients are :class:`fractions.Fraction`.
   ``automaton(name)``, ``parameters``, ``names`` and :meth:`System.validate` (semantic checks that
   return diagnostics; the HyTech reader runs them, programmatic producers should too).
 
-Semantics are in ``docs/semantics.md``.
+* :func:`format_constraint` prints ``s >= alpha`` style text that reads back to the same
+  constraint (the HyTech writer, :mod:`gnc.backends.hytech_writer`, relies on it).
+
+Semantics are in ``docs/semantics.md``; the checker is :func:`gnc.backends.reach.paths.check`.
 """
 
 from __future__ import annotations

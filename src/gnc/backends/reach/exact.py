@@ -47,11 +47,25 @@ class Row:
     rhs: Fraction
 
     def value(self, point: Mapping[Key, Fraction]) -> Fraction:
-        return sum((c * point.get(k, _ZERO) for k, c in self.coeffs.items()), _ZERO)
+        num, den = self._lhs(point)
+        return Fraction(num, den)
+
+    def _lhs(self, point: Mapping[Key, Fraction]) -> tuple[int, int]:
+        # integer numerator/denominator, without a gcd per term: checking witnesses is hot
+        num, den = 0, 1
+        for k, c in self.coeffs.items():
+            v = point.get(k)
+            if not v:
+                continue
+            q = c.denominator * v.denominator
+            num = num * q + c.numerator * v.numerator * den
+            den *= q
+        return num, den
 
     def holds(self, point: Mapping[Key, Fraction]) -> bool:
-        v = self.value(point)
-        return v < self.rhs if self.rel == "<" else v <= self.rhs if self.rel == "<=" else v == self.rhs
+        num, den = self._lhs(point)  # den > 0
+        lhs, rhs = num * self.rhs.denominator, self.rhs.numerator * den
+        return lhs < rhs if self.rel == "<" else lhs <= rhs if self.rel == "<=" else lhs == rhs
 
 
 @dataclass(frozen=True, slots=True)
