@@ -208,3 +208,13 @@ def test_grammar_fuzz_only_gnc_errors():
             assert all(d.code.startswith("HY") for d in exc.diagnostics)
 
     run()
+
+
+def test_unsupported_hytech_features_are_named():
+    with pytest.raises(GncError) as info:
+        read_hytech(model("loc L0: while True wait {}\n  when asap sync go goto L1;\nloc L1: wait {}"), "t.hy")
+    assert info.value.diagnostics[0].code == "HY112" and "asap" in info.value.diagnostics[0].message
+    with pytest.raises(GncError) as info:
+        read_hytech(HEAD + "automaton A\nsynclabs: ;\ninitially L0;\nloc L0: wait {}\nend\n"
+                    "var r, i: region;\ni := loc[A] = L0;\nr := hull(reach forward from i endreach);\n", "t.hy")
+    assert info.value.diagnostics[0].code == "HY001" and "convex hulls" in info.value.diagnostics[0].help

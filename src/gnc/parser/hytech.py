@@ -241,7 +241,8 @@ class _Reader:
             else:
                 span = Span(self.file, tok.line, tok.column, tok.end_line or tok.line,
                             tok.end_column or tok.column + 1)
-                self.bag.error("HY001", f"unexpected {_describe(tok)}", span, help=_expected(exc.expected))
+                self.bag.error("HY001", f"unexpected {_describe(tok)}", span,
+                               help=_unsupported_hint(text, tok) or _expected(exc.expected))
         except UnexpectedCharacters as exc:
             self.bag.error("HY002", f"unexpected character {text[exc.pos_in_stream]!r}",
                            Span.point(self.file, exc.line, exc.column))
@@ -546,6 +547,10 @@ class _Reader:
             self.bag.error("HY119", f"{what} must be a conjunction of linear constraints "
                            f"('{'|' if isinstance(node, _Or) else '~'}' is not allowed here)", node.span)
             return []
+        if isinstance(node, _Name) and node.name == "asap":
+            self.bag.error("HY112", "urgent transitions ('asap') are not supported", node.span,
+                           help="model the urgency with a clock and an invariant")
+            return []
         self.bag.error("HY109", f"expected a linear constraint in {what}, found {_kind(node)}", node.span)
         return []
 
@@ -780,6 +785,29 @@ _TOKEN_NAMES = {
     "MINUS": "'-'", "STAR": "'*'", "SLASH": "'/'", "TILDE": "'~'", "EQUAL": "'='", "LBRACK": "'['",
     "RBRACK": "']'", "$END": "end of input",
 }
+
+
+# HyTech constructs outside the subset gnc reads: a syntax error next to them says so
+_UNSUPPORTED = {
+    "asap": "urgent transitions ('asap')", "hull": "convex hulls", "post": "'post'", "pre": "'pre'",
+    "diff": "region differences", "iterate": "'iterate' loops", "define": "'define' constants",
+    "weakdiff": "region differences", "convexhull": "convex hulls", "endwhile": "'while' loops",
+}
+
+
+def _unsupported_hint(text: str, tok) -> str | None:
+    import re
+
+    lines = text.split("\n")
+    if not 1 <= tok.line <= len(lines):
+        return None
+    before = lines[tok.line - 1][: tok.column - 1]
+    words = re.findall(r"[A-Za-z_][A-Za-z0-9_]*", before + " " + str(tok))
+    for word in reversed(words[-2:]):
+        if word in _UNSUPPORTED:
+            return f"{_UNSUPPORTED[word]} are HyTech features that gnc does not read" if word not in (
+                "post", "pre", "iterate", "define") else f"HyTech's {_UNSUPPORTED[word]} is not read by gnc"
+    return None
 
 
 def _describe(tok) -> str:
