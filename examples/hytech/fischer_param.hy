@@ -8,8 +8,8 @@
 -- completes before the other process re-reads it), and fails when a > b.
 --
 -- EXPECTED: unsafe
--- UNSAFE-PARAMETERS: a > b
--- Unsafe exactly for a > b (with a, b >= 0).
+-- UNSAFE-PARAMETERS: a > b & b >= 0
+-- Unsafe exactly for a > b (the initial region asks a, b >= 0).
 
 var
   x1, x2: clock;
