@@ -24,14 +24,13 @@ def chain(n: int) -> str:
     locs = []
     for k in range(1, n + 1):
         for tac in "AB":
-            guard = "s < alpha" if tac == "A" else "s >= alpha"
             nxt = []
             if k < n:
                 nxt.append(f"  when c >= 1 & s < alpha do {{c' = 0}} goto A{k + 1};")
                 nxt.append(f"  when c >= 1 & s >= alpha do {{c' = 0}} goto B{k + 1};")
             else:
                 nxt.append("  when c >= 1 goto Done;")
-            react = "  when True sync Fair goto B%d;" % k if tac == "A" else "  when True sync Fair goto B%d;" % k
+            react = f"  when True sync Fair goto B{k};"  # the fault response: switch to tactic B
             locs.append(f"loc {tac}{k}: while c <= 2 wait {{}}\n" + "\n".join(nxt) + "\n" + react)
     body = "\n".join(locs)
     return f"""
