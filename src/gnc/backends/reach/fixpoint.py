@@ -575,9 +575,12 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
     keep_reach
         Return the reached set too (as IR constraints; for tests and tools).
     """
+    from ppl import NNC_Polyhedron
+
     t0 = time.perf_counter()
     product = _Product(system)
     space = product.space
+    guards: dict[int, list] = {}  # PPL constraints of each joint jump's guard (jumps are cached per tuple)
     search = _Search(product, discrete_dims=tuple(
         i for i, k in enumerate(space.kinds) if k == "discrete"))
     targets = _unsafe_targets(product, system)
@@ -624,9 +627,15 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             if not jump.consistent:
                 continue
             search.jumps_tried += 1
-            G = _intersect(st.poly, _polyhedron(space.dim, _constraints_to_ppl(jump.guard, product.index)))
-            if G.is_empty():
-                continue
+            G = NNC_Polyhedron(st.poly)
+            if jump.guard:
+                guard = guards.get(id(jump))
+                if guard is None:
+                    guard = guards[id(jump)] = _constraints_to_ppl(jump.guard, product.index)
+                for c in guard:
+                    G.add_constraint(c)
+                if G.is_empty():
+                    continue
             P = _affine_image(G, jump.resets, product.index, space.dim)
             tdata = product.data(jump.target)
             P.intersection_assign(tdata.invariant)
