@@ -8,7 +8,7 @@
 --
 -- EXPECTED: safe
 -- EXPECTED-GNC: inconclusive
--- GNC-ARGS: --max-states 300 --timeout 5
+-- GNC-ARGS: --max-states 300 --timeout 2
 -- The literature proves the property (safe).  Plain forward reachability does not terminate
 -- on this form: after k leaks the reachable (y, t) are 0 <= y <= k, t >= y + 30(k - 1), a new
 -- polyhedron each cycle that no earlier one contains; HyTech needed the observer reformulation

@@ -55,15 +55,28 @@ def test_every_example_documents_its_verdict():
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
-def test_gnc_check_gives_the_documented_verdict(path: Path):
+def test_gnc_check_gives_the_documented_verdict(path: Path, capsys):
+    """``gnc check FILE`` through the CLI's own entry point, in process (one interpreter, so the
+    solver imports are paid once; the subprocess test below covers ``python -m gnc``)."""
+    from gnc.cli import main
+
     args = shlex.split(header(path).get("GNC-ARGS", ""))
+    status = main(["check", str(path), *args])
+    out = capsys.readouterr()
+    want = expected_gnc(path)
+    assert status == EXIT[want], (
+        f"{path.name}: expected {want} (exit {EXIT[want]}), got exit {status}\n"
+        f"{out.out[-2000:]}\n{out.err[-2000:]}")
+
+
+@pytest.mark.parametrize("name", ["fig8.hy", "fig8_m1_missing_fault_response.hy"])
+def test_python_m_gnc_check_end_to_end(name: str):
+    path = ROOT / "examples" / "hytech" / name
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.run([sys.executable, "-m", "gnc", "check", str(path), *args],
+    proc = subprocess.run([sys.executable, "-m", "gnc", "check", str(path)],
                           capture_output=True, text=True, env=env, timeout=120, cwd=ROOT)
     want = expected_gnc(path)
-    assert proc.returncode == EXIT[want], (
-        f"{path.name}: expected {want} (exit {EXIT[want]}), got exit {proc.returncode}\n"
-        f"{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
+    assert proc.returncode == EXIT[want], (proc.stdout[-2000:], proc.stderr[-2000:])
 
 
 # ---- the fixpoint engine on the same models --------------------------------------------------
