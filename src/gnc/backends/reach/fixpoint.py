@@ -604,6 +604,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
 
     iterations = 0
     complete = True
+    early: Witness | None = None
     while waiting:
         if len(search.states) >= max_states:
             complete, reason = False, f"the bound of {max_states} symbolic states was reached"
@@ -620,6 +621,12 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
                 if not Q.is_empty():
                     hits.append((k, Q, d))
                     reached_unsafe.add(n)
+                    if not params and early is None:
+                        # no parameter region to complete: the first exact witness settles it
+                        early = concretise(system, product, search, k, d)
+        if early is not None:
+            complete = False
+            break
         if st.dead:
             continue
         data = product.data(st.locs)
@@ -650,8 +657,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         len(search.states), len(search.passed), iterations, time.perf_counter() - t0, search.jumps_tried)
 
     unsafe_params = _parameter_region(hits, space, params) if params else None
-    witness = None
-    for k, Q, d in hits:
+    witness = early
+    for k, Q, d in hits if witness is None else ():
         witness = concretise(system, product, search, k, d)
         if witness is not None:
             break
