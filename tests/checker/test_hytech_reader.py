@@ -194,11 +194,7 @@ def test_grammar_fuzz_only_gnc_errors():
     from hypothesis.extra.lark import from_lark
     from lark import Lark
 
-<<<<<<< HEAD
     # from_lark needs the grammar object, which a parser loaded from lark's cache does not keep.
-=======
-    # an uncached parser: from_lark needs the grammar object, which a cached parser does not keep
->>>>>>> checker
     grammar = resources.files("gnc.parser").joinpath("hytech.lark").read_text(encoding="utf-8")
     parser = Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=True)
     strategy = from_lark(parser, explicit={"WS": st.just(" "), "COMMENT": st.just("-- c\n")})
