@@ -189,11 +189,15 @@ def test_never_a_traceback_on_mutated_fig8(cut, length, insert):
 
 
 def test_grammar_fuzz_only_gnc_errors():
+    from importlib import resources
+
     from hypothesis.extra.lark import from_lark
+    from lark import Lark
 
-    from gnc.parser.hytech import _parser
-
-    strategy = from_lark(_parser(), explicit={"WS": st.just(" "), "COMMENT": st.just("-- c\n")})
+    # from_lark needs the grammar object, which a parser loaded from lark's cache does not keep.
+    grammar = resources.files("gnc.parser").joinpath("hytech.lark").read_text(encoding="utf-8")
+    parser = Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=True)
+    strategy = from_lark(parser, explicit={"WS": st.just(" "), "COMMENT": st.just("-- c\n")})
 
     @settings(max_examples=80, deadline=None, suppress_health_check=list(HealthCheck))
     @given(strategy)
@@ -204,3 +208,13 @@ def test_grammar_fuzz_only_gnc_errors():
             assert all(d.code.startswith("HY") for d in exc.diagnostics)
 
     run()
+
+
+def test_unsupported_hytech_features_are_named():
+    with pytest.raises(GncError) as info:
+        read_hytech(model("loc L0: while True wait {}\n  when asap sync go goto L1;\nloc L1: wait {}"), "t.hy")
+    assert info.value.diagnostics[0].code == "HY112" and "asap" in info.value.diagnostics[0].message
+    with pytest.raises(GncError) as info:
+        read_hytech(HEAD + "automaton A\nsynclabs: ;\ninitially L0;\nloc L0: wait {}\nend\n"
+                    "var r, i: region;\ni := loc[A] = L0;\nr := hull(reach forward from i endreach);\n", "t.hy")
+    assert info.value.diagnostics[0].code == "HY001" and "convex hulls" in info.value.diagnostics[0].help

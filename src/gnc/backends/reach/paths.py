@@ -34,7 +34,7 @@ from typing import Hashable
 
 from gnc.backends.reach import exact
 from gnc.backends.reach.exact import Row, rows_from
-from gnc.backends.reach.product import FIXED_RATE, Blocked, Move, Product
+from gnc.backends.reach.product import FIXED_RATE, Move, Product
 from gnc.backends.reach.result import CheckResult, Counterexample, Jump, Stats, Step
 from gnc.ir.automaton import Constraint, LinExpr, System
 
@@ -42,6 +42,8 @@ Col = Hashable
 Aff = dict  # Col | None -> Fraction; the key None holds the constant
 
 _ZERO = Fraction(0)
+#: systems with at least this many rows go to HiGHS first (answers still certified exactly)
+FLOAT_LP_ROWS = 56
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,10 +125,22 @@ class PathEngine:
         self._modes: dict[tuple[str, ...], tuple[str, ...]] = {}
         self._ids = 0
         self.lps = 0
+        self._float = None  # the HiGHS front (floatlp.FloatLP), made when a system is large
 
     # -- LP ----------------------------------------------------------------------------------
     def feasible(self, rows) -> exact.LPResult:
+        """Certified feasibility: exact simplex for small systems, HiGHS + exact certificates for large."""
         self.lps += 1
+        if len(rows) >= FLOAT_LP_ROWS:
+            if self._float is None:
+                try:
+                    from gnc.backends.reach.floatlp import FloatLP
+
+                    self._float = FloatLP()
+                except ImportError:
+                    self._float = False
+            if self._float:
+                return self._float.feasible(rows)
         return exact.feasible(rows)
 
     # -- time elapse ---------------------------------------------------------------------------
@@ -221,63 +235,76 @@ class PathEngine:
             if not node.via_zero_dwell:
                 if not self.feasible(node.rows).feasible:
                     continue
+            enabled = False
             for mode in self.modes(node.locs):
                 out.states += 1
                 if out.states > self.limits.max_states:
                     out.complete, out.reason = False, f"more than {self.limits.max_states} symbolic states"
-                    break
-                dwell, exit_state, erows = self.elapse(node.locs, node.entry, mode)
-                rows = node.rows + tuple(erows)
-                if mode != "zero":
-                    rows += tuple(_constraint_row(c, exit_state) for c in self.product.invariant(node.locs))
-                    if mode == "positive" and not self.feasible(rows).feasible:
-                        continue
-                out.reached.add(node.locs)
-                for j, disj in unsafe:
-                    if not self.product.matches(node.locs, disj.locations):
-                        continue
-                    urows = rows + tuple(_constraint_row(c, exit_state) for c in disj.constraints)
-                    if self.feasible(urows).feasible:
-                        trail = node.trail + (_StepRec(node.locs, node.entry, dwell, exit_state, None),)
-                        out.hits.append(_Hit(j, urows, trail))
-                        if stop_at_first:
-                            out.lps = self.lps
-                            out.complete = False
-                            out.reason = "stopped at the first counterexample"
-                            return out
-                moves, blocked = self.product.moves(node.locs)
-                if watch_blocking:
-                    for b in blocked:
-                        can = False
-                        for combo in cartesian(*b.offers):
-                            guard = [c for t in combo for c in t.guard]
-                            if self.feasible(rows + tuple(_constraint_row(c, exit_state) for c in guard)).feasible:
-                                can = True
-                                break
-                        out.blocked.append((node.locs, b, can))
-                any_enabled = False
-                for move in moves:
-                    if move.is_identity_on(node.locs):
-                        any_enabled = True  # a self-loop that changes nothing: subsumed
-                        continue
-                    grows = tuple(_constraint_row(c, exit_state) for c in move.guard)
-                    entry, rrows = self._reset(exit_state, move)
-                    inv = tuple(_constraint_row(c, entry) for c in self.product.invariant(move.target))
-                    child_rows = rows + grows + tuple(rrows) + inv
-                    if not self.feasible(child_rows).feasible:
-                        continue  # prefix pruning
-                    any_enabled = True
-                    step = _StepRec(node.locs, node.entry, dwell, exit_state, move)
-                    queue.append(_Node(move.target, entry, child_rows, node.trail + (step,), True))
-                if not any_enabled and watch_blocking and mode != "positive":
-                    sup = self._sup_dwell(node, mode)
-                    if sup is not None:
-                        out.timelocks.append((node.locs, sup))
-            else:
-                continue
-            break
+                    out.lps = self.lps
+                    return out
+                status = self._expand(node, mode, out, queue, unsafe, stop_at_first, watch_blocking)
+                if status == "stop":
+                    out.lps = self.lps
+                    return out
+                enabled = enabled or status == "enabled"
+            if not enabled and watch_blocking:
+                # neither mode offers a move: a time-lock if the dwell is bounded
+                sup = self._sup_dwell(node, "general" if self.modes(node.locs) != ("zero",) else "zero")
+                if sup is not None:
+                    out.timelocks.append((node.locs, sup))
         out.lps = self.lps
         return out
+
+    def _expand(self, node: _Node, mode: str, out: ExploreOutcome, queue, unsafe, stop_at_first: bool,
+                watch_blocking: bool) -> str:
+        """One time step of ``node`` in ``mode``, its unsafe tests and its moves.
+
+        Returns ``stop`` (first counterexample found), ``enabled`` (some move or a subsumed
+        self-loop is possible), ``none`` (no move) or ``empty`` (this mode has no state).
+        """
+        dwell, exit_state, erows = self.elapse(node.locs, node.entry, mode)
+        rows = node.rows + tuple(erows)
+        if mode != "zero":
+            rows += tuple(_constraint_row(c, exit_state) for c in self.product.invariant(node.locs))
+            if mode == "positive" and not self.feasible(rows).feasible:
+                return "empty"
+        out.reached.add(node.locs)
+        for j, disj in unsafe:
+            if not self.product.matches(node.locs, disj.locations):
+                continue
+            urows = rows + tuple(_constraint_row(c, exit_state) for c in disj.constraints)
+            if self.feasible(urows).feasible:
+                trail = node.trail + (_StepRec(node.locs, node.entry, dwell, exit_state, None),)
+                out.hits.append(_Hit(j, urows, trail))
+                if stop_at_first:
+                    out.complete = False
+                    out.reason = "stopped at the first counterexample"
+                    return "stop"
+        moves, blocked = self.product.moves(node.locs)
+        if watch_blocking:
+            for b in blocked:
+                can = False
+                for combo in cartesian(*b.offers):
+                    guard = [c for t in combo for c in t.guard]
+                    if self.feasible(rows + tuple(_constraint_row(c, exit_state) for c in guard)).feasible:
+                        can = True
+                        break
+                out.blocked.append((node.locs, b, can))
+        enabled = False
+        for move in moves:
+            if move.is_identity_on(node.locs):
+                enabled = True  # a self-loop that changes nothing: its successors are subsumed
+                continue
+            grows = tuple(_constraint_row(c, exit_state) for c in move.guard)
+            entry, rrows = self._reset(exit_state, move)
+            inv = tuple(_constraint_row(c, entry) for c in self.product.invariant(move.target))
+            child_rows = rows + grows + tuple(rrows) + inv
+            if not self.feasible(child_rows).feasible:
+                continue  # prefix pruning
+            enabled = True
+            step = _StepRec(node.locs, node.entry, dwell, exit_state, move)
+            queue.append(_Node(move.target, entry, child_rows, node.trail + (step,), True))
+        return "enabled" if enabled else "none"
 
     def _reset(self, exit_state: dict, move: Move) -> tuple[dict, list[Row]]:
         entry = dict(exit_state)
@@ -293,15 +320,55 @@ class PathEngine:
         return entry, rows
 
     def _sup_dwell(self, node: _Node, mode: str) -> Fraction | None:
-        """The largest dwell in ``node`` when it is bounded (a time-lock candidate), else ``None``."""
+        """A bound on the dwell in ``node`` when time cannot pass forever (a time-lock), else ``None``.
+
+        The bound is proposed by an LP (exact for small systems, HiGHS for large ones) and then
+        confirmed exactly: the dwell exceeding it must be infeasible (certified).
+        """
         if mode == "zero" and self.modes(node.locs) == ("zero",):
             return _ZERO
         dwell, exit_state, erows = self.elapse(node.locs, node.entry, "general")
         rows = list(node.rows) + erows + [_constraint_row(c, exit_state) for c in self.product.invariant(node.locs)]
+        objective = {k: v for k, v in dwell.items() if k is not None}
+        bound = self._propose_sup(rows, objective)
+        if bound is None:
+            return None
+        beyond = rows + [_row({**{k: -v for k, v in objective.items()}, None: bound}, "<")]  # dwell > bound
+        if self.feasible(beyond).feasible:
+            return None
+        return bound
+
+    def _propose_sup(self, rows: list[Row], objective: dict) -> Fraction | None:
         closed = [Row(r.coeffs, "<=" if r.rel == "<" else r.rel, r.rhs) for r in rows]
         self.lps += 1
-        status, _pt, value = exact.maximize(closed, {k: v for k, v in dwell.items() if k is not None})
-        return value if status == "optimal" else None
+        if len(rows) < FLOAT_LP_ROWS:
+            status, _pt, value = exact.maximize(closed, objective)
+            return value if status == "optimal" else None
+        try:
+            import numpy as np
+            from scipy.optimize import linprog
+        except ImportError:
+            status, _pt, value = exact.maximize(closed, objective)
+            return value if status == "optimal" else None
+        keys = sorted({k for r in closed for k in r.coeffs} | set(objective), key=repr)
+        index = {k: i for i, k in enumerate(keys)}
+        a_ub, b_ub, a_eq, b_eq = [], [], [], []
+        for r in closed:
+            vec = np.zeros(len(keys))
+            for k, c in r.coeffs.items():
+                vec[index[k]] = float(c)
+            (a_eq if r.rel == "=" else a_ub).append(vec)
+            (b_eq if r.rel == "=" else b_ub).append(float(r.rhs))
+        cost = np.zeros(len(keys))
+        for k, c in objective.items():
+            cost[index[k]] = -float(c)
+        res = linprog(cost, A_ub=np.array(a_ub) if a_ub else None, b_ub=b_ub or None,
+                      A_eq=np.array(a_eq) if a_eq else None, b_eq=b_eq or None,
+                      bounds=[(None, None)] * len(keys), method="highs")
+        if res.status != 0:
+            return None
+        # a little above the float optimum, as a simple rational: confirmed (or not) exactly
+        return Fraction(-res.fun + 1e-6).limit_denominator(1000)
 
     # -- counterexamples -----------------------------------------------------------------------
     def counterexample(self, hit: _Hit, robust: bool = True) -> Counterexample:
@@ -342,11 +409,22 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
     """Decide the safety question of ``system`` with the path engine."""
     from gnc.backends.reach.params import parameter_region
 
+    from gnc.diagnostics import GncError
+
+    problems = [d for d in system.validate() if d.severity == "error"]
+    if problems:  # a programmatic producer (the lowering) built an ill-formed system
+        raise GncError(problems)
     t0 = time.monotonic()
     engine = PathEngine(system, limits)
     parametric = bool(system.parameters)
-    outcome = engine.explore(stop_at_first=not parametric, watch_blocking=vacuity)
-    cex = engine.counterexample(outcome.hits[0]) if outcome.hits else None
+    try:
+        outcome = engine.explore(stop_at_first=not parametric, watch_blocking=vacuity)
+        cex = engine.counterexample(outcome.hits[0]) if outcome.hits else None
+    except exact.CertificationError as exc:
+        # the exact LP could not confirm an answer (e.g. its pivot limit): no verdict, not a guess
+        stats = Stats(iterations=engine.lps, seconds=time.monotonic() - t0, engine="paths",
+                      locations_total=engine.product.size)
+        return CheckResult("inconclusive", stats=stats, reason=f"exact arithmetic could not confirm an answer: {exc}")
     region = None
     region_complete = True
     if parametric:
