@@ -260,3 +260,16 @@ def test_numba_and_numpy_backends_agree():
         for name in ("x", "P", "nis_mean"):
             np.testing.assert_allclose(getattr(banks[1], name), getattr(banks[0], name), rtol=1e-9, atol=1e-11)
     assert results is not None
+
+
+@pytest.mark.parametrize("backend", ["auto", "numpy"])
+def test_warm_up_leaves_the_bank_unchanged(backend):
+    sensors = [("gps", "position"), ("ladar", "pose"), ("odometry", "velocity")]
+    bank = FilterBank(sensors, [1.0, 2.0, 0.3, 0.0, 0.0], np.eye(5) * 1e-2, rate_limits=(1.0, 3.0), backend=backend)
+    before = (bank.t, bank.x.copy(), bank.P.copy(), bank.nis_mean.copy(), list(bank.nis_count))
+    bank.warm_up()
+    assert bank.t == before[0]
+    assert np.array_equal(bank.x, before[1]) and np.array_equal(bank.P, before[2])
+    assert np.array_equal(bank.nis_mean, before[3], equal_nan=True) and bank.nis_count == before[4]
+    bank.update(Measurement("gps", "position", 0.2, np.array([1.0, 2.0]), np.eye(2) * 1e-4, True))
+    assert bank.nis_count[0] == 1

@@ -973,6 +973,8 @@ class _Flight:
         bank = FilterBank([(s.name, s.kind) for s in sensors], x0,
                           np.square(np.asarray(cfg.initial_sigma, dtype=float)), noise=cfg.noise,
                           rate_limits=(limits.accel_max, limits.alpha_max), backend=cfg.backend)
+        bank.warm_up()  # a one-time kernel load is not flight time (the real-time factor below)
+        m.world.map_model()  # nor is building the LADAR's map lookup (cached on the world)
         monitor = HealthMonitor(bank, cfg.health, periods={s.name: 1.0 / s.rate_hz for s in sensors})
         self.sensor_levels = monitor.levels
         self.levels = self._compute_levels(self.sensor_levels)

@@ -453,6 +453,25 @@ class FilterBank:
         """The index of the filter chosen by the last :meth:`select`."""
         return self._selected
 
+    def warm_up(self) -> None:
+        """Load the compiled kernels now, so that the first real predict/update does not pay for it.
+
+        numba reads a kernel from its on-disk cache at the kernel's first call (~0.5 s here), which
+        would otherwise land inside the first flight loop and its real-time factor. The kernels run
+        once on a scratch copy of the bank (predict with a command, one update per sensor kind);
+        this bank is unchanged. A no-op for the numpy backend.
+        """
+        if self._kernels is None:
+            return
+        import copy
+
+        scratch = copy.deepcopy(self, {id(self._kernels): self._kernels})
+        scratch.set_control(scratch.t, 0.0, 0.0)
+        scratch.predict(scratch.t + 0.01)
+        for name, kind in zip(self.sensor_names, self.sensor_kinds):
+            idx = list(KIND_STATE_INDICES[kind])
+            scratch.update(Measurement(name, kind, scratch.t, scratch.x[0, idx].copy(), np.eye(len(idx)), True))
+
     # ------------------------------------------------------------------ filtering
 
     def predict(self, t: float) -> None:
