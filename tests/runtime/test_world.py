@@ -74,7 +74,13 @@ def test_sparse_fan_equals_dense_cast(x, y, heading, fov_deg, beams):
     fan = w.cast_fan((x, y), amin, inc, beams, 8.0)
     # a beam grazing a segment end point may round either way; every other beam must agree
     same = np.isclose(fan, dense, rtol=1e-9, atol=1e-9) | (np.isinf(fan) & np.isinf(dense))
-    assert np.count_nonzero(~same) <= 1
+    ends = np.concatenate([w.p0, w.p0 + w.d])
+    for k in np.flatnonzero(~same):
+        a = amin + inc * k
+        rel = ends - np.array([x, y])
+        ahead = rel @ np.array([math.cos(a), math.sin(a)]) > 0
+        off_line = np.abs(rel[:, 0] * math.sin(a) - rel[:, 1] * math.cos(a))
+        assert np.any(ahead & (off_line < 1e-9)), f"beam {k} disagrees without grazing an end point"
 
 
 def test_paper_world_route_and_clear_corridors():

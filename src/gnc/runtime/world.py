@@ -34,6 +34,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+_EDGE = 1e-9  # beams (in units of the increment) by which a wedge is widened at its edges
+
 if TYPE_CHECKING:
     from gnc.runtime.scanmatch import MapModel
 
@@ -362,8 +364,10 @@ class World:
                 span = np.concatenate([span, span[back]])
                 seg_ids = np.concatenate([seg_ids, seg_ids[back]])
             f = (rel + half) * inv
-        j0 = np.ceil(f).astype(np.intp)
-        count = np.floor(f + span * inv).astype(np.intp) - j0 + 1
+        # A beam through an end point lies on the wedge's edge, where rounding can put it either
+        # side: widen the wedge by a hair and let the segment test below decide.
+        j0 = np.ceil(f - _EDGE).astype(np.intp)
+        count = np.floor(f + span * inv + _EDGE).astype(np.intp) - j0 + 1
         np.maximum(count, 0, out=count)
         total = int(count.sum())
         if total == 0:
@@ -379,10 +383,14 @@ class World:
         # u = exp(i a_j); with w = P0 - o and a x b = Im(conj(a) b): r = (w x d) / (u x d)
         u = np.exp(1j * (angle_min + angle_increment * j))
         w_cross_d = (ends[:n_seg].conjugate() * self._cd).imag
+        w_seg = ends[:n_seg].take(seg)
         with np.errstate(divide="ignore", invalid="ignore"):
-            r = w_cross_d.take(seg) / (u.conjugate() * self._cd.take(seg)).imag
-        # r < 0 or nan only for a degenerate wedge (a segment collinear with the origin)
-        r[~(r >= 0.0)] = np.inf
+            u_cross_d = (u.conjugate() * self._cd.take(seg)).imag
+            r = w_cross_d.take(seg) / u_cross_d
+            along = (w_seg.conjugate() * u).imag / u_cross_d  # where on the segment: 0..1
+        # r < 0 or nan only for a degenerate wedge (a segment collinear with the origin); a beam
+        # admitted by the widened wedge must still cross the segment itself
+        r[~((r >= 0.0) & (along >= -1e-12) & (along <= 1.0 + 1e-12))] = np.inf
         np.fmin.at(ranges, j, r)
         ranges[ranges > max_range] = np.inf
         return ranges
