@@ -22,13 +22,28 @@ from gnc.ir.automaton import Constraint, LinExpr
 _ZERO = Fraction(0)
 
 
+class Budget(Exception):
+    """A projection outgrew its row or time budget (the region is then reported incomplete)."""
+
+
 class _Counter:
-    def __init__(self) -> None:
+    def __init__(self, deadline: float | None = None, max_rows: int = 300) -> None:
         self.lps = 0
+        self.deadline = deadline
+        self.max_rows = max_rows
 
     def feasible(self, rows) -> bool:
         self.lps += 1
+        self.check(len(rows))
         return exact.feasible(rows, certify=False).feasible
+
+    def check(self, rows: int) -> None:
+        import time
+
+        if rows > self.max_rows:
+            raise Budget(f"a projection grew beyond {self.max_rows} rows")
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise Budget("out of time")
 
 
 def _negate(r: Row) -> list[Row]:
@@ -133,6 +148,7 @@ def project(rows: Sequence[Row], keep: set, counter: _Counter | None = None) -> 
                         return [Row({}, "<", _ZERO)]
                     continue
                 rest.append(Row(coeffs, rel, rhs))
+        counter.check(len(rest))
         current = _drop_redundant(rest, counter, force=False)
         if not any(k not in keep for r in current for k in r.coeffs):
             return _drop_redundant(current, counter)
@@ -172,25 +188,35 @@ def _included(inner: list[Row], outer: list[Row], counter: _Counter) -> bool:
     return all(not counter.feasible(inner + [neg]) for r in outer for neg in _negate(r))
 
 
-def parameter_region(systems: Sequence[Sequence[Row]], parameters: Sequence[str]
-                     ) -> tuple[tuple[tuple[Constraint, ...], ...], int]:
+def parameter_region(systems: Sequence[Sequence[Row]], parameters: Sequence[str], deadline: float | None = None,
+                     max_rows: int = 300) -> tuple[tuple[tuple[Constraint, ...], ...], int, bool]:
     """The union of the projections of ``systems`` onto the parameter columns ``("p", name)``.
 
-    Returns the region (a tuple of conjunctions of :class:`Constraint` over parameter names) and the
-    number of LPs solved.
+    Returns the region (a tuple of conjunctions of :class:`Constraint` over parameter names), the
+    number of LPs solved, and whether it is complete (``False`` when a projection ran out of its
+    row budget or of time: the region then holds only the projections that finished).
     """
-    counter = _Counter()
+    counter = _Counter(deadline, max_rows)
     keep = {("p", p) for p in parameters}
     conjunctions: list[list[Row]] = []
+    complete = True
     for rows in systems:
-        proj = project(rows, keep, counter)
-        if not counter.feasible(proj):
-            continue
-        if any(_included(proj, other, counter) for other in conjunctions):
-            continue
-        conjunctions = [c for c in conjunctions if not _included(c, proj, counter)] + [proj]
+        try:
+            proj = project(rows, keep, counter)
+            if not counter.feasible(proj):
+                continue
+            if any(_included(proj, other, counter) for other in conjunctions):
+                continue
+            conjunctions = [c for c in conjunctions if not _included(c, proj, counter)] + [proj]
+        except Budget:
+            complete = False
+            if counter.deadline is not None:
+                import time
+
+                if time.monotonic() > counter.deadline:
+                    break
     region = tuple(tuple(_to_constraint(r) for r in conj) for conj in conjunctions)
-    return region, counter.lps
+    return region, counter.lps, complete
 
 
 def _to_constraint(r: Row) -> Constraint:

@@ -428,9 +428,10 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
     region = None
     region_complete = True
     if parametric:
-        region, lps = parameter_region([h.rows for h in outcome.hits], system.parameters)
+        deadline = None if limits.timeout is None else t0 + 2 * limits.timeout
+        region, lps, projected = parameter_region([h.rows for h in outcome.hits], system.parameters, deadline)
         engine.lps += lps
-        region_complete = outcome.complete
+        region_complete = outcome.complete and projected
     if outcome.hits:
         verdict = "unsafe"
     elif outcome.complete:
