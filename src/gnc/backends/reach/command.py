@@ -152,7 +152,7 @@ def render_text(system, result, file: str) -> str:
         else:
             conj = [" & ".join(format_constraint(c) for c in cj) or "True" for cj in result.unsafe_parameters]
             lines.append("  unsafe parameters: " + " | ".join(conj)
-                         + ("" if result.unsafe_parameters_complete else "  (incomplete: the search was bounded)"))
+                         + ("" if result.unsafe_parameters_complete else "  (incomplete: a bound stopped the search or a projection)"))
     work = f"{s.iterations} exact LPs" if s.engine == "paths" else f"{s.iterations} iterations"
     lines.append(f"  {s.symbolic_states} symbolic states, {s.locations_reached} of {s.locations_total} location "
                  f"tuples reached, {work}, {s.seconds:.3f} s ({s.engine} engine)")
