@@ -11,7 +11,7 @@ from gnc.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("*.gn"))
-TARGETS = {"hytech": "hy", "tables": "md", "dot": "dot", "python": "py"}
+TARGETS = {"hytech": "hy", "phaver": "pha", "tables": "md", "dot": "dot", "python": "py"}
 GOLDEN = Path(__file__).parent / "golden"
 
 

@@ -18,7 +18,7 @@ class Target:
 TARGETS: dict[str, Target] = {
     "ir": Target("the canonical goal-network IR after the static checks", "gnc.backends.ir"),
     "hytech": Target("HyTech linear hybrid automata", "gnc.backends.hytech"),
-    "phaver": Target("PHAVer linear hybrid automata", None),
+    "phaver": Target("PHAVer linear hybrid automata (PHAVer, PHAVerLite)", "gnc.backends.phaver"),
     "python": Target("a standalone Python module that runs the mission", "gnc.backends.python"),
     "tables": Target("elaboration and transition logic tables (Markdown)", "gnc.backends.tables"),
     "dot": Target("Graphviz views of the goal network and the automata", "gnc.backends.dot"),

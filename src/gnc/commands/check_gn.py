@@ -48,7 +48,13 @@ def verify(report: StaticReport, args, sources) -> int:
 
     lowered = lower(report)
     limits = Limits(max_states=args.max_states or 100_000, timeout=args.timeout)
-    result = run_engines(lowered.system, limits, args.engine or "auto")
+    engine = args.engine or "auto"
+    if engine == "auto" and _fixpoint_available():
+        # Lowered goal networks interleave every degradation with every goal: the polyhedral
+        # fixpoint merges those orders where the path engine enumerates them (measured on
+        # examples/multi_fault.gn: 15 s against > 5 min); on the others the two cost the same.
+        engine = "fixpoint"
+    result = run_engines(lowered.system, limits, engine)
     if args.format == "json":
         data = result.to_json()
         data["static"] = static_json(report)
@@ -69,6 +75,14 @@ def verify(report: StaticReport, args, sources) -> int:
         if result.warnings:
             print(render_all(result.warnings, sources), file=sys.stderr)
     return STATUS[result.verdict]
+
+
+def _fixpoint_available() -> bool:
+    try:
+        import ppl  # noqa: F401  (the optional 'ppl' extra)
+    except ImportError:
+        return False
+    return True
 
 
 def _load_json(args):
