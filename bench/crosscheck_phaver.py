@@ -14,20 +14,8 @@ reachable part of the unsafe region empty?" compared with gnc's verdict.  Printe
 documented verdict, gnc's (fixpoint engine and the whole ``gnc check`` command), PHAVer's, the
 times and the ratio PHAVer time / gnc time.  Exit status 1 if two conclusive verdicts disagree.
 
-Translation (HyTech semantics into PHAVer's)
---------------------------------------------
-PHAVer composes automata over *controlled* variables: an automaton that does not take part in a
-jump keeps its controlled variables (``x' == x``), and a variable controlled by two automata would
-get both automata's constraints.  So every variable gets one owner: the automaton that constrains
-its rate, else the one that resets it, else a ``gnc_store`` automaton with one location (which also
-owns parameters, discrete variables and clocks nobody resets).  Other automata read it as an
-``input_var``.  A reset by a non-owner becomes a joint jump on a fresh label with a self-loop of the
-owner that performs it (``k' == 1`` in Fischer's protocol).  Unlabelled transitions get fresh
-labels of their own (PHAVer's interleaving).  Every jump lists its owner's variables explicitly
-(``x' == x`` when not reset).  Clocks get ``x' == 1``, parameters and discrete variables
-``x' == 0`` in every location.  Out of scope (reported, model skipped): rate constraints on a
-variable outside its owner, multi-variable rate constraints across owners, and non-owner resets on
-labelled transitions.
+The translation is :func:`gnc.backends.phaver.to_phaver` (also ``gnc compile --target phaver``);
+its docstring says how HyTech's semantics map onto PHAVer's.
 """
 
 from __future__ import annotations

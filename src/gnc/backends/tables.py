@@ -42,7 +42,7 @@ def elaboration_tables(report: StaticReport, lowered: Lowered) -> list[str]:
         if len(goal.tactics) < 2:
             continue
         bodies = [ir.elaboration_goals(t.body) for t in goal.tactics]
-        if not any(net.goals[g].var in csv for body in bodies for g in _subtree(net, body)):
+        if not any(net.goals[g].var in csv for body in bodies for g in net.subtree(body)):
             continue
         out.append(f"### Elaboration logic: {goal.name}\n")
         out.append("| Tactic | Starts in | Fail to | Fail conditions |")
@@ -55,7 +55,7 @@ def elaboration_tables(report: StaticReport, lowered: Lowered) -> list[str]:
             reasons = []
             if tactic.guard is not None:
                 reasons.append(f"not {cond_text(tactic.guard, _levels(net))}")
-            for name in _subtree(net, body):
+            for name in net.subtree(body):
                 g = net.goals[name]
                 if not isinstance(g.constraint, ir.LevelSet):
                     continue
@@ -92,15 +92,6 @@ def transition_table(report: StaticReport, lowered: Lowered) -> list[str]:
         out.append("| " + " | ".join(_cell(c) for c in row) + " |")
     out.append("")
     return out
-
-
-def _subtree(net: ir.GoalNetwork, names) -> list[str]:
-    out, stack = [], list(names)
-    while stack:
-        name = stack.pop()
-        out.append(name)
-        stack.extend(net.goals[name].children())
-    return sorted(set(out), key=list(net.goals).index)
 
 
 def convert(report: StaticReport) -> str:

@@ -469,6 +469,16 @@ class GoalNetwork:
     def state(self, name: str) -> StateVar:
         return self.states[name]
 
+    def subtree(self, names) -> list[str]:
+        """``names`` and every goal they may elaborate, transitively, in declaration order."""
+        seen, stack = set(), list(names)
+        while stack:
+            name = stack.pop()
+            if name not in seen:
+                seen.add(name)
+                stack.extend(self.goals[name].children())
+        return [name for name in self.goals if name in seen]
+
     def parents(self) -> dict[str, str]:
         """Goal -> the goal that elaborates it (roots are absent)."""
         out: dict[str, str] = {}

@@ -405,7 +405,7 @@ class _Lowering:
         if tactic.guard is not None and not self._holds(tactic.guard, assignment):
             return False
         chosen = {c.goal: c.tactic for c in decided}
-        for name in _subtree(self.net, ir.elaboration_goals(tactic.body)):
+        for name in self.net.subtree(ir.elaboration_goals(tactic.body)):
             g = self.net.goals[name]
             if not all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.sched.contexts[name]):
                 continue
@@ -745,15 +745,6 @@ def _dnf(cond: ir.Condition, positive: bool = True) -> list[list[tuple[ir.Condit
         case ir.Negation(item=item):
             return _dnf(item, not positive)
     return [[(cond, positive)]]
-
-
-def _subtree(network: ir.GoalNetwork, names) -> list[str]:
-    out, stack = [], list(names)
-    while stack:
-        name = stack.pop()
-        out.append(name)
-        stack.extend(network.goals[name].children())
-    return out
 
 
 def _span_of_entry(network: ir.GoalNetwork, target) -> Span | None:

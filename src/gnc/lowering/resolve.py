@@ -568,7 +568,7 @@ class _Resolver:
                 return ir.LinExpr.constant(value)
             case ast.Inf():
                 self._fail("GN130", "'inf' is only allowed as the upper bound of an interval", expr.span)
-            case ast.Name(parts=parts):
+            case ast.Name():
                 return self._linear_name(expr, focus)
             case ast.Neg(operand=operand):
                 return -self._linexpr(operand, focus)

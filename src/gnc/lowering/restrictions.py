@@ -47,15 +47,6 @@ def check_static(network: ir.GoalNetwork) -> StaticReport:
 # ---- splitability ------------------------------------------------------------------------
 
 
-def _subtree(network: ir.GoalNetwork, names) -> list[str]:
-    out, stack = [], list(names)
-    while stack:
-        name = stack.pop()
-        out.append(name)
-        stack.extend(network.goals[name].children())
-    return out
-
-
 def check_splitability(network: ir.GoalNetwork, schedule: Schedule) -> list[Diagnostic]:
     csv = {n for n, v in network.states.items() if v.category == "controllable"}
     unsplitable = [g for g in network.goals.values()
@@ -74,7 +65,7 @@ def check_splitability(network: ir.GoalNetwork, schedule: Schedule) -> list[Diag
             # The tactic introduces the time points of its own sequence/parallel structure (its
             # direct goals); points deeper down are introduced by those goals' own tactics.
             direct = ir.elaboration_goals(tactic.body)
-            if not any(network.goals[g].var in csv for g in _subtree(network, direct)):
+            if not any(network.goals[g].var in csv for g in network.subtree(direct)):
                 continue
             for g in direct:
                 for point in (ir.TimePoint("start", g), ir.TimePoint("end", g)):

@@ -308,15 +308,6 @@ class ExecutiveConfig:
 # ---------------------------------------------------------------------------- elaboration logic
 
 
-def _subtree(network: ir.GoalNetwork, names: Iterable[str]) -> list[str]:
-    out, stack = [], list(names)
-    while stack:
-        name = stack.pop()
-        out.append(name)
-        stack.extend(network.goals[name].children())
-    return out
-
-
 def _elab_text(elab: ir.Elaboration) -> str:
     match elab:
         case ir.Ref(goal=goal):
@@ -772,7 +763,7 @@ class _Flight:
         """``None`` when the tactic is viable, else why not."""
         if tactic.guard is not None and not self._cond(tactic.guard):
             return "its guard is false"
-        for name in _subtree(self.net, ir.elaboration_goals(tactic.body)):
+        for name in self.net.subtree(ir.elaboration_goals(tactic.body)):
             g = self.net.goals[name]
             if not self.logic.compatible(name, trial):
                 continue
@@ -905,7 +896,7 @@ class _Flight:
 
     def _tentative_ok(self, goal: ir.Goal, tactic: ir.Tactic) -> bool:
         trial = self.decided | {Choice(goal.name, tactic.index)}
-        return not any(n in self.before_failed for n in _subtree(self.net, ir.elaboration_goals(tactic.body))
+        return not any(n in self.before_failed for n in self.net.subtree(ir.elaboration_goals(tactic.body))
                        if self.logic.compatible(n, trial))
 
     # ------------------------------------------------------------------ monitoring
