@@ -1,7 +1,11 @@
-"""``gnc check FILE.gn``: the static checks of Section IV, then (later) reachability.
+"""``gnc check FILE.gn``: the static checks of Section IV, then the reachability verdict.
 
-Text output is a summary for people; ``--format json`` gives
-``{"valid", "time_points", "groups", "state_variables", "diagnostics"}``.
+``--static`` stops after the checks: a summary for people, or with ``--format json``
+``{"valid", "time_points", "groups", "state_variables", "diagnostics"}``.  Otherwise the network
+is lowered to hybrid automata (:mod:`gnc.lowering.automata`) and checked: exit 0 safe, 1 unsafe
+(with a counterexample and the derived unsafe region it reaches), 3 inconclusive; the JSON is the
+checker's (``verdict``, ``counterexample``, ``unsafe_parameters``, ``warnings``, ``stats``) plus
+``static`` and ``lowering``.
 """
 
 from __future__ import annotations
@@ -65,7 +69,7 @@ def verify(report: StaticReport, args, sources) -> int:
         sys.stdout.write(static_text(report))
         print(f"hybrid automata: {', '.join(a.name for a in lowered.system.automata)} "
               f"({sum(len(a.locations) for a in lowered.system.automata)} locations, "
-              f"{len(lowered.system.unsafe.disjuncts)} unsafe regions derived from the goals)")
+              f"{len(lowered.system.unsafe.disjuncts)} unsafe regions)")
         for note in lowered.notes:
             print(f"note: {note}")
         print(render_text(lowered.system, result, report.network.file))
