@@ -407,7 +407,9 @@ class _Lowering:
         chosen = {c.goal: c.tactic for c in decided}
         for name in self.net.subtree(ir.elaboration_goals(tactic.body)):
             g = self.net.goals[name]
-            if not all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.sched.contexts[name]):
+            # Goals under a nested choice not made yet are judged when it is made (its own
+            # elaboration; none viable there: Safing), not here.
+            if not all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[name]):
                 continue
             checks_now = (g.origin == "before" and self.sched.end(name) == rank) or self.sched.start(name) == rank
             if checks_now and not self._goal_ok(g, assignment):

@@ -334,8 +334,11 @@ class _Logic:
         return frozenset(name for name in self.sched.groups[group].goals
                          if all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[name]))
 
-    def compatible(self, name: str, decided: Iterable[Choice]) -> bool:
+    def compatible(self, name: str, decided: Iterable[Choice], strict: bool = False) -> bool:
+        """No choice in ``decided`` excludes goal ``name`` (``strict``: every choice it needs is made)."""
         chosen = {c.goal: c.tactic for c in decided}
+        if strict:
+            return all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[name])
         return all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.sched.contexts[name])
 
     def choice_points(self, rank: int, decided: frozenset[Choice]) -> list[ir.Goal]:
@@ -765,8 +768,8 @@ class _Flight:
             return "its guard is false"
         for name in self.net.subtree(ir.elaboration_goals(tactic.body)):
             g = self.net.goals[name]
-            if not self.logic.compatible(name, trial):
-                continue
+            if not self.logic.compatible(name, trial, strict=True):
+                continue  # under a nested choice not made yet: judged when it is made, as in the model
             if g.origin == "before" and name in self.before_failed:
                 return f"its preceding goal {name} failed"
             checks_now = (g.origin == "before" and self.sched.end(name) == rank) or self.sched.start(name) == rank
