@@ -1,5 +1,6 @@
-"""The exact simplex against an independent exact LP solver (sympy's rational simplex)."""
+"""The exact simplex against an independent exact oracle (vertex enumeration in sympy's exact algebra)."""
 
+import itertools
 from fractions import Fraction
 
 import pytest
@@ -9,7 +10,6 @@ from hypothesis import strategies as st
 from gnc.backends.reach.exact import feasible, maximize, rows_from
 
 sympy = pytest.importorskip("sympy")
-from sympy.solvers.simplex import InfeasibleLPError, lpmax  # noqa: E402
 
 VARS = ("x", "y", "z")
 small = st.integers(-4, 4)
@@ -31,22 +31,34 @@ def lps(draw):
     return names, rows, objective
 
 
-def _sympy(names, rows, objective):
-    symbols = {v: sympy.Symbol(v) for v in names}
-    cons = []
+def _vertex_oracle(names, rows, objective):
+    """Exact optimum by vertex enumeration, with sympy's exact linear algebra.
+
+    The box makes the polytope bounded, so it is empty iff it has no vertex, and a linear
+    objective attains its maximum at a vertex: solve every choice of ``n`` rows as equalities
+    (sympy, exact), keep the solutions that satisfy every row, take the best.  (sympy's own
+    ``lpmax`` returned points violating the constraints on this family, so it is not used.)
+    """
+    n = len(names)
+    ineqs = []
     for coeffs, rel, rhs in rows:
-        lhs = sum(sympy.Rational(c.numerator, c.denominator) * symbols[v] for v, c in coeffs.items())
-        r = sympy.Rational(rhs.numerator, rhs.denominator)
-        cons.append({"<=": lhs <= r, ">=": lhs >= r, "=": sympy.Eq(lhs, r)}[rel])
-    cons = [c for c in cons if c is not sympy.true]
-    if any(c is sympy.false for c in cons):
-        return None
-    f = sum(sympy.Rational(c.numerator, c.denominator) * symbols[v] for v, c in objective.items())
-    try:
-        value, _ = lpmax(f, cons)
-    except InfeasibleLPError:
-        return None
-    return Fraction(int(value.p), int(value.q))
+        a = [sympy.Rational(coeffs.get(v, 0).numerator, coeffs.get(v, 0).denominator) for v in names]
+        b = sympy.Rational(rhs.numerator, rhs.denominator)
+        if rel in ("<=", "="):
+            ineqs.append((a, b))
+        if rel in (">=", "="):
+            ineqs.append(([-c for c in a], -b))
+    best = None
+    for subset in itertools.combinations(ineqs, n):
+        matrix = sympy.Matrix([a for a, _ in subset])
+        if matrix.rank() < n:
+            continue
+        point = matrix.LUsolve(sympy.Matrix([b for _, b in subset]))
+        if all(sum(c * x for c, x in zip(a, point)) <= b for a, b in ineqs):
+            value = sum(sympy.Rational(objective[v].numerator, objective[v].denominator) * x
+                        for v, x in zip(names, point))
+            best = value if best is None else max(best, value)
+    return None if best is None else Fraction(int(best.p), int(best.q))
 
 
 @settings(max_examples=60, deadline=None)
@@ -54,7 +66,7 @@ def _sympy(names, rows, objective):
 def test_exact_simplex_agrees_with_sympy(lp):
     names, rows, objective = lp
     exact_rows = rows_from(rows)
-    expected = _sympy(names, rows, objective)
+    expected = _vertex_oracle(names, rows, objective)
     status, point, value = maximize(exact_rows, objective)
     assert feasible(exact_rows).feasible == (expected is not None)
     if expected is None:

@@ -13,6 +13,8 @@ are exactly the existence of a run through the given points.
 
 from __future__ import annotations
 
+import itertools
+
 from fractions import Fraction
 
 from gnc.backends.reach.product import FIXED_RATE
@@ -94,29 +96,36 @@ def replay(system: System, cex: Counterexample) -> list[str]:
             owners = {a.name for a in automata if label in a.synclabs}
             if movers != owners:
                 problems.append(f"step {k}: label {label} must move exactly {sorted(owners)}")
-        assigned: dict[str, Fraction] = {}
+        entry_next = dict(nxt.entry)
+        choices: list[list[dict[str, Fraction]]] = []  # per moving automaton: the resets it may apply
         for a in automata:
             here, there = located[a.name], nxt_loc.get(a.name)
             if a.name not in movers:
                 if here != there:
                     problems.append(f"step {k}: automaton {a.name} changed location without moving")
                 continue
-            options = [t for t in a.location(here).transitions if t.label == label and t.target == there]
-            ok = None
-            for t in options:
-                if all(c.holds(exit_) for c in t.guard):
-                    vals = {r.var: r.expr.evaluate(exit_) for r in t.resets}
-                    if all(assigned.get(v, val) == val and dict(nxt.entry)[v] == val for v, val in vals.items()):
-                        ok = vals
-                        break
-            if ok is None:
+            options = []
+            for t in a.location(here).transitions:
+                if t.label == label and t.target == there and all(c.holds(exit_) for c in t.guard):
+                    options.append({r.var: r.expr.evaluate(exit_) for r in t.resets})
+            if not options:
                 problems.append(f"step {k}: no transition of {a.name} from {here} to {there} "
                                 f"with label {label} is enabled at the exit")
-            else:
-                assigned.update(ok)
-        for n in names:
-            if n not in assigned and dict(nxt.entry)[n] != exit_[n]:
-                problems.append(f"step {k}: {n} changes on the jump without an assignment")
+            choices.append(options)
+        if len(choices) == len(movers):
+            # Parallel transitions may differ only in their resets: the jump is explained when
+            # some choice of one enabled transition per moving automaton gives exactly the entry.
+            def explains(combo) -> bool:
+                assigned: dict[str, Fraction] = {}
+                for vals in combo:
+                    for v, val in vals.items():
+                        if assigned.setdefault(v, val) != val:
+                            return False
+                return all(entry_next[n] == assigned.get(n, exit_[n]) for n in names)
+
+            if not any(explains(combo) for combo in itertools.product(*choices)):
+                problems.append(f"step {k}: no enabled transitions explain the values after the jump "
+                                "(a variable changes without an assignment, or is assigned another value)")
     last = cex.steps[-1]
     d = system.unsafe.disjuncts[cex.unsafe_disjunct] if 0 <= cex.unsafe_disjunct < len(system.unsafe.disjuncts) else None
     located = dict(last.locations)
