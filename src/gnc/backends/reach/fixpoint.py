@@ -410,8 +410,12 @@ def _time_pieces(P, data: "_LocData", index: Mapping[str, int], dim: int) -> lis
     ``"positive"``: ``P`` itself and the positive-time successors, when ``cone(R)`` from
     generators would add closure points (``R`` unbounded or with strict constraints).
     """
+    from ppl import NNC_Polyhedron
+
     if data.rate_rays is None:
         return [("zero", P)]
+    if not data.rate_rays:
+        return [("any", NNC_Polyhedron(P))]  # R = {0}: time passes and nothing moves; P <= I
     if data.closed_bounded:
         return [("any", _intersect(_elapse(P, data.rate_rays), data.invariant))]
     pos = _intersect(_positive_elapse(P, data.rates, index, dim), data.invariant)
@@ -421,8 +425,25 @@ def _time_pieces(P, data: "_LocData", index: Mapping[str, int], dim: int) -> lis
     return pieces
 
 
-def _affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int):
-    """The image of ``P`` under the simultaneous reset ``x_v := e_v(x)`` (others unchanged)."""
+def _affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int,
+                  fixed: Mapping[str, Fraction] | None = None):
+    """The image of ``P`` under the simultaneous reset ``x_v := e_v(x)`` (others unchanged).
+
+    ``fixed``: variables known to take one value throughout ``P`` (the discrete values of the
+    state's key), which makes a constant reset of them an invertible translation.
+    """
+    from ppl import NNC_Polyhedron
+
+    if not resets:
+        return NNC_Polyhedron(P)
+    fast = _native_affine_image(P, resets, index, fixed or {})
+    if fast is not None:
+        return fast
+    return _generator_affine_image(P, resets, index, dim)
+
+
+def _generator_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int):
+    """The reset image of ``P`` computed generator by generator (any rational affine reset)."""
     from ppl import Generator_System, NNC_Polyhedron, closure_point, line, point, ray
 
     if not resets or P.is_empty():
@@ -455,6 +476,46 @@ def _affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, 
     return _from_generators(gs, dim)
 
 
+def _native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int],
+                         fixed: Mapping[str, Fraction]):
+    """The reset image by PPL's own exact operations, or ``None`` when they cannot express it.
+
+    A simultaneous reset equals a sequence of single-variable maps when no reset expression reads
+    a variable that another (non-constant) reset assigns: the non-constant maps ``x_v := e_v(x)``
+    (integer coefficients; PPL's ``affine_image``, which may read ``x_v`` itself) go first, on
+    the old values, then every constant reset ``x_v := c`` is ``exists x_v`` followed by
+    ``q x_v = p`` for ``c = p/q`` -- or, when ``x_v = c0`` throughout ``P`` (``fixed``), the
+    invertible translation ``x_v := x_v + (c - c0)``, which PPL applies to the constraints without
+    a conversion to generators (the discrete-level resets of a lowered goal network).  Anything else (rational coefficients, chained reads) returns
+    ``None`` and is mapped generator by generator by :func:`_affine_image`.
+    """
+    from ppl import NNC_Polyhedron, Variable
+
+    constant = [(v, e.const) for v, e in resets if e.is_constant()]
+    moving = [(v, e) for v, e in resets if not e.is_constant()]
+    assigned = {v for v, _ in moving}
+    for v, e in moving:
+        if any(c.denominator != 1 for _, c in e.coeffs) or e.const.denominator != 1:
+            return None
+        if any(n in assigned and n != v for n, _ in e.coeffs):
+            return None
+    Q = NNC_Polyhedron(P)
+    for v, e in moving:
+        Q.affine_image(Variable(index[v]), _ppl_expr({index[n]: int(q) for n, q in e.coeffs}, int(e.const)))
+    for v, c in constant:
+        x = Variable(index[v])
+        c0 = fixed.get(v)
+        if c0 is not None and v not in assigned:
+            shift = c - c0
+            if shift.denominator == 1:
+                if shift:
+                    Q.affine_image(x, x + int(shift))
+                continue
+        Q.unconstrain(x)
+        Q.add_constraint(c.denominator * x == c.numerator)
+    return Q
+
+
 def _intersect(P, Q):
     from ppl import NNC_Polyhedron
 
@@ -477,6 +538,8 @@ class _State:
     depth: int
     mode: str = "any"  #: the dwell of this state's time piece: "any", "zero" or "positive"
     dead: bool = False
+    #: the fixed values of the discrete variables (``None`` where not fixed), see :meth:`_Search.key`
+    key: tuple | None = None
 
 
 @dataclass
@@ -510,24 +573,83 @@ class _Search:
                 out.append(None)
         return tuple(out)
 
-    def add(self, st: _State) -> bool:
-        """Store ``st`` unless an earlier state of its tuple contains it; retire the ones it contains."""
-        buckets = self.passed.setdefault(st.locs, {})
-        key = self.key(st.poly) if self.discrete_dims else ()
-        fixed = [i for i, v in enumerate(key) if v is not None]
-        if len(fixed) <= 8:
-            candidates = []
-            for mask in range(1 << len(fixed)):
-                k = list(key)
-                for b, i in enumerate(fixed):
-                    if mask >> b & 1:
-                        k[i] = None
-                candidates.append(tuple(k))
-        else:  # too many patterns: compare with every state of the tuple
-            candidates = list(buckets)
-        for k in candidates:
+    def fixed_discrete(self, key: tuple | None) -> dict[str, Fraction]:
+        """The discrete variables that ``key`` fixes, with their values."""
+        if not key:
+            return {}
+        names = self.product.space.names
+        return {names[i]: v for i, v in zip(self.discrete_dims, key) if v is not None}
+
+    def successor_key(self, parent: tuple, resets: Sequence[tuple[str, LinExpr]], poly) -> tuple:
+        """The key of a non-empty successor of a state with key ``parent``, without an LP where possible.
+
+        Discrete variables have rate 0 and a jump only intersects (guard, invariant) and resets, so
+        a value fixed in the parent stays fixed unless reset, and a constant reset fixes it; only
+        a variable free in the parent or reset to an expression needs :meth:`key`'s two LPs.
+        """
+        reset = dict(resets)
+        names = self.product.space.names
+        out = []
+        for i, v in zip(self.discrete_dims, parent):
+            e = reset.get(names[i])
+            if e is not None and e.is_constant():
+                out.append(e.const)
+            elif e is None and v is not None:
+                out.append(v)
+            else:
+                return self.key(poly)
+        return tuple(out)
+
+    def covered_in_time(self, locs: tuple[str, ...], poly, key: tuple) -> bool:
+        """Whether a stored time-closed state of ``locs`` contains ``poly``, hence all its time successors.
+
+        A state of mode ``"any"`` is ``Q = (S (+) cone(R)) & I`` and one of mode ``"positive"`` is
+        ``{s + t r : t > 0, r in R} & I``; both are closed under the time successors of their
+        location tuple (``R`` and ``I`` convex: ``t r + t' r' = (t + t') r''`` with ``r'' in R``), so
+        ``poly <= Q`` makes every piece of ``post_t(poly)`` a subset of ``Q`` -- the time elapse
+        need not be computed.  ``"zero"`` states (no dwell) are not time-closed and are skipped.
+        """
+        buckets = self.passed.get(locs)
+        if not buckets:
+            return False
+        for k in self._candidates(key, buckets):
             for j in buckets.get(k, ()):
-                if self.states[j].poly.contains(st.poly):
+                Q = self.states[j]
+                if Q.mode != "zero" and Q.poly.contains(poly):
+                    return True
+        return False
+
+    @staticmethod
+    def _candidates(key: tuple, buckets: Mapping[tuple, list[int]]) -> list[tuple]:
+        """The bucket keys whose states may contain a state with discrete values ``key``."""
+        fixed = [i for i, v in enumerate(key) if v is not None]
+        if len(fixed) > 8:  # too many patterns: compare with every state of the tuple
+            return list(buckets)
+        candidates = []
+        for mask in range(1 << len(fixed)):
+            k = list(key)
+            for b, i in enumerate(fixed):
+                if mask >> b & 1:
+                    k[i] = None
+            candidates.append(tuple(k))
+        return candidates
+
+    def add(self, st: _State, checked_below: int = 0) -> bool:
+        """Store ``st`` unless an earlier state of its tuple contains it; retire the ones it contains.
+
+        ``checked_below``: the time-closed states numbered below it are known not to contain
+        ``st`` (:meth:`covered_in_time` said so for a subset of ``st.poly``), and are skipped.
+        """
+        buckets = self.passed.setdefault(st.locs, {})
+        if st.key is None:
+            st.key = self.key(st.poly) if self.discrete_dims else ()
+        key = st.key
+        for k in self._candidates(key, buckets):
+            for j in buckets.get(k, ()):
+                Q = self.states[j]
+                if j < checked_below and Q.mode != "zero":
+                    continue
+                if Q.poly.contains(st.poly):
                     return False
         same = buckets.setdefault(key, [])
         keep = []
@@ -540,6 +662,22 @@ class _Search:
         buckets[key] = keep
         self.states.append(st)
         return True
+
+
+def _discrete_holds(constraints: Iterable[Constraint], key: tuple, search: _Search) -> bool:
+    """``False`` when a constraint over fixed discrete variables alone is false at ``key``.
+
+    Exact rational evaluation, a prefilter only: a ``True`` answer still goes through the
+    polyhedral intersection (a guard or an unsafe region disjoint from the state's discrete
+    values then costs no polyhedron).
+    """
+    fixed = search.fixed_discrete(key)
+    if not fixed:
+        return True
+    for c in constraints:
+        if c.expr.coeffs and all(n in fixed for n, _ in c.expr.coeffs) and not c.holds(fixed):
+            return False
+    return True
 
 
 def _unsafe_targets(product: _Product, system: System):
@@ -619,7 +757,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         st = search.states[k]
         iterations = max(iterations, st.depth + 1)
         for n, d, pattern, U in targets:
-            if all(st.locs[i] == loc for i, loc in pattern.items()):
+            if all(st.locs[i] == loc for i, loc in pattern.items()) and _discrete_holds(d.constraints, st.key, search):
                 Q = _intersect(st.poly, U)
                 if not Q.is_empty():
                     hits.append((k, Q, d))
@@ -634,7 +772,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             continue
         data = product.data(st.locs)
         for jump in data.jumps:
-            if not jump.consistent:
+            if not jump.consistent or not _discrete_holds(jump.guard, st.key, search):
                 continue
             search.jumps_tried += 1
             G = NNC_Polyhedron(st.poly)
@@ -644,16 +782,22 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
                     guard = guards[id(jump)] = _constraints_to_ppl(jump.guard, product.index)
                 for c in guard:
                     G.add_constraint(c)
-                if G.is_empty():
-                    continue
-            P = _affine_image(G, jump.resets, product.index, space.dim)
+                # No emptiness test yet: the image of an empty set is empty, and the one test
+                # after the target invariant saves a conversion to generators per jump.
+            P = _affine_image(G, jump.resets, product.index, space.dim, search.fixed_discrete(st.key))
             tdata = product.data(jump.target)
             P.intersection_assign(tdata.invariant)
             if P.is_empty():
                 continue
+            key = search.successor_key(st.key, jump.resets, P) if search.discrete_dims else ()
+            if search.covered_in_time(jump.target, P, key):
+                continue  # every time successor is already stored
+            checked = len(search.states)
             for mode, piece in _time_pieces(P, tdata, product.index, space.dim):
-                nst = _State(jump.target, piece, k, jump, None, st.depth + 1, mode)
-                if search.add(nst):
+                nst = _State(jump.target, piece, k, jump, None, st.depth + 1, mode, key=key)
+                # The "any" and "zero" pieces contain P, so no time-closed state checked above
+                # contains them; a "positive" piece need not contain P and is checked in full.
+                if search.add(nst, checked if mode != "positive" else 0):
                     waiting.append(len(search.states) - 1)
 
     stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
