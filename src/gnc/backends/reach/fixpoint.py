@@ -772,6 +772,10 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             continue
         data = product.data(st.locs)
         for jump in data.jumps:
+            if timeout is not None and time.perf_counter() - t0 > timeout:
+                # checked per jump too: one state's successors are a bounded but not small amount of work
+                complete, reason = False, f"the time limit of {timeout} s was reached"
+                break
             if not jump.consistent or not _discrete_holds(jump.guard, st.key, search):
                 continue
             search.jumps_tried += 1
@@ -799,6 +803,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
                 # contains them; a "positive" piece need not contain P and is checked in full.
                 if search.add(nst, checked if mode != "positive" else 0):
                     waiting.append(len(search.states) - 1)
+        if not complete:
+            break
 
     stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
         len(search.states), len(search.passed), iterations, time.perf_counter() - t0, search.jumps_tried)

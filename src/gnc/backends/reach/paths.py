@@ -114,6 +114,10 @@ class ExploreOutcome:
     timelocks: list = field(default_factory=list)
 
 
+class _OutOfTime(Exception):
+    """The exploration's time limit passed (raised by :meth:`PathEngine.feasible`)."""
+
+
 class PathEngine:
     """Breadth-first exploration of path prefixes (shortest counterexamples first)."""
 
@@ -126,10 +130,18 @@ class PathEngine:
         self._ids = 0
         self.lps = 0
         self._float = None  # the HiGHS front (floatlp.FloatLP), made when a system is large
+        self._deadline: float | None = None  # monotonic time; set only while explore runs
 
     # -- LP ----------------------------------------------------------------------------------
     def feasible(self, rows) -> exact.LPResult:
-        """Certified feasibility: exact simplex for small systems, HiGHS + exact certificates for large."""
+        """Certified feasibility: exact simplex for small systems, HiGHS + exact certificates for large.
+
+        During :meth:`explore` with a timeout, an LP asked for past the deadline raises
+        :class:`_OutOfTime` instead: the limit then bounds the expansion of one state too (its
+        unsafe tests, guards and blocking checks are each an LP), not only the queue.
+        """
+        if self._deadline is not None and time.monotonic() > self._deadline:
+            raise _OutOfTime
         self.lps += 1
         if len(rows) >= FLOAT_LP_ROWS:
             if self._float is None:
@@ -214,8 +226,21 @@ class PathEngine:
 
     # -- exploration ---------------------------------------------------------------------------
     def explore(self, stop_at_first: bool = True, watch_blocking: bool = True) -> ExploreOutcome:
+        """Explore the symbolic paths breadth first; a bound stops it with ``complete = False``."""
         start = time.monotonic()
         out = ExploreOutcome(True, "")
+        self._deadline = None if self.limits.timeout is None else start + self.limits.timeout
+        try:
+            return self._explore(start, out, stop_at_first, watch_blocking)
+        except _OutOfTime:
+            # hits found so far stay (each has its own exact LP); the rest is unknown
+            out.complete, out.reason = False, f"timeout after {self.limits.timeout:g} s"
+            out.lps = self.lps
+            return out
+        finally:
+            self._deadline = None
+
+    def _explore(self, start: float, out: ExploreOutcome, stop_at_first: bool, watch_blocking: bool) -> ExploreOutcome:
         system = self.system
         state0 = {}
         for v in system.variables:
@@ -428,7 +453,8 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
     region = None
     region_complete = True
     if parametric:
-        deadline = None if limits.timeout is None else t0 + 2 * limits.timeout
+        # what is left of the same limit: the region is then incomplete, not late
+        deadline = None if limits.timeout is None else t0 + limits.timeout
         region, lps, projected = parameter_region([h.rows for h in outcome.hits], system.parameters, deadline)
         engine.lps += lps
         region_complete = outcome.complete and projected
@@ -442,7 +468,13 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
     if vacuity:
         from gnc.backends.reach.vacuity import vacuity_warnings
 
-        warnings = tuple(vacuity_warnings(system, engine.product, outcome, limits))
+        left = limits
+        if limits.timeout is not None:
+            # the vacuity probe explores again: give it what is left of the limit, not a new one
+            from dataclasses import replace
+
+            left = replace(limits, timeout=max(limits.timeout - (time.monotonic() - t0), 1e-3))
+        warnings = tuple(vacuity_warnings(system, engine.product, outcome, left))
     stats = Stats(
         symbolic_states=outcome.states,
         locations_reached=len(outcome.reached),
