@@ -237,6 +237,9 @@ class _LocData:
     #: cone(R) from R's generators is exact (R bounded and closed); otherwise time successors are
     #: split into a zero-dwell and a positive-dwell piece (see :func:`_time_pieces`)
     closed_bounded: bool = True
+    #: the invariant constraints some direction of cone(R) can violate (``None``: none can), the
+    #: only ones the "any" time piece must be intersected with (see :func:`_moving_invariant`)
+    moving_invariant: Any | None = None
 
 
 class _Product:
@@ -274,8 +277,9 @@ class _Product:
         invariant = _polyhedron(self.space.dim, _constraints_to_ppl(inv, self.index))
         R = _polyhedron(self.space.dim, _constraints_to_ppl(rates, self.index))
         closed_bounded = R.is_empty() or (R.is_bounded() and R.is_topologically_closed())
-        return _LocData(invariant, tuple(inv), tuple(rates), self._cone(rates), tuple(self._jumps(locs)),
-                        closed_bounded)
+        cone = self._cone(rates)
+        return _LocData(invariant, tuple(inv), tuple(rates), cone, tuple(self._jumps(locs)),
+                        closed_bounded, _moving_invariant(inv, cone, self.index, self.space.dim))
 
     def _cone(self, rates: Sequence[Constraint]):
         """Generators of cone(R) as rays/lines, or ``None`` when R is empty (time cannot pass)."""
@@ -340,6 +344,32 @@ class _Product:
             else:
                 per.append(list(a.location_names))
         return cartesian(*per)
+
+
+def _moving_invariant(inv: Sequence[Constraint], rays, index: Mapping[str, int], dim: int):
+    """The invariant constraints that moving along some generator of ``cone(R)`` can violate.
+
+    With ``P <= I`` and a constraint ``a.x REL b`` whose value no ray increases (``a.r <= 0``
+    for ``<``/``<=``, ``a.r >= 0`` for ``>``/``>=``, ``a.r = 0`` for ``=`` and for every line),
+    ``p + sum lambda_i r_i`` satisfies it for every ``p in P``, so ``(P (+) cone(R)) & I`` equals
+    ``(P (+) cone(R)) & I_moving`` exactly.  ``None`` when no constraint can be violated.
+    """
+    if not rays:
+        return None
+    dirs = [([int(c) for c in g.coefficients()] + [0] * dim)[:dim] for g in rays]
+    lines = [g.is_line() for g in rays]
+    keep = []
+    for c in inv:
+        a = [Fraction(0)] * dim
+        for n, q in c.expr.coeffs:
+            a[index[n]] = q
+        for d, is_line in zip(dirs, lines):
+            v = sum(ai * di for ai, di in zip(a, d) if di)
+            if (v != 0 and (is_line or c.rel == "=")) or (v > 0 and c.rel in ("<", "<=")) \
+                    or (v < 0 and c.rel in (">", ">=")):
+                keep.append(c)
+                break
+    return _polyhedron(dim, _constraints_to_ppl(keep, index)) if keep else None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -417,7 +447,10 @@ def _time_pieces(P, data: "_LocData", index: Mapping[str, int], dim: int) -> lis
     if not data.rate_rays:
         return [("any", NNC_Polyhedron(P))]  # R = {0}: time passes and nothing moves; P <= I
     if data.closed_bounded:
-        return [("any", _intersect(_elapse(P, data.rate_rays), data.invariant))]
+        E = _elapse(P, data.rate_rays)
+        if data.moving_invariant is not None:
+            E.intersection_assign(data.moving_invariant)
+        return [("any", E)]
     pos = _intersect(_positive_elapse(P, data.rates, index, dim), data.invariant)
     pieces = [("zero", P)]
     if not pos.is_empty():
