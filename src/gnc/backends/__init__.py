@@ -23,3 +23,13 @@ TARGETS: dict[str, Target] = {
     "tables": Target("elaboration and transition logic tables (Markdown)", "gnc.backends.tables"),
     "dot": Target("Graphviz views of the goal network and the automata", "gnc.backends.dot"),
 }
+
+
+def render_template(name: str, data: dict, **filters) -> str:
+    """Render ``templates/NAME`` (jinja2, strict undefined) with a prepared view ``data``."""
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.PackageLoader("gnc.backends", "templates"),
+                             undefined=jinja2.StrictUndefined, autoescape=False, keep_trailing_newline=True)
+    env.filters.update(filters)
+    return env.get_template(name).render(**data)

@@ -7,6 +7,7 @@ it readable (they are in the automata: see ``--target hytech``).
 
 from __future__ import annotations
 
+from gnc.backends import render_template
 from gnc.backends.ir import constraint as constraint_text
 from gnc.ir import automaton as ha
 from gnc.ir import goalnet as ir
@@ -62,11 +63,7 @@ def view(report: StaticReport, system: ha.System | None) -> dict:
 
 
 def render(data: dict) -> str:
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.PackageLoader("gnc.backends", "templates"),
-                             undefined=jinja2.StrictUndefined, autoescape=False, keep_trailing_newline=True)
-    return env.get_template("network.dot.j2").render(**data)
+    return render_template("network.dot.j2", data)
 
 
 def convert(report: StaticReport) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from gnc.backends import render_template
 from gnc.lowering.restrictions import StaticReport
 from gnc.parser.goalnet import parse_text
 from gnc.parser.loader import read_source, stdlib_dir
@@ -36,12 +37,7 @@ def view(report: StaticReport) -> dict:
 
 
 def render(data: dict) -> str:
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.PackageLoader("gnc.backends", "templates"),
-                             undefined=jinja2.StrictUndefined, autoescape=False, keep_trailing_newline=True)
-    env.filters["pyrepr"] = repr  # Python literals for the embedded sources
-    return env.get_template("mission.py.j2").render(**data)
+    return render_template("mission.py.j2", data, pyrepr=repr)  # Python literals for the sources
 
 
 def convert(report: StaticReport) -> str:
