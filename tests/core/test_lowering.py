@@ -109,3 +109,19 @@ def test_a_missing_fault_response_is_found():
     text += "    unsafe p1_degraded : active(GetToP1) and system_health != GOOD\n"
     result = run_engines(lowered(text).system, Limits(), "paths")
     assert result.verdict == "unsafe"
+
+
+def test_on_fail_ignore_covers_concurrent_conditions_and_boundaries():
+    text = PAPER.replace("goal GetToP2 : achieve position at p2 within 0.5\n    during system_health >= FAIR\n",
+                         "goal GetToP2 : achieve position at p2 within 0.5\n    during system_health >= FAIR\n"
+                         "    on fail ignore\n")
+    low = lowered(text)
+    goals = low.system.automaton("goals")
+    p2 = goals.location("GetToP2")
+    assert {t.target for t in p2.transitions if t.label == "Poor"} == {"GetToP2"}  # no fault response
+    assert {t.target for t in p2.transitions if t.label is None} == {"Success"}  # ends whatever the level
+    # ... yet the derived unsafe set still says GetToP2 runs while POOR: the checker finds it.
+    from gnc.backends.reach.command import run_engines
+    from gnc.backends.reach.paths import Limits
+
+    assert run_engines(low.system, Limits(), "paths").verdict == "unsafe"

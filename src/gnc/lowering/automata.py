@@ -372,7 +372,7 @@ class _Lowering:
         """Where a boundary leads under ``assignment``: a next configuration, Success or Safing."""
         rank = self.sched.groups[config.group].end if config.group >= 0 else 0
         ending = [self.net.goals[g] for g in config.running if self.sched.end(g) == rank]
-        if not all(self._goal_ok(g, assignment) for g in ending):
+        if not all(self._goal_ok(g, assignment) for g in ending if g.on_fail == "safe"):
             return SAFING
         if config.group + 1 >= len(self.sched.groups):
             return SUCCESS
@@ -392,7 +392,7 @@ class _Lowering:
             frontier = self._choice_points_at(rank, frozenset(decided))
         running = self._running(config.group + 1, frozenset(decided))
         starting = [self.net.goals[g] for g in running if self.sched.start(g) == rank]
-        if not all(self._goal_ok(g, assignment) for g in starting):
+        if not all(self._goal_ok(g, assignment) for g in starting if g.on_fail == "safe"):
             return SAFING
         position = dict(config.position)
         for g in ending:

@@ -676,6 +676,11 @@ class _Resolver:
                            "('at ...', a level) or an elaboration", d.span)
         self._rename_implicit(d.name, "during", during)
         self._rename_implicit(d.name, "before", before)
+        if on_fail != "safe":  # a goal's fault response covers its concurrent conditions too
+            from dataclasses import replace
+
+            for name in self._final_names(d.name, "during", during) + self._final_names(d.name, "before", before):
+                self.implicit[name] = replace(self.implicit[name], on_fail=on_fail)
         self.goals[d.name] = ir.Goal(d.name, d.kind, var.name, constraint, tuple(tactics),
                                      tuple(self._final_names(d.name, "during", during)),
                                      tuple(self._final_names(d.name, "before", before)),

@@ -782,7 +782,7 @@ class _Flight:
         rank = self.sched.groups[self.group].end if self.group >= 0 else 0
         ending = [g for g in sorted(self.running, key=self.logic.order.__getitem__) if self.sched.end(g) == rank]
         for g in ending:
-            if not self._ok(g):
+            if not self._ok(g) and self.net.goals[g].on_fail == "safe":
                 raise _Safe(g, f"{g} does not hold at its end: {self._why(g)}")
         if self.drive is not None and self.drive[0] in ending:
             self._stop_driving(t, arrived=True)
@@ -828,7 +828,7 @@ class _Flight:
         running = self.logic.running(group, frozenset(decided))
         starting = [g for g in sorted(running, key=self.logic.order.__getitem__) if self.sched.start(g) == rank]
         for g in starting:
-            if not self._ok(g):
+            if not self._ok(g) and self.net.goals[g].on_fail == "safe":
                 raise _Safe(g, f"{g} does not hold at its start: {self._why(g)}")
         self.group, self.running, self.decided = group, running, self.logic.live(decided, rank)
         for g in starting:
