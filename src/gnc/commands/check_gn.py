@@ -46,6 +46,7 @@ def check_goalnet(args) -> int:
 
 def verify(report: StaticReport, args, sources) -> int:
     """Lower to hybrid automata and decide the safety question (the paper's Section V.B)."""
+    from gnc.backends.reach import fixpoint
     from gnc.backends.reach.command import STATUS, render_text, run_engines
     from gnc.backends.reach.paths import Limits
     from gnc.lowering.automata import lower
@@ -53,7 +54,7 @@ def verify(report: StaticReport, args, sources) -> int:
     lowered = lower(report)
     limits = Limits(max_states=args.max_states or 100_000, timeout=args.timeout)
     engine = args.engine or "auto"
-    if engine == "auto" and _fixpoint_available():
+    if engine == "auto" and fixpoint.available():
         # Lowered goal networks interleave every degradation with every goal: the polyhedral
         # fixpoint merges those orders where the path engine enumerates them (measured on
         # examples/multi_fault.gn: 15 s against > 5 min); on the others the two cost the same.
@@ -79,14 +80,6 @@ def verify(report: StaticReport, args, sources) -> int:
         if result.warnings:
             print(render_all(result.warnings, sources), file=sys.stderr)
     return STATUS[result.verdict]
-
-
-def _fixpoint_available() -> bool:
-    try:
-        import ppl  # noqa: F401  (the optional 'ppl' extra)
-    except ImportError:
-        return False
-    return True
 
 
 def _load_json(args):
