@@ -10,13 +10,12 @@ from __future__ import annotations
 from fractions import Fraction
 
 from gnc.ir import goalnet as ir
+from gnc.ir.automaton import format_number
 from gnc.lowering.restrictions import StaticReport
 
 
 def q(x: Fraction | None) -> str:
-    if x is None:
-        return "inf"
-    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+    return "inf" if x is None else format_number(x)
 
 
 def point(p) -> str:

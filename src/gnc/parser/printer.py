@@ -10,6 +10,7 @@ it precedes or sits in (a trailing comment moves to its own line above the decla
 from __future__ import annotations
 
 from gnc.ir import ast
+from gnc.ir.automaton import format_number
 
 INDENT = "    "
 _EXPR_PREC = {"+": 1, "-": 1, "*": 2, "/": 2}
@@ -228,7 +229,7 @@ def format_cond(c: ast.Cond, parent: int = 0) -> str:
 def format_expr(e: ast.Expr, parent: int = 0, right: bool = False) -> str:
     match e:
         case ast.Num(value=value, text=text):
-            return text or _fraction_text(value)
+            return text or format_number(value)
         case ast.Name():
             return e.dotted
         case ast.Inf():
@@ -248,9 +249,3 @@ def format_expr(e: ast.Expr, parent: int = 0, right: bool = False) -> str:
                 return f"({text})"
             return text
     raise TypeError(f"not an expression: {e!r}")
-
-
-def _fraction_text(value) -> str:
-    if value.denominator == 1:
-        return str(value.numerator)
-    return f"{value.numerator}/{value.denominator}"
