@@ -132,7 +132,7 @@ def run_shape(texts: dict[int, str], repeat: int) -> None:
         assert count_goals(texts[n]) == n, (n, count_goals(texts[n]))
         try:
             seconds = time_one(texts[n], f"generated_{n}.gn", repeat)
-        except RecursionError:  # /work/notes/lang-bugs.md #8: the parser's tree builder recurses
+        except RecursionError:  # the parser's tree builder recursed as deep as the sequence (fixed; kept as a guard)
             print(f"{n:>6} {texts[n].count(chr(10)):>6}     failed: RecursionError (nesting as deep as the sequence)")
             continue
         growth = ""

@@ -1,4 +1,4 @@
-"""Exit statuses shared by every ``gnc`` command (DESIGN.md: the CLI contract)."""
+"""Exit statuses shared by every ``gnc`` command (docs/cli.md: exit status)."""
 
 OK = 0  #: success, or *safe*
 UNSAFE = 1  #: a counterexample was found

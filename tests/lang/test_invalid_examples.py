@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 # Files whose current diagnostics differ from the documented ones because of a known bug
-# (see /work/notes/lang-bugs.md); strict, so the fix is noticed and the entry removed.
+# (each entry says which); strict, so the fix is noticed and the entry removed.
 KNOWN_BUGS: dict[str, str] = {}
 
 _CODE = re.compile(r"^\S.*?: error\[(GN\d{3})\]", re.MULTILINE)

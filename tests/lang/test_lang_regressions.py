@@ -1,4 +1,4 @@
-"""Regressions of the front end found while writing the examples (see /work/notes/lang-bugs.md).
+"""Regressions of the front end found while writing the examples.
 
 Each test states the behaviour the language reference documents; a known bug is a strict xfail,
 so its fix shows up as XPASS and the marker is removed.

@@ -1,1 +1,1 @@
-"""The built-in simulated rover: world, kinematics, sensors, estimation and health (DESIGN.md: the runtime)."""
+"""The built-in simulated rover: world, kinematics, sensors, estimation and health."""
