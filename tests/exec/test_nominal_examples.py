@@ -1,6 +1,6 @@
 """Every example mission flown nominally (no injection): no health change, the documented outcome.
 
-Regression for lang-bugs #14 (a nominal run voted a healthy LADAR POOR/FAILED on out-and-back
+Regression (a nominal run voted a healthy LADAR POOR/FAILED on out-and-back
 missions) and #15 (a mission without a drive leg crashed with exit 70).
 """
 

@@ -19,7 +19,7 @@ def _outcome(text: str):
         return None, [d.code for d in exc.diagnostics]
 
 
-def test_a_site_defined_from_a_later_site_is_resolved_or_reported():  # lang-bugs.md #5
+def test_a_site_defined_from_a_later_site_is_resolved_or_reported():
     report, codes = _outcome("use rover\nsite a = b + (1, 0)\nsite b = (1, 1)\ngoal G : achieve position at a\n")
     # Either the forward reference resolves (G is kept) or resolution reports it (a GN1xx code).
     assert any(c.startswith("GN1") for c in codes) or (report is not None and "G" in report.network.goals)
@@ -46,7 +46,7 @@ def test_a_program_without_goals_is_valid():
     assert codes == []
 
 
-def test_the_caret_stands_under_the_span_in_a_line_with_tabs():  # lang-bugs.md #11
+def test_the_caret_stands_under_the_span_in_a_line_with_tabs():
     from gnc.diagnostics import render_all
 
     text = "use rover\nsite c1 = (6, 0)\ngoal G : achieve position at c1\n\tduring\tgps_health >= BLUE\n"
@@ -58,7 +58,7 @@ def test_the_caret_stands_under_the_span_in_a_line_with_tabs():  # lang-bugs.md 
     assert quoted[start:start + 4] == "BLUE"
 
 
-def test_an_exact_timing_bound_over_a_sequence_is_valid():  # lang-bugs.md #12
+def test_an_exact_timing_bound_over_a_sequence_is_valid():
     text = ("use rover\ngoal G0 : maintain position where x <= 1\n    elaborates G1 then G2\n"
             "goal G1 : maintain position where x <= 1\ngoal G2 : maintain position where x <= 1\n"
             "timing start(G0) -> end(G0) in [1, 1]\n")
@@ -67,7 +67,7 @@ def test_an_exact_timing_bound_over_a_sequence_is_valid():  # lang-bugs.md #12
     assert len(report.schedule.classes) == 3
 
 
-def test_a_thousand_legs_in_one_sequence():  # lang-bugs.md #8: no RecursionError
+def test_a_thousand_legs_in_one_sequence():  # no RecursionError
     legs = [f"L{i}" for i in range(1000)]
     text = ("use rover\ngoal R : maintain position on route\n    elaborates " + " then ".join(legs) + "\n"
             + "".join(f"goal {leg} : achieve position at ({i}, 0)\n" for i, leg in enumerate(legs)))
@@ -76,7 +76,7 @@ def test_a_thousand_legs_in_one_sequence():  # lang-bugs.md #8: no RecursionErro
     assert len(report.schedule.classes) == 1001
 
 
-def test_an_exact_duration_is_not_an_instant():  # lang-bugs.md #13
+def test_an_exact_duration_is_not_an_instant():
     report, codes = _outcome("use rover\ngoal G0 : maintain position where x <= 1\n    duration [1, 1]\n")
     assert codes == []
     assert report.schedule.start("G0") < report.schedule.end("G0")

@@ -2,7 +2,7 @@
 
 Routes: 3-5 sites, legs of 0.8-9 m in any direction (axis-aligned and diagonal, with reversals and
 sharp turns), corridor half-widths 0.3-1 m; the world is :func:`world_from_route`'s. Regression for
-lang-bugs #14: an out-and-back route lost its end walls and pillars, and a turn in place lost the
+Regression: an out-and-back route lost its end walls and pillars, and a turn in place lost the
 LADAR's scan match for good.
 """
 
