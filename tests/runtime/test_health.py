@@ -209,3 +209,50 @@ def test_a_marginal_gps_bias_is_not_blamed_on_the_ladar():
         sensors = default_sensors()
         sensors[0].inject("degrade", 8.0, severity=0.1)
         assert drive(WORLD, ROUTE, sensors, seed=seed, config=CONFIG).changes == ()
+
+
+def test_the_paper_rule_is_compiled_from_the_missions_own_rule():
+    """The vote's rule is the mission's ``state ... dependent`` rule, not a hand-written copy."""
+    from pathlib import Path
+
+    from gnc.pipeline import analyse_file
+    from gnc.runtime.health import compile_rule
+
+    net = analyse_file(Path(__file__).resolve().parents[2] / "examples" / "two_sites.gn").network
+    rule = compile_rule(net, "system_health")
+    for gps, ladar, odo in itertools.product(Health, repeat=3):
+        healths = {"gps": gps, "ladar": ladar, "odometry": odo}
+        want = (Health.GOOD if gps == Health.GOOD and (ladar >= Health.FAIR or odo >= Health.FAIR)
+                else Health.FAIR if ladar >= Health.FAIR and odo >= Health.FAIR else Health.POOR)
+        assert derived_health(rule, healths) == want == derived_health(PAPER_SYSTEM_HEALTH, healths)
+
+
+def test_compile_rule_inlines_dependent_variables_and_rejects_what_a_vote_cannot_read():
+    import pytest as _pytest
+
+    from gnc.pipeline import analyse_text
+    from gnc.runtime.health import compile_rule
+
+    text = """use rover
+state nav : dependent Health =
+    GOOD if gps_health == GOOD
+    POOR if ladar_health in {FAILED, POOR}
+    FAIR otherwise
+state sys : dependent Health =
+    FAIR if nav == FAIR or odometry_health != GOOD
+    GOOD if nav >= FAIR
+    POOR otherwise
+state where_h : dependent Health =
+    GOOD if position.x <= 3
+    POOR otherwise
+goal A : achieve position at (1, 0)
+"""
+    net = analyse_text(text).network
+    rule = compile_rule(net, "sys")
+    for gps, ladar, odo in itertools.product(Health, repeat=3):
+        nav = Health.GOOD if gps == Health.GOOD else Health.POOR if ladar <= Health.POOR else Health.FAIR
+        want = Health.FAIR if nav == Health.FAIR or odo != Health.GOOD else Health.GOOD if nav >= Health.FAIR \
+            else Health.POOR
+        assert derived_health(rule, {"gps": gps, "ladar": ladar, "odometry": odo}) == want
+    with _pytest.raises(ValueError, match="Linear"):
+        compile_rule(net, "where_h")

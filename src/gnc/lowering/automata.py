@@ -64,12 +64,11 @@ from typing import Iterable
 from gnc.diagnostics import Diagnostic, GncError, Span
 from gnc.ir import automaton as ha
 from gnc.ir import goalnet as ir
+from gnc.lowering.elaboration import NEXT, SAFING, SUCCESS, Env, NotRepresentable, Semantics
 from gnc.lowering.restrictions import StaticReport
 from gnc.lowering.schedule import Choice, Schedule
 
 GOALS = "goals"
-SUCCESS = "Success"
-SAFING = "Safing"
 MAX_CONFIGURATIONS = 10_000
 
 
@@ -164,6 +163,7 @@ class _Lowering:
         self.report = report
         self.net: ir.GoalNetwork = report.network
         self.sched: Schedule = report.schedule
+        self.sem = Semantics(report)
         self.parents = self.net.parents()
         self.csv = [v for v in self.net.states.values() if v.category == "controllable"]
         self.names: dict[str, str] = {}
@@ -243,40 +243,15 @@ class _Lowering:
         names = list(self.degrading)
         return [dict(zip(names, combo)) for combo in itertools.product(*(self.degrading[n].levels for n in names))]
 
-    def _value(self, var_name: str, assignment: dict[str, str]) -> str | None:
-        """The level of a discrete variable under an assignment of the degrading ones."""
-        if var_name in assignment:
-            return assignment[var_name]
-        var = self.net.states[var_name]
-        if isinstance(var.rule, tuple):
-            for case in var.rule:
-                if case.when is None or self._holds(case.when, assignment):
-                    return case.level
-            return None
-        if isinstance(var.initial, str):
-            return var.initial
-        return var.domain.levels[-1]  # no model and no initial value: assumed at its best level
-
     def _holds(self, cond: ir.Condition, assignment: dict[str, str]) -> bool:
-        match cond:
-            case ir.LevelIn(var=var, allowed=allowed):
-                return self._value(var, assignment) in allowed
-            case ir.AllOf(items=items):
-                return all(self._holds(i, assignment) for i in items)
-            case ir.AnyOf(items=items):
-                return any(self._holds(i, assignment) for i in items)
-            case ir.Negation(item=item):
-                return not self._holds(item, assignment)
-            case ir.Always():
-                return True
-        raise LoweringError(Diagnostic("GN302", "only level conditions can be lowered here (a tactic guard or "
-                                       "entry condition on a continuous variable is not supported yet)",
-                                       getattr(cond, "span", None)))
+        """A condition on the levels of an assignment of the degrading variables (the shared semantics)."""
+        try:
+            return self.sem.holds(cond, Env(assignment))
+        except NotRepresentable as e:
+            raise LoweringError(_not_lowered(e)) from None
 
     def _goal_ok(self, goal: ir.Goal, assignment: dict[str, str]) -> bool:
-        if isinstance(goal.constraint, ir.LevelSet):
-            return self._value(goal.var, assignment) in goal.constraint.allowed
-        return True
+        return self.sem.goal_holds(goal, Env(assignment))
 
     def _cubes(self, assignments: list[dict[str, str]]) -> list[dict[str, frozenset[str]]]:
         """A compact union of cubes (per-variable level sets) covering exactly ``assignments``."""
@@ -337,84 +312,19 @@ class _Lowering:
             return []
         return [(Config(-1, frozenset(), tuple(position), frozenset()), None)]
 
-    def _running(self, group_index: int, decided: frozenset[Choice]) -> frozenset[str]:
-        chosen = {c.goal: c.tactic for c in decided}
-        group = self.sched.groups[group_index]
-        out = []
-        for name in group.goals:
-            ctx = self.sched.contexts[name]
-            if all(chosen.get(c.goal) == c.tactic for c in ctx):
-                out.append(name)
-        return frozenset(out)
-
-    def _choice_points_at(self, rank: int, decided: frozenset[Choice]) -> list[ir.Goal]:
-        chosen = {c.goal: c.tactic for c in decided}
-        out = []
-        for goal in self.net.goals.values():
-            if len(goal.tactics) > 1 and self.sched.start(goal.name) == rank and goal.name not in chosen:
-                if all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[goal.name]):
-                    out.append(goal)
-        return out
-
     def _branches(self, running: frozenset[str]) -> list[str]:
-        csv_names = {v.name for v in self.csv}
-        on_csv = [g for g in running if self.net.goals[g].var in csv_names]
-        ancestors = set()
-        for g in on_csv:
-            node = g
-            while node in self.parents:
-                node = self.parents[node]
-                ancestors.add(node)
-        order = list(self.net.goals)
-        return sorted((g for g in on_csv if g not in ancestors), key=order.index)
+        return list(self.sem.branches(running))
 
     def _entering(self, config: Config, assignment: dict[str, str]):
         """Where a boundary leads under ``assignment``: a next configuration, Success or Safing."""
-        rank = self.sched.groups[config.group].end if config.group >= 0 else 0
-        ending = [self.net.goals[g] for g in config.running if self.sched.end(g) == rank]
-        if not all(self._goal_ok(g, assignment) for g in ending if g.on_fail == "safe"):
-            return SAFING
-        if config.group + 1 >= len(self.sched.groups):
-            return SUCCESS
-        decided = set(config.decided)
-        frontier = self._choice_points_at(rank, frozenset(decided))
-        while frontier:  # nested choice points elaborate together, outermost first
-            for goal in frontier:
-                pick = None
-                for tactic in goal.tactics:
-                    trial = frozenset(decided | {Choice(goal.name, tactic.index)})
-                    if self._viable(goal, tactic, rank, trial, assignment):
-                        pick = tactic.index
-                        break
-                if pick is None:
-                    return SAFING
-                decided.add(Choice(goal.name, pick))
-            frontier = self._choice_points_at(rank, frozenset(decided))
-        running = self._running(config.group + 1, frozenset(decided))
-        starting = [self.net.goals[g] for g in running if self.sched.start(g) == rank]
-        if not all(self._goal_ok(g, assignment) for g in starting if g.on_fail == "safe"):
-            return SAFING
-        position = dict(config.position)
-        for g in ending:
-            if isinstance(g.constraint, ir.AtPoint) and g.var in position:
-                position[g.var] = g.constraint.point
-        live = frozenset(c for c in decided if self.sched.end(c.goal) > rank)
-        return Config(config.group + 1, running, tuple(sorted(position.items())), live)
-
-    def _viable(self, goal: ir.Goal, tactic: ir.Tactic, rank: int, decided, assignment) -> bool:
-        if tactic.guard is not None and not self._holds(tactic.guard, assignment):
-            return False
-        chosen = {c.goal: c.tactic for c in decided}
-        for name in self.net.subtree(ir.elaboration_goals(tactic.body)):
-            g = self.net.goals[name]
-            # Goals under a nested choice not made yet are judged when it is made (its own
-            # elaboration; none viable there: Safing), not here.
-            if not all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[name]):
-                continue
-            checks_now = (g.origin == "before" and self.sched.end(name) == rank) or self.sched.start(name) == rank
-            if checks_now and not self._goal_ok(g, assignment):
-                return False
-        return True
+        try:
+            crossing = self.sem.cross(config.group, config.running, config.decided, Env(assignment))
+        except NotRepresentable as e:
+            raise LoweringError(_not_lowered(e)) from None
+        if crossing.outcome != NEXT:
+            return crossing.outcome
+        position = self.sem.position_after(dict(config.position), crossing.ending)
+        return Config(crossing.group, crossing.running, tuple(sorted(position.items())), crossing.decided)
 
     # -------------------------------------------------------------- geometry
     def _leg(self, var: ir.StateVar, start, goal: ir.Goal):
@@ -563,7 +473,7 @@ class _Lowering:
             def outcome(a, d=d, level=level):
                 after = dict(a)
                 after[d.var.name] = level
-                broken = [g for g in running if g.on_fail == "safe" and not self._goal_ok(g, after)]
+                broken = [g for g in running if self.sem.response(g) == "safe" and not self._goal_ok(g, after)]
                 return SAFING if broken else here
             for target, guards in self._partition_guards(outcome).items():
                 for guard in guards:
@@ -725,6 +635,11 @@ class _Lowering:
                                                         for v, lv in zip(cube, combo))
                         out.append(ha.RegionDisjunct(atoms, tuple(cons), span=unsafe.span))
         return out
+
+
+def _not_lowered(e: NotRepresentable) -> Diagnostic:
+    return Diagnostic("GN302", "only level conditions can be lowered here (a tactic guard or entry condition on a "
+                      f"continuous variable is not supported yet; this is {e.what})", e.span)
 
 
 def _dnf(cond: ir.Condition, positive: bool = True) -> list[list[tuple[ir.Condition, bool]]]:

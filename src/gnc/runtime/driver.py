@@ -52,13 +52,13 @@ import numpy as np
 from gnc.diagnostics import Diagnostic, GncError, did_you_mean
 from gnc.output import write_atomic
 from gnc.runtime.health import (
-    PAPER_SYSTEM_HEALTH,
     Health,
     HealthChange,
     HealthConfig,
     HealthMonitor,
     RuleTable,
     derived_health,
+    paper_system_health,
     healthy_set,
 )
 from gnc.runtime.kalman import STATE_NAMES, FilterBank, ProcessNoise
@@ -212,7 +212,8 @@ class DriverConfig:
     health : HealthConfig
         Health vote settings.
     rule : RuleTable
-        The derived (system) health rule; the paper's by default. Its variables must be sensors.
+        The derived (system) health rule (:func:`~gnc.runtime.health.compile_rule` of a mission's rule);
+        ``None``: the paper's, compiled from its mission text. Its variables must be sensors.
     limits : RoverLimits
         The rover's actuator limits (also the filters' command model).
     backend : {"auto", "numba", "numpy"}
@@ -227,7 +228,7 @@ class DriverConfig:
     initial_sigma: tuple[float, float, float, float, float] = (0.05, 0.05, 0.02, 0.02, 0.02)
     noise: ProcessNoise = field(default_factory=ProcessNoise)
     health: HealthConfig = field(default_factory=HealthConfig)
-    rule: RuleTable = PAPER_SYSTEM_HEALTH
+    rule: RuleTable | None = None
     limits: RoverLimits = field(default_factory=RoverLimits)
     backend: str = "auto"
 
@@ -400,7 +401,8 @@ def drive(
     names = [s.name for s in sensors]
     injections = tuple(injections)
     validate_injections(injections, names)
-    missing = sorted(config.rule.variables() - set(names))
+    rule = config.rule if config.rule is not None else paper_system_health()
+    missing = sorted(rule.variables() - set(names))
     if missing:
         raise _rt_error(
             "RT006",
@@ -425,7 +427,7 @@ def drive(
     )
     monitor = HealthMonitor(bank, config.health, periods={s.name: 1.0 / s.rate_hz for s in sensors})
     levels = monitor.levels
-    system = derived_health(config.rule, levels)
+    system = derived_health(rule, levels)
     estimate = bank.select(healthy_set(levels))
 
     # Event times are exact multiples k * period of each period: [sensors..., control, health, record].
@@ -464,7 +466,7 @@ def drive(
                 ks[i_health] += 1
                 nxt[i_health] = ks[i_health] * periods[i_health]
                 levels = monitor.evaluate(t)
-                system = derived_health(config.rule, levels)
+                system = derived_health(rule, levels)
                 selected = bank.select(healthy_set(levels)).index
             if nxt[i_ctrl] <= due_t:
                 ks[i_ctrl] += 1

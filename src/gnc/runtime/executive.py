@@ -5,9 +5,11 @@ points, groups and tactic contexts).  :func:`prepare` turns it into a :class:`Mi
 built from the mission's sites and the corridors (``within``) of its achieve-at goals, the runtime
 sensors of its ``sensor`` declarations — and :meth:`Mission.fly` flies it.
 
-Semantics (the same as :mod:`gnc.lowering.automata`, so that the verified model and the flown code agree)
----------------------------------------------------------------------------------------------------------
-The executive walks the schedule's groups in temporal order.  A *configuration* is a group with the
+Semantics (:mod:`gnc.lowering.elaboration`, the one the lowering builds the verified model from)
+-----------------------------------------------------------------------------------------------
+The executive steps with :class:`gnc.lowering.elaboration.Semantics`: which goals run, which choice
+points open, which tactic is viable, where a boundary leads and how conditions evaluate are answered
+there, on the levels the health monitor estimates, and nowhere else.  In words: it walks the schedule's groups in temporal order.  A *configuration* is a group with the
 tactic choices made so far; the goals *running* in it are the group's goals whose tactic context is
 chosen.  At a group boundary (time point of rank ``r``):
 
@@ -72,7 +74,8 @@ import numpy as np
 from gnc.diagnostics import Diagnostic, GncError, did_you_mean
 from gnc.ir import goalnet as ir
 from gnc.lowering.restrictions import StaticReport
-from gnc.lowering.schedule import Choice, Schedule
+from gnc.lowering.elaboration import SUCCESS, Env, Semantics, elaboration_text
+from gnc.lowering.schedule import Choice
 from gnc.runtime.driver import (
     DriverConfig,
     Injection,
@@ -308,57 +311,7 @@ class ExecutiveConfig:
 # ---------------------------------------------------------------------------- elaboration logic
 
 
-def _elab_text(elab: ir.Elaboration) -> str:
-    match elab:
-        case ir.Ref(goal=goal):
-            return goal
-        case ir.Seq(items=items):
-            return " then ".join(_elab_text(i) for i in items)
-        case ir.Par(items=items):
-            return "(" + " with ".join(_elab_text(i) for i in items) + ")"
-    raise TypeError(f"not an elaboration: {elab!r}")
-
-
-class _Logic:
-    """The schedule's elaboration logic, as :mod:`gnc.lowering.automata` builds it."""
-
-    def __init__(self, report: StaticReport) -> None:
-        self.net: ir.GoalNetwork = report.network
-        self.sched: Schedule = report.schedule
-        self.parents = self.net.parents()
-        self.order = {name: i for i, name in enumerate(self.net.goals)}
-        self.csv = {n for n, v in self.net.states.items() if v.category == "controllable"}
-
-    def running(self, group: int, decided: frozenset[Choice]) -> frozenset[str]:
-        chosen = {c.goal: c.tactic for c in decided}
-        return frozenset(name for name in self.sched.groups[group].goals
-                         if all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[name]))
-
-    def compatible(self, name: str, decided: Iterable[Choice], strict: bool = False) -> bool:
-        """No choice in ``decided`` excludes goal ``name`` (``strict``: every choice it needs is made)."""
-        chosen = {c.goal: c.tactic for c in decided}
-        if strict:
-            return all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[name])
-        return all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.sched.contexts[name])
-
-    def choice_points(self, rank: int, decided: frozenset[Choice]) -> list[ir.Goal]:
-        chosen = {c.goal: c.tactic for c in decided}
-        return [g for g in self.net.goals.values()
-                if len(g.tactics) > 1 and self.sched.start(g.name) == rank and g.name not in chosen
-                and all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[g.name])]
-
-    def branches(self, running: Iterable[str]) -> tuple[str, ...]:
-        on_csv = [g for g in running if self.net.goals[g].var in self.csv]
-        ancestors: set[str] = set()
-        for g in on_csv:
-            node = g
-            while node in self.parents:
-                node = self.parents[node]
-                ancestors.add(node)
-        return tuple(sorted((g for g in on_csv if g not in ancestors), key=self.order.__getitem__))
-
-    def live(self, decided: Iterable[Choice], rank: int) -> frozenset[Choice]:
-        return frozenset(c for c in decided if self.sched.end(c.goal) > rank)
+_elab_text = elaboration_text
 
 
 # ---------------------------------------------------------------------------- the mission
@@ -526,7 +479,7 @@ def prepare(report: StaticReport) -> Mission:
             if var not in components:
                 raise _rt("RT011", f"the runtime cannot read '{var}' in a condition (only the components of "
                           f"'{pose.name}' and the scalar actuators are known)", getattr(cond, "span", None))
-    logic = _Logic(report)
+    logic = Semantics(report)
     start = (float(pose.initial[0]), float(pose.initial[1]))
     specs = _enumerate_legs(logic, pose.name, start)
     # Sites of the world: the declared ones that legs touch, the start, unnamed targets by goal.
@@ -594,7 +547,7 @@ def _linear_vars(cond: ir.Condition) -> set[str]:
     return set()
 
 
-def _enumerate_legs(logic: _Logic, pose: str, start: tuple[float, float]):
+def _enumerate_legs(logic: Semantics, pose: str, start: tuple[float, float]):
     """Every leg an achieve-at branch goal on ``pose`` may drive, over all tactic choices."""
     net, sched = logic.net, logic.sched
     out: dict[tuple[str, tuple[float, float]], tuple] = {}
@@ -653,7 +606,7 @@ class _Flight:
     def __init__(self, mission: Mission, injections: tuple[Injection, ...], seed: int, config: ExecutiveConfig):
         self.m = mission
         self.net = mission.network
-        self.logic = _Logic(mission.report)
+        self.logic = Semantics(mission.report)
         self.sched = self.logic.sched
         self.injections = injections
         self.seed = int(seed)
@@ -684,63 +637,28 @@ class _Flight:
         self.t_fail: float | None = None
 
     # ------------------------------------------------------------------ levels
-    def _level(self, name: str, sensor_levels: Mapping[str, Health], memo: dict[str, str]) -> str:
-        if name in memo:
-            return memo[name]
-        var = self.net.states[name]
-        if name in self.m.usv_sensor:
-            value = Health(sensor_levels[self.m.usv_sensor[name]]).name
-        elif isinstance(var.rule, tuple):
-            value = var.domain.levels[0]
-            memo[name] = value  # a cyclic rule reads the lowest level rather than recursing
-            for case in var.rule:
-                if case.when is None or self._holds(case.when, sensor_levels, memo):
-                    value = case.level
-                    break
-        elif isinstance(var.initial, str):
-            value = var.initial
-        else:
-            value = var.domain.levels[-1]  # as the lowering: no model, no initial value: its best level
-        memo[name] = value
-        return value
-
-    def _holds(self, cond: ir.Condition, sensor_levels, memo) -> bool:
-        match cond:
-            case ir.LevelIn(var=var, allowed=allowed):
-                return self._level(var, sensor_levels, memo) in allowed
-            case ir.AllOf(items=items):
-                return all(self._holds(i, sensor_levels, memo) for i in items)
-            case ir.AnyOf(items=items):
-                return any(self._holds(i, sensor_levels, memo) for i in items)
-            case ir.Negation(item=item):
-                return not self._holds(item, sensor_levels, memo)
-            case ir.Linear(constraint=c):
-                return c.holds(self._continuous())
-            case ir.Always():
-                return True
-            case ir.GoalActive(goal=goal):
-                return goal in self.running
-            case ir.Safing():
-                return self.failure is not None
-        raise TypeError(f"not a condition: {cond!r}")
+    def _env(self, sensor_levels: Mapping[str, Health], memo: dict[str, str] | None = None) -> Env:
+        """What a condition is evaluated on: the voted levels, the estimate, the running goals, safing."""
+        base = {v: Health(sensor_levels[s]).name for v, s in self.m.usv_sensor.items()}
+        return Env(base, self._continuous(), self.running, self.failure is not None, {} if memo is None else memo)
 
     def _continuous(self) -> dict[str, float]:
         cx, cy = self.net.states[self.m.pose].components
         return {cx: float(self.estimate[0]), cy: float(self.estimate[1]), **self.axis}
 
     def _compute_levels(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
-        memo: dict[str, str] = {}
-        return {n: self._level(n, sensor_levels, memo) for n, v in self.net.states.items() if v.is_discrete}
+        return self.logic.levels(self._env(sensor_levels))
+
+    def _current(self) -> Env:
+        """The current levels (as last computed) with the estimate, the running goals and safing."""
+        return self._env(self.sensor_levels, dict(self.levels))
 
     def _cond(self, cond: ir.Condition) -> bool:
-        return self._holds(cond, self.sensor_levels, dict(self.levels))
+        return self.logic.holds(cond, self._current())
 
     def _ok(self, name: str) -> bool:
         """Does goal ``name``'s constraint hold, as the model judges it (levels only)?"""
-        g = self.net.goals[name]
-        if isinstance(g.constraint, ir.LevelSet):
-            return self.levels[g.var] in g.constraint.allowed
-        return True  # continuous constraints are the controllers' job, not fault conditions (the model's view)
+        return self.logic.goal_holds(self.net.goals[name], self._current())
 
     def _in_region(self, name: str) -> bool:
         g = self.net.goals[name]
@@ -750,40 +668,19 @@ class _Flight:
         return True
 
     def _why(self, name: str) -> str:
-        g = self.net.goals[name]
-        if isinstance(g.constraint, ir.LevelSet):
-            levels = self.net.states[g.var].domain.levels
-            need = ", ".join(lv for lv in levels if lv in g.constraint.allowed)
-            return f"{g.var} is {self.levels[g.var]}, {g.owner or g.name} needs {{{need}}}"
-        return f"{g.var} left the region of {g.name}"
+        return self.logic.why(self.net.goals[name], self._current())
 
     # ------------------------------------------------------------------ log
     def log(self, t: float, kind: str, message: str, goal: str | None = None) -> None:
         self.events.append(Event(t, kind, message, goal))
 
     # ------------------------------------------------------------------ boundaries
-    def _viable(self, goal: ir.Goal, tactic: ir.Tactic, rank: int, trial: frozenset[Choice]) -> str | None:
-        """``None`` when the tactic is viable, else why not."""
-        if tactic.guard is not None and not self._cond(tactic.guard):
-            return "its guard is false"
-        for name in self.net.subtree(ir.elaboration_goals(tactic.body)):
-            g = self.net.goals[name]
-            if not self.logic.compatible(name, trial, strict=True):
-                continue  # under a nested choice not made yet: judged when it is made, as in the model
-            if g.origin == "before" and name in self.before_failed:
-                return f"its preceding goal {name} failed"
-            checks_now = (g.origin == "before" and self.sched.end(name) == rank) or self.sched.start(name) == rank
-            if checks_now and not self._ok(name):
-                return f"{name} does not hold ({self._why(name)})"
-        return None
-
     def _boundary(self, t: float) -> bool:
         """Cross the current group's end; ``True`` at Success.  Raises :class:`_Safe`."""
-        rank = self.sched.groups[self.group].end if self.group >= 0 else 0
-        ending = [g for g in sorted(self.running, key=self.logic.order.__getitem__) if self.sched.end(g) == rank]
-        for g in ending:
-            if not self._ok(g) and self.net.goals[g].on_fail == "safe":
-                raise _Safe(g, f"{g} does not hold at its end: {self._why(g)}")
+        c = self.logic.cross(self.group, self.running, self.decided, self._current(), self.before_failed)
+        ending = c.ending
+        if c.stage == "end":
+            raise _Safe(c.goal, f"{c.goal} does not hold at its end: {self._why(c.goal)}")
         if self.drive is not None and self.drive[0] in ending:
             self._stop_driving(t, arrived=True)
         for var, (goal_name, _, _) in list(self.axis_goal.items()):
@@ -802,35 +699,23 @@ class _Flight:
                 elif isinstance(goal.constraint, ir.AtPoint):
                     where = f" ({goal.var} = {self.axis.get(goal.var, float('nan')):.3f})"
                 self.log(t, "achieve", f"{g} achieved{where}", g)
-        if self.group + 1 >= len(self.sched.groups):
+        if c.outcome == SUCCESS:
             self.running = frozenset()
             return True
-        decided = set(self.decided)
-        frontier = self.logic.choice_points(rank, frozenset(decided))
-        while frontier:
-            for goal in frontier:
-                pick = None
-                for tactic in goal.tactics:
-                    trial = frozenset(decided | {Choice(goal.name, tactic.index)})
-                    why = self._viable(goal, tactic, rank, trial)
-                    if why is None:
-                        pick = tactic
-                        break
-                    self.log(t, "tactic", f"{goal.name}: tactic {tactic.index} ({_elab_text(tactic.body)}) "
-                             f"is not viable: {why}", goal.name)
-                if pick is None:
-                    raise _Safe(goal.name, f"no viable tactic of {goal.name}")
-                decided.add(Choice(goal.name, pick.index))
-                self.log(t, "elaborate", f"{goal.name} elaborated with tactic {pick.index} "
-                         f"({_elab_text(pick.body)})", goal.name)
-            frontier = self.logic.choice_points(rank, frozenset(decided))
-        group = self.group + 1
-        running = self.logic.running(group, frozenset(decided))
-        starting = [g for g in sorted(running, key=self.logic.order.__getitem__) if self.sched.start(g) == rank]
-        for g in starting:
-            if not self._ok(g) and self.net.goals[g].on_fail == "safe":
-                raise _Safe(g, f"{g} does not hold at its start: {self._why(g)}")
-        self.group, self.running, self.decided = group, running, self.logic.live(decided, rank)
+        for d in c.decisions:
+            goal = self.net.goals[d.goal]
+            tactics = {tc.index: tc for tc in goal.tactics}
+            for index, why in d.rejected:
+                self.log(t, "tactic", f"{goal.name}: tactic {index} ({_elab_text(tactics[index].body)}) "
+                         f"is not viable: {why}", goal.name)
+            if d.picked is None:
+                raise _Safe(goal.name, f"no viable tactic of {goal.name}")
+            self.log(t, "elaborate", f"{goal.name} elaborated with tactic {d.picked} "
+                     f"({_elab_text(tactics[d.picked].body)})", goal.name)
+        if c.stage == "start":
+            raise _Safe(c.goal, f"{c.goal} does not hold at its start: {self._why(c.goal)}")
+        group, running, starting = c.group, c.running, c.starting
+        self.group, self.running, self.decided = group, running, c.decided
         for g in starting:
             self.started_at[g] = t
             goal = self.net.goals[g]
@@ -907,7 +792,7 @@ class _Flight:
         for name in sorted(self.running, key=self.logic.order.__getitem__):
             g = self.net.goals[name]
             if not self._ok(name):
-                if g.on_fail == "safe":
+                if self.logic.response(g) == "safe":
                     raise _Safe(name, f"{name} violated: {self._why(name)}")
                 if name not in self.ignored:
                     self.ignored.add(name)
@@ -916,7 +801,7 @@ class _Flight:
                 self.ignored.add(name)
                 self.log(t, "note", f"the estimate of {g.var} left the region of {name} (not a fault condition "
                          "of the verified model; reported only)", name)
-            ub = g.duration[1] if g.duration is not None and not g.is_implicit else None
+            ub = self.logic.timed(g)[1] if self.logic.timed(g) is not None else None
             if ub is not None and t - self.started_at[name] >= float(ub) - _EPS and not self._complete(name, t):
                 self.log(t, "timeout", f"{name} timed out after {float(ub):g} s", name)
                 raise _Safe(name, f"{name} timed out (duration ub {float(ub):g} s)")
@@ -924,7 +809,7 @@ class _Flight:
 
     def _complete(self, name: str, t: float) -> bool:
         g = self.net.goals[name]
-        lb = g.duration[0] if g.duration is not None and not g.is_implicit else 0
+        lb = self.logic.timed(g)[0] if self.logic.timed(g) is not None else 0
         if lb and t - self.started_at[name] < float(lb) - _EPS:
             return False
         if self.drive is not None and self.drive[0] == name:

@@ -53,7 +53,8 @@ neither (a small bias stays GOOD). The paper's degradations add noise, which the
 Derived health (:func:`derived_health`)
 ----------------------------------------
 The mission's dependent state variable is an ordered rule table: the first case whose condition
-holds gives the level, else the default. :data:`PAPER_SYSTEM_HEALTH` is the paper's rule.
+holds gives the level, else the default. :func:`compile_rule` compiles it from the mission's own
+``state ... dependent`` rule; :data:`PAPER_SYSTEM_HEALTH` is the paper's, compiled from its source.
 """
 
 from __future__ import annotations
@@ -79,7 +80,9 @@ __all__ = [
     "HealthMonitor",
     "Not",
     "RuleTable",
+    "compile_rule",
     "derived_health",
+    "paper_system_health",
     "healthy_set",
 ]
 
@@ -207,23 +210,106 @@ def derived_health(rule: RuleTable, healths: Mapping[str, Health]) -> Health:
     return Health(rule.default)
 
 
-#: The paper's system health: GOOD if gps == GOOD and (ladar >= FAIR or odometry >= FAIR);
-#: FAIR if ladar >= FAIR and odometry >= FAIR; POOR otherwise.
-PAPER_SYSTEM_HEALTH = RuleTable(
-    cases=(
-        (
-            Health.GOOD,
-            AllOf(
-                (
-                    Compare("gps", "==", Health.GOOD),
-                    AnyOf((Compare("ladar", ">=", Health.FAIR), Compare("odometry", ">=", Health.FAIR))),
-                )
-            ),
-        ),
-        (Health.FAIR, AllOf((Compare("ladar", ">=", Health.FAIR), Compare("odometry", ">=", Health.FAIR)))),
-    ),
-    default=Health.POOR,
-)
+def compile_rule(network, name: str, sensor_of: Mapping[str, str] | None = None) -> RuleTable:
+    """The :class:`RuleTable` of the mission's own rule for the dependent variable ``name``.
+
+    ``network`` is a resolved :class:`gnc.ir.goalnet.GoalNetwork`; ``sensor_of`` maps each
+    uncontrollable health variable to the sensor whose vote estimates it (default: the variables'
+    ``estimated by health_vote(SENSOR)`` bindings).  A level test ``gps_health >= FAIR`` becomes
+    ``Compare("gps", ">=", FAIR)``; a test of another dependent variable is inlined through its rule
+    (first case that holds).  Raises ``ValueError`` for what a vote cannot read (a continuous
+    comparison, ``active``, ``safing``, a variable no sensor estimates, levels outside :class:`Health`).
+    """
+    from gnc.ir import goalnet as ir  # the runtime's vote does not need the IR unless a rule is compiled
+
+    if sensor_of is None:
+        sensor_of = {v.name: v.estimator.args[0] for v in network.states.values()
+                     if v.estimator is not None and v.estimator.func == "health_vote" and v.estimator.args}
+
+    def level(text: str) -> Health:
+        try:
+            return Health[text]
+        except KeyError:
+            raise ValueError(f"'{text}' is not a health level ({', '.join(h.name for h in Health)})") from None
+
+    def is_of(var: str, allowed) -> Condition:
+        if var in sensor_of:
+            levels = sorted(level(x) for x in allowed)
+            if not levels:
+                return AnyOf(())
+            if levels == list(range(levels[0], Health.GOOD + 1)):
+                return Compare(sensor_of[var], ">=", levels[0]) if levels[0] > Health.FAILED else AllOf(())
+            return AnyOf(tuple(Compare(sensor_of[var], "==", x) for x in levels))
+        state = network.states[var]
+        if not isinstance(state.rule, tuple):
+            raise ValueError(f"the rule reads '{var}', which no sensor's health vote estimates")
+        # var in allowed  <=>  the first case that holds gives a level in allowed
+        out: list[Condition] = []
+        before: list[Condition] = []
+        for case in state.rule:
+            cond = AllOf(()) if case.when is None else convert(case.when)
+            if case.level in allowed:
+                out.append(AllOf(tuple(Not(b) for b in before) + (cond,)))
+            before.append(cond)
+            if case.when is None:
+                break
+        return AnyOf(tuple(out))
+
+    def convert(cond) -> Condition:
+        match cond:
+            case ir.LevelIn(var=var, allowed=allowed):
+                return is_of(var, allowed)
+            case ir.AllOf(items=items):
+                return AllOf(tuple(convert(i) for i in items))
+            case ir.AnyOf(items=items):
+                return AnyOf(tuple(convert(i) for i in items))
+            case ir.Negation(item=item):
+                return Not(convert(item))
+            case ir.Always():
+                return AllOf(())
+        raise ValueError(f"a health rule cannot read {type(cond).__name__} conditions")
+
+    var = network.states[name]
+    if not isinstance(var.rule, tuple):
+        raise ValueError(f"'{name}' has no rule table")
+    cases: list[tuple[Health, Condition]] = []
+    default = Health.FAILED
+    for case in var.rule:
+        if case.when is None:
+            default = level(case.level)
+            break
+        cases.append((level(case.level), convert(case.when)))
+    return RuleTable(tuple(cases), default)
+
+
+#: The paper's system health, as the paper's mission (``examples/two_sites.gn``) writes it.
+PAPER_RULE_SOURCE = """use rover
+state system_health : dependent Health =
+    GOOD if gps_health == GOOD and (ladar_health >= FAIR or odometry_health >= FAIR)
+    FAIR if ladar_health >= FAIR and odometry_health >= FAIR
+    POOR otherwise
+"""
+
+
+def paper_system_health() -> RuleTable:
+    """The paper's rule, compiled from :data:`PAPER_RULE_SOURCE` (GOOD if gps == GOOD and (ladar >= FAIR
+    or odometry >= FAIR); FAIR if ladar >= FAIR and odometry >= FAIR; POOR otherwise)."""
+    global _PAPER
+    if _PAPER is None:
+        from gnc.lowering.resolve import resolve
+        from gnc.parser.loader import load_text
+
+        _PAPER = compile_rule(resolve(load_text(PAPER_RULE_SOURCE, "<paper rule>")), "system_health")
+    return _PAPER
+
+
+_PAPER: RuleTable | None = None
+
+
+def __getattr__(name: str):
+    if name == "PAPER_SYSTEM_HEALTH":  # compiled on first use, not at import
+        return paper_system_health()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def healthy_set(healths: Mapping[str, Health]) -> frozenset[str]:
