@@ -75,8 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="simulate the mission with fault injection",
                        description="Fly the mission on the built-in rover.")
     p.add_argument("file", help="a .gn goal network")
-    p.add_argument("--inject", action="append", default=[], metavar="SENSOR_MODE@t=T",
-                   help="inject a fault, e.g. gps_fail@t=40 (repeatable)")
+    p.add_argument("--inject", action="append", default=[], metavar="SENSOR_MODE[(SEVERITY)]@t=T",
+                   help="inject a fault, e.g. gps_fail@t=40 or ladar_drift(0.02)@t=10 (repeatable)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--format", choices=["text", "json"], default="text")
     p.add_argument("--trace", help="write the trace to this CSV or Parquet file")

@@ -30,6 +30,13 @@ def _codes(err: GncError) -> list[str]:
         ("ladar_degrade@t=12.5", Injection("ladar", "degrade", 12.5)),
         (" odometry_fail@t=0 ", Injection("odometry", "fail", 0.0)),
         ("gps_2_degrade@t=1e1", Injection("gps_2", "degrade", 10.0)),
+        ("ladar_drift(0.02)@t=10", Injection("ladar", "drift", 10.0, 0.02)),
+        ("odometry_stuck@t=12", Injection("odometry", "stuck", 12.0)),
+        ("gps_dropout(inf)@t=3", Injection("gps", "dropout", 3.0, float("inf"))),
+        ("gps_intermittent(0.5)@t=3", Injection("gps", "intermittent", 3.0, 0.5)),
+        ("gps_noise(4)@t=3", Injection("gps", "noise", 3.0, 4.0)),
+        ("gps_bias(0.25)@t=3", Injection("gps", "bias", 3.0, 0.25)),
+        ("gps_degrade(0.5)@t=3", Injection("gps", "degrade", 3.0, 0.5)),
     ],
 )
 def test_parse_injection(text, expected):
@@ -50,6 +57,12 @@ def test_parse_injection(text, expected):
         ("gps_fail@t=-1", "RT003"),
         ("gps_fail@t=inf", "RT003"),
         ("gps_fail@t=nan", "RT003"),
+        ("gps_fail(2)@t=3", "RT007"),
+        ("gps_noise(0.5)@t=3", "RT007"),
+        ("gps_intermittent(2)@t=3", "RT007"),
+        ("gps_bias(much)@t=3", "RT007"),
+        ("gps_dropout(0)@t=3", "RT007"),
+        ("gps_bias(0.1@t=3", "RT001"),
     ],
 )
 def test_bad_injections_have_stable_codes(text, code):

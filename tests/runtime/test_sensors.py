@@ -100,18 +100,81 @@ def test_degrade_severity_scales_the_degradation():
 
 
 def test_fault_schedule_rules_and_validation():
-    f = FaultSchedule()
-    f.add("degrade", 5.0, Degradation(2.0, (1.0,)))
-    f.add("degrade", 3.0, Degradation(4.0, (2.0,)))
-    assert f.active(4.0)[1].noise_scale == 4.0
-    assert f.active(6.0)[1].noise_scale == 2.0  # the latest-starting degradation in effect wins
-    assert f.active(1.0) == (None, None)
-    f.add("fail", 8.0, None)
-    assert f.active(7.9)[0] == "degrade" and f.active(8.0) == ("fail", None)
+    f = FaultSchedule("position", Degradation(5.0, (0.25, -0.15)))
+    f.add("degrade", 5.0, 0.25)
+    f.add("noise", 3.0, 4.0)
+    assert f.noise_scale(4.0) == 4.0
+    assert f.noise_scale(6.0) == pytest.approx(4.0 * 2.0)  # faults in effect compose
+    assert f.active(1.0) == []
+    f.add("fail", 8.0)
+    assert [x.mode for x in f.active(7.9)] == ["degrade", "noise"] and [x.mode for x in f.active(8.0)] == ["fail"]
     with pytest.raises(ValueError, match="mode"):
         DGPS().inject("explode", 1.0)
     with pytest.raises(ValueError, match="finite"):
         Odometry().inject("fail", math.nan)
+    for mode, bad in (("fail", 1.0), ("intermittent", 1.5), ("noise", 0.5), ("dropout", 0.0), ("bias", -1.0)):
+        with pytest.raises(ValueError, match="severity"):
+            DGPS().inject(mode, 1.0, severity=bad)
+
+
+def _series(sensor, times, rng, **state):
+    return [sensor.measure(_state(t=t, **state), None, rng) for t in times]
+
+
+def test_bias_and_drift_offset_along_the_fault_direction():
+    gps = DGPS(sigma=0.02)
+    gps.inject("bias", 2.0, severity=0.5)
+    gps.inject("drift", 4.0, severity=0.1)
+    rng = np.random.default_rng(7)
+    u = np.array([0.6, -0.8])
+    for t, expect in ((1.0, 0.0), (3.0, 0.5), (14.0, 0.5 + 0.1 * 10.0)):
+        z = np.array([m.z for m in _series(gps, [t] * 400, rng)])
+        np.testing.assert_allclose(z.mean(axis=0) - [1.0, -0.5], expect * u, atol=0.005)
+    odo = Odometry()
+    odo.inject("bias", 0.0, severity=0.2)
+    z = np.array([m.z for m in _series(odo, np.arange(400) * 0.05, rng)])
+    assert z[:, 0].mean() == pytest.approx(0.4 + 0.2, abs=0.01) and z[:, 1].mean() == pytest.approx(0.1, abs=0.01)
+
+
+def test_stuck_freezes_the_last_output_then_lets_go():
+    odo = Odometry()
+    odo.inject("stuck", 1.0, severity=2.0)
+    rng = np.random.default_rng(8)
+    ms = _series(odo, np.arange(0, 4.0, 0.05), rng)
+    z = np.array([m.z for m in ms])
+    t = np.arange(0, 4.0, 0.05)
+    held = z[(t >= 1.0 - 1e-9) & (t < 3.0 - 1e-9)]
+    assert np.all(held == z[np.searchsorted(t, 1.0 - 1e-9) - 1])  # the value just before t0
+    assert all(m.valid for m in ms)
+    assert len(np.unique(z[t >= 3.0 - 1e-9][:, 0])) > 10  # back to live readings
+
+
+def test_dropout_intermittent_and_noise():
+    gps = DGPS(sigma=0.02)
+    gps.inject("dropout", 1.0, severity=0.5)
+    rng = np.random.default_rng(9)
+    out = [gps.measure(_state(t=t), None, rng) for t in (0.9, 1.0, 1.3, 1.5)]
+    assert out[0] is not None and out[1] is None and out[2] is None and out[3] is not None
+    gps = DGPS(sigma=0.02)
+    gps.inject("intermittent", 0.0, severity=0.3)
+    valid = np.array([m.valid for m in _series(gps, np.arange(3000) * 0.2, rng)])
+    assert valid.mean() == pytest.approx(0.7, abs=0.03)
+    gps = DGPS(sigma=0.02)
+    gps.inject("noise", 0.0, severity=3.0)
+    ms = _series(gps, [1.0] * 3000, rng)
+    z = np.array([m.z for m in ms])
+    np.testing.assert_allclose(z.std(axis=0), 0.06, rtol=0.08)
+    np.testing.assert_allclose(z.mean(axis=0), [1.0, -0.5], atol=0.005)
+    np.testing.assert_array_equal(ms[0].R, np.eye(2) * 0.02**2)
+
+
+def test_nominal_random_stream_does_not_depend_on_later_faults():
+    a, b = DGPS(), DGPS()
+    b.inject("intermittent", 5.0, severity=0.5)
+    b.inject("bias", 6.0)
+    ra, rb = np.random.default_rng(3), np.random.default_rng(3)
+    for t in np.arange(0, 5.0, 0.2):
+        np.testing.assert_array_equal(a.measure(_state(t=t), None, ra).z, b.measure(_state(t=t), None, rb).z)
 
 
 def test_odometry_noise_drift_and_faults():

@@ -29,6 +29,10 @@ def run(args) -> int:
     injections = parse_injections(args.inject, sensors=mission.sensor_names)
     config = ExecutiveConfig(max_time=args.max_time)
     result = mission.fly(injections, seed=args.seed, config=config)
+    if result.warnings:
+        from gnc.diagnostics import render_all
+
+        print(render_all(list(result.warnings), program.sources), file=sys.stderr)
     if args.trace:
         result.trace.write(args.trace)
     if args.plot:

@@ -20,17 +20,14 @@ false; the drive stops there). There is no safing here: the goal executive owns 
 
 Injections
 ----------
-``SENSOR_MODE@t=T``, e.g. ``gps_fail@t=40`` or ``ladar_degrade@t=12.5`` (what ``gnc run --inject``
-takes): :func:`parse_injection` turns the text into an :class:`Injection` or raises
-:class:`~gnc.diagnostics.GncError` with a stable ``RT0xx`` code.
+``SENSOR_MODE[(SEVERITY)]@t=T``, e.g. ``gps_fail@t=40`` or ``ladar_drift(0.02)@t=10`` (what
+``gnc run --inject`` takes): :func:`parse_injection` (defined in :mod:`gnc.runtime.faults`, with
+the fault modes, their severities and the ``RT001``-``RT004``, ``RT007``, ``RT008`` codes) turns the
+text into an :class:`Injection` or raises :class:`~gnc.diagnostics.GncError`. The driver's own codes:
 
 =======  =====================================================
 code     meaning
 =======  =====================================================
-RT001    malformed injection (not ``SENSOR_MODE@t=T``)
-RT002    unknown fault mode
-RT003    injection time not a finite number of seconds >= 0
-RT004    unknown sensor
 RT005    unknown site or leg in the route
 RT006    the derived-health rule reads a sensor the run does not have
 =======  =====================================================
@@ -43,7 +40,6 @@ import io
 import itertools
 import math
 import os
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
@@ -63,7 +59,8 @@ from gnc.runtime.health import (
 )
 from gnc.runtime.kalman import STATE_NAMES, FilterBank, ProcessNoise
 from gnc.runtime.rover import STOP, Rover, RoverLimits, WaypointController
-from gnc.runtime.types import FAULT_MODES, RoverState, Sensor
+from gnc.runtime.faults import Injection, parse_injection, parse_injections, validate_injections
+from gnc.runtime.types import RoverState, Sensor
 from gnc.runtime.world import Leg, World
 
 __all__ = [
@@ -87,103 +84,8 @@ __all__ = [
 # ---------------------------------------------------------------------------- injections
 
 
-@dataclass(frozen=True, slots=True)
-class Injection:
-    """A fault injection: sensor ``sensor`` enters ``mode`` at time ``t`` (s)."""
-
-    sensor: str
-    mode: str
-    t: float
-
-    def __str__(self) -> str:
-        return f"{self.sensor}_{self.mode}@t={self.t:g}"
-
-
-_INJECTION = re.compile(r"^(?P<head>[A-Za-z][A-Za-z0-9_]*)@t=(?P<t>\S+)$")
-
-
 def _rt_error(code: str, message: str, help: str | None = None) -> GncError:
     return GncError(Diagnostic(code, message, help=help))
-
-
-def parse_injection(text: str) -> Injection:
-    """Parse ``SENSOR_MODE@t=T`` (``gps_fail@t=40``, ``ladar_degrade@t=12.5``).
-
-    The mode is the part after the last underscore, so sensor names may contain underscores
-    (``gps_2_fail@t=3``).
-
-    Raises
-    ------
-    GncError
-        ``RT001`` malformed, ``RT002`` unknown mode, ``RT003`` bad time.
-    """
-    raw = text
-    text = text.strip()
-    match = _INJECTION.match(text)
-    if match is None:
-        raise _rt_error(
-            "RT001",
-            f"malformed fault injection {raw!r}",
-            help="write SENSOR_MODE@t=SECONDS, e.g. gps_fail@t=40 or ladar_degrade@t=12.5",
-        )
-    sensor, sep, mode = match["head"].rpartition("_")
-    if not sep or not sensor:
-        raise _rt_error(
-            "RT001",
-            f"malformed fault injection {raw!r}: no fault mode after the sensor name",
-            help=f"modes are {', '.join(sorted(FAULT_MODES))}, e.g. {match['head']}_fail@t={match['t']}",
-        )
-    if mode not in FAULT_MODES:
-        hint = did_you_mean(mode, FAULT_MODES)
-        raise _rt_error(
-            "RT002",
-            f"unknown fault mode {mode!r} in {raw!r}",
-            help=hint or f"modes are {', '.join(sorted(FAULT_MODES))}",
-        )
-    try:
-        t = float(match["t"])
-    except ValueError:
-        t = math.nan
-    if not math.isfinite(t) or t < 0.0:
-        raise _rt_error(
-            "RT003", f"injection time {match['t']!r} in {raw!r} is not a finite number of seconds >= 0"
-        )
-    return Injection(sensor, mode, t)
-
-
-def parse_injections(texts: Iterable[str], sensors: Iterable[str] | None = None) -> tuple[Injection, ...]:
-    """Parse several injections, collecting every error; check sensor names when ``sensors`` is given."""
-    out: list[Injection] = []
-    problems: list[Diagnostic] = []
-    for text in texts:
-        try:
-            out.append(parse_injection(text))
-        except GncError as err:
-            problems.extend(err.diagnostics)
-    if sensors is not None:
-        try:
-            validate_injections(out, sensors)
-        except GncError as err:
-            problems.extend(err.diagnostics)
-    if problems:
-        raise GncError(problems)
-    return tuple(out)
-
-
-def validate_injections(injections: Iterable[Injection], sensors: Iterable[str]) -> None:
-    """Raise ``RT004`` for every injection naming a sensor not in ``sensors``."""
-    names = list(sensors)
-    problems = [
-        Diagnostic(
-            "RT004",
-            f"fault injection {str(inj)!r} names unknown sensor {inj.sensor!r}",
-            help=did_you_mean(inj.sensor, names) or f"sensors are {', '.join(names)}",
-        )
-        for inj in injections
-        if inj.sensor not in names
-    ]
-    if problems:
-        raise GncError(problems)
 
 
 # ---------------------------------------------------------------------------- configuration and results
@@ -410,7 +312,7 @@ def drive(
             help=f"sensors are {', '.join(names)}",
         )
     for inj in injections:
-        sensors[names.index(inj.sensor)].inject(inj.mode, inj.t)
+        sensors[names.index(inj.sensor)].inject(inj.mode, inj.t, severity=inj.severity)
     rngs = [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(len(sensors))]
 
     start = legs[0].start

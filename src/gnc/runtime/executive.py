@@ -85,6 +85,7 @@ from gnc.runtime.driver import (
     validate_injections,
     warm_start,
 )
+from gnc.runtime.faults import detection_report, late_injection_warnings
 from gnc.runtime.health import Health, HealthMonitor, healthy_set
 from gnc.runtime.kalman import FilterBank
 from gnc.runtime.rover import STOP, Command, Rover, WaypointController
@@ -125,7 +126,7 @@ class Event:
         Simulated time (s).
     kind : str
         ``elaborate``, ``tactic``, ``start``, ``achieve``, ``fail``, ``health``, ``reelaborate``,
-        ``safing``, ``success``, ``timeout`` or ``note``.
+        ``safing``, ``success``, ``timeout``, ``inject`` (a fault takes effect), ``warning`` or ``note``.
     message : str
         Readable text.
     goal : str or None
@@ -247,6 +248,10 @@ class RunResult:
     final_levels: dict[str, str]
     trace: Trace
     wall_time: float
+    faults: tuple[dict, ...] = ()
+    wrong_blame: tuple[str, ...] = ()
+    warnings: tuple[Diagnostic, ...] = ()
+    consistency: dict | None = None
 
     @property
     def corridor_ok(self) -> bool:
@@ -284,6 +289,10 @@ class RunResult:
             "events": [e.to_json() for e in self.events],
             "wall_time": round(self.wall_time, 6),
             "real_time_factor": round(self.real_time_factor, 3),
+            "faults": [dict(f) for f in self.faults],
+            "wrong_blame": list(self.wrong_blame),
+            "consistency": self.consistency,
+            "warnings": [d.to_json() for d in self.warnings],
         }
 
 
@@ -842,7 +851,7 @@ class _Flight:
         names = [s.name for s in sensors]
         validate_injections(self.injections, names)
         for inj in self.injections:
-            sensors[names.index(inj.sensor)].inject(inj.mode, inj.t)
+            sensors[names.index(inj.sensor)].inject(inj.mode, inj.t, severity=inj.severity)
         rngs = [np.random.default_rng(c) for c in np.random.SeedSequence(self.seed).spawn(len(sensors))]
         heading = self._initial_heading()
         state0 = RoverState(0.0, m.start[0], m.start[1], heading, 0.0, 0.0)
@@ -877,6 +886,7 @@ class _Flight:
         outcome: str | None = None
         command: Command = STOP
         wall0 = time.perf_counter()
+        pending = sorted(self.injections, key=lambda i: i.t)
         self.log(0.0, "note", f"mission {self.net.file}: sensors {', '.join(names)}; "
                  + (f"injections {', '.join(map(str, self.injections))}" if self.injections else "no injection")
                  + f"; seed {self.seed}")
@@ -891,6 +901,9 @@ class _Flight:
             state = rover.state
             t = state.t
             due = t + _EPS
+            while pending and pending[0].t <= due:
+                inj = pending.pop(0)
+                self.log(inj.t, "inject", f"fault {inj.label} injected into {inj.sensor}")
             for i in range(n_s):
                 if nxt[i] <= due:
                     ks[i] += 1
@@ -973,6 +986,11 @@ class _Flight:
         for key, values in extra.items():
             columns[key] = np.asarray(values, dtype=float if key.startswith("csv_") else np.int64)
         trace = Trace(columns=columns, filters=trace.filters, sensors=trace.sensors, legs=trace.legs)
+        t_end = rover.state.t
+        faults, wrong = detection_report(self.injections, monitor.changes, t_end)
+        warnings = late_injection_warnings(self.injections, t_end)
+        for w in warnings:
+            self.log(t_end, "warning", w.message)
         f = self.failure
         return RunResult(
             outcome=outcome, t_end=rover.state.t, achieved=tuple(self.achieved), reached=tuple(self.reached),
@@ -981,6 +999,7 @@ class _Flight:
             reason=f.reason if f else None, t_fail=self.t_fail, events=tuple(self.events),
             visits=tuple(self.visits), legs=tuple(self.legs), injections=self.injections, seed=self.seed,
             final_levels=dict(self.levels), trace=trace, wall_time=wall,
+            faults=tuple(faults), wrong_blame=tuple(wrong), warnings=tuple(warnings),
         )
 
     def _initial_heading(self) -> float:

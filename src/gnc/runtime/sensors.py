@@ -18,31 +18,24 @@ odometry   velocity     20 Hz   ``z = [v, omega] + b(t) + n``; white ``n`` (0.02
                                 and a slow Gauss-Markov drift ``b`` (tau 60 s; 0.01 m/s, 0.005 rad/s)
 ========== ============ ======= ====================================================================
 
-Faults (the paper's method: intercept the measurement)
--------------------------------------------------------
-``fail``
-    From time ``t`` on, the output is garbage (uniform over a wide box) flagged ``valid=False``.
-    A failure is permanent.
-``degrade``
-    From time ``t`` on, the noise standard deviation is multiplied by ``noise_scale`` (default 5)
-    and a constant ``bias`` is added to ``z`` (LADAR: also the range noise grows). The advertised
-    ``R`` stays nominal: detecting the mismatch is the health estimators' job. ``severity`` scales
-    the degradation (``noise_scale -> 1 + severity (noise_scale - 1)``, ``bias -> severity bias``)
-    so that small and large degradations can be scheduled.
-
-A later injection overrides an earlier one from its own time on, except that nothing overrides a
-``fail`` that has taken effect.
+Faults
+------
+Every sensor has a :class:`~gnc.runtime.faults.FaultSchedule` (``sensor.faults``); ``inject(mode,
+t, severity=...)`` schedules one of the fault modes of :mod:`gnc.runtime.faults` (``fail``,
+``degrade``, ``bias``, ``drift``, ``stuck``, ``dropout``, ``intermittent``, ``noise``). The sensor
+draws its noise with the schedule's noise factor (the LADAR's range noise, so that a noisy scan
+also matches worse) and passes the nominal output through the schedule. The advertised ``R``
+stays nominal under every fault: detecting the mismatch is the health estimators' job.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-
 import numpy as np
 
+from gnc.runtime.faults import Degradation, FaultSchedule
 from gnc.runtime.scanmatch import MapModel, MatchResult, Scan, compose, match_scans, match_to_map
-from gnc.runtime.types import FAULT_MODES, Measurement, RoverState
+from gnc.runtime.types import Measurement, RoverState
 from gnc.runtime.world import World
 
 __all__ = [
@@ -53,67 +46,6 @@ __all__ = [
     "Odometry",
     "default_sensors",
 ]
-
-
-@dataclass(frozen=True, slots=True)
-class Degradation:
-    """How a ``degrade`` fault changes a sensor's output.
-
-    Attributes
-    ----------
-    noise_scale : float
-        Factor on the noise standard deviation (>= 1).
-    bias : tuple of float
-        Constant offset added to ``z``, in ``z``'s units.
-    """
-
-    noise_scale: float = 5.0
-    bias: tuple[float, ...] = ()
-
-    def scaled(self, severity: float) -> Degradation:
-        """``noise_scale -> 1 + severity (noise_scale - 1)``, ``bias -> severity bias`` (``severity >= 0``)."""
-        if not severity >= 0.0:
-            raise ValueError(f"severity must be >= 0, got {severity!r}")
-        return Degradation(1.0 + severity * (self.noise_scale - 1.0), tuple(severity * b for b in self.bias))
-
-
-@dataclass(slots=True)
-class FaultSchedule:
-    """The injected faults of one sensor, in injection order.
-
-    Attributes
-    ----------
-    events : list of (t, mode, Degradation or None)
-        ``(time (s), "fail" | "degrade", its degradation)``.
-    """
-
-    events: list[tuple[float, str, Degradation | None]] = field(default_factory=list)
-
-    def add(self, mode: str, t: float, degradation: Degradation | None) -> None:
-        """Schedule ``mode`` from time ``t`` (s)."""
-        if mode not in FAULT_MODES:
-            raise ValueError(f"mode must be one of {sorted(FAULT_MODES)}, got {mode!r}")
-        if not math.isfinite(t):
-            raise ValueError(f"t must be a finite time (s), got {t!r}")
-        self.events.append((float(t), mode, degradation))
-
-    def active(self, t: float) -> tuple[str | None, Degradation | None]:
-        """The fault in effect at time ``t``: ``(None, None)``, ``("fail", None)`` or ``("degrade", d)``.
-
-        A ``fail`` in effect wins; otherwise the latest-starting ``degrade`` in effect (ties: the
-        later injection).
-        """
-        mode: str | None = None
-        deg: Degradation | None = None
-        start = -math.inf
-        for t0, m, d in self.events:
-            if t0 > t:
-                continue
-            if m == "fail":
-                return "fail", None
-            if t0 >= start:
-                mode, deg, start = m, d, t0
-        return mode, deg
 
 
 def _garbage(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
@@ -165,24 +97,25 @@ class DGPS:
         self.rate_hz = float(rate_hz)
         self.sigma = float(sigma)
         self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, (0.25, -0.15)), 2)
-        self.faults = FaultSchedule()
+        self.faults = FaultSchedule(self.kind, self.degradation, 100.0)
         self._R = _frozen(np.eye(2) * self.sigma**2)
 
-    def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
-        """Schedule fault ``mode`` (``"fail"`` or ``"degrade"``) from time ``t`` (s)."""
-        self.faults.add(mode, t, self.degradation.scaled(severity) if mode == "degrade" else None)
+    def inject(self, mode: str, t: float, *, severity: float | None = None) -> None:
+        """Schedule fault ``mode`` (:data:`~gnc.runtime.faults.FAULT_MODES`) from time ``t`` (s) at
+        ``severity`` (``None``: the mode's default; :mod:`gnc.runtime.faults`)."""
+        self.faults.add(mode, t, severity)
 
     def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement:
         """One position fix at ``state.t``."""
-        mode, deg = self.faults.active(state.t)
-        if mode == "fail":
+        faults = self.faults
+        if faults.failed(state.t):
             return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 100.0), self._R, False)
         n0, n1 = rng.standard_normal(2).tolist()
-        k = self.sigma if deg is None else self.sigma * deg.noise_scale
+        k = self.sigma * faults.noise_scale(state.t) if faults.faults else self.sigma
         z = np.array([state.x + k * n0, state.y + k * n1])
-        if deg is not None:
-            z += deg.bias
-        return Measurement(self.name, self.kind, state.t, z, self._R, True)
+        if not faults.faults:
+            return Measurement(self.name, self.kind, state.t, z, self._R, True)
+        return faults.apply(self.name, self.kind, state.t, z, self._R, rng)
 
 
 class Odometry:
@@ -235,14 +168,15 @@ class Odometry:
         self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, (0.1, 0.05)), 2)
         self._s = (float(self.sigma[0]), float(self.sigma[1]))
         self._d = (float(self.drift[0]), float(self.drift[1]))
-        self.faults = FaultSchedule()
+        self.faults = FaultSchedule(self.kind, self.degradation, 10.0)
         self._R = _frozen(np.diag(self.sigma**2 + self.drift**2))
         self._bias = (0.0, 0.0)
         self._last_t: float | None = None
 
-    def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
-        """Schedule fault ``mode`` (``"fail"`` or ``"degrade"``) from time ``t`` (s)."""
-        self.faults.add(mode, t, self.degradation.scaled(severity) if mode == "degrade" else None)
+    def inject(self, mode: str, t: float, *, severity: float | None = None) -> None:
+        """Schedule fault ``mode`` (:data:`~gnc.runtime.faults.FAULT_MODES`) from time ``t`` (s) at
+        ``severity`` (``None``: the mode's default; :mod:`gnc.runtime.faults`)."""
+        self.faults.add(mode, t, severity)
 
     def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement:
         """Speed and turn rate at ``state.t``."""
@@ -254,14 +188,14 @@ class Odometry:
             q = math.sqrt(1.0 - phi * phi)
             self._bias = (phi * self._bias[0] + q * self._d[0] * w0, phi * self._bias[1] + q * self._d[1] * w1)
         self._last_t = state.t
-        mode, deg = self.faults.active(state.t)
-        if mode == "fail":
+        faults = self.faults
+        if faults.failed(state.t):
             return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 10.0), self._R, False)
-        k = 1.0 if deg is None else deg.noise_scale
+        k = faults.noise_scale(state.t) if faults.faults else 1.0
         z = np.array([state.v + self._bias[0] + k * self._s[0] * n0, state.omega + self._bias[1] + k * self._s[1] * n1])
-        if deg is not None:
-            z += deg.bias
-        return Measurement(self.name, self.kind, state.t, z, self._R, True)
+        if not faults.faults:
+            return Measurement(self.name, self.kind, state.t, z, self._R, True)
+        return faults.apply(self.name, self.kind, state.t, z, self._R, rng)
 
 
 class Ladar:
@@ -346,7 +280,7 @@ class Ladar:
         self.mode = mode
         self.max_iterations = int(max_iterations)
         self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, (0.2, -0.15, 0.03)), 3)
-        self.faults = FaultSchedule()
+        self.faults = FaultSchedule(self.kind, self.degradation, 100.0)
         full = abs(fov - 2.0 * math.pi) < 1e-12
         self.angle_increment = fov / beams if full else fov / (beams - 1)
         self.angle_min = -math.pi if full else -0.5 * fov
@@ -365,9 +299,10 @@ class Ladar:
         #: The last match (for diagnostics and benchmarks); ``None`` before the first scan.
         self.last_match: MatchResult | None = None
 
-    def inject(self, mode: str, t: float, *, severity: float = 1.0) -> None:
-        """Schedule fault ``mode`` (``"fail"`` or ``"degrade"``) from time ``t`` (s)."""
-        self.faults.add(mode, t, self.degradation.scaled(severity) if mode == "degrade" else None)
+    def inject(self, mode: str, t: float, *, severity: float | None = None) -> None:
+        """Schedule fault ``mode`` (:data:`~gnc.runtime.faults.FAULT_MODES`) from time ``t`` (s) at
+        ``severity`` (``None``: the mode's default; :mod:`gnc.runtime.faults`)."""
+        self.faults.add(mode, t, severity)
 
     def set_prior(self, pose: np.ndarray) -> None:
         """Warm-start the next match from ``pose`` ``[x, y, theta]`` (m, m, rad) instead of the
@@ -410,10 +345,11 @@ class Ladar:
 
     def measure(self, state: RoverState, world: World, rng: np.random.Generator) -> Measurement | None:
         """One scan-matched pose at ``state.t``, or ``None`` when the match fails."""
-        mode, deg = self.faults.active(state.t)
-        if mode == "fail":
+        faults = self.faults
+        if faults.failed(state.t):
             return Measurement(self.name, self.kind, state.t, _garbage(rng, 3, 100.0), self._floor, False)
-        scan = self.scan(state, world, rng, deg.noise_scale if deg is not None else 1.0)
+        noise_scale = faults.noise_scale(state.t) if faults.faults else 1.0
+        scan = self.scan(state, world, rng, noise_scale)
         guess = self._predict(state)
         if self.mode == "map":
             hit = np.isfinite(scan.ranges)
@@ -444,7 +380,7 @@ class Ladar:
         self.last_match = result
         # accept a match only if it explains the scan: most returns paired and a residual at the
         # noise level (a match stuck in a wrong local optimum fails one or the other)
-        sigma_now = self.sigma_r * (1.0 if deg is None else deg.noise_scale)
+        sigma_now = self.sigma_r * noise_scale
         ok = (
             result.inliers >= max(10, n_returns // 2)
             and result.rms <= 4.0 * sigma_now + 0.005
@@ -464,10 +400,9 @@ class Ladar:
         self._t = state.t
         R = (result.covariance if self.mode == "map" else self._cov) + self._floor
         z = pose.copy()
-        if deg is not None:
-            z = z + np.asarray(deg.bias, dtype=float)
-            z[2] = math.remainder(z[2], math.tau)
-        return Measurement(self.name, self.kind, state.t, z, R, True)
+        if not faults.faults:
+            return Measurement(self.name, self.kind, state.t, z, R, True)
+        return faults.apply(self.name, self.kind, state.t, z, R, rng, wrap=2)
 
 
 def _propagate(a: np.ndarray, inc: np.ndarray, cov_a: np.ndarray, cov_inc: np.ndarray) -> np.ndarray:

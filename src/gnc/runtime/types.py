@@ -22,13 +22,15 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
+from gnc.runtime.faults import FAULT_MODES as _FAULT_MODES
+
 if TYPE_CHECKING:
     from gnc.runtime.world import World
 
 __all__ = ["FAULT_MODES", "MEASUREMENT_KINDS", "Measurement", "RoverState", "Sensor"]
 
-#: The fault modes a sensor accepts in :meth:`Sensor.inject`.
-FAULT_MODES: frozenset[str] = frozenset({"fail", "degrade"})
+#: The fault modes a sensor accepts in :meth:`Sensor.inject` (:mod:`gnc.runtime.faults`).
+FAULT_MODES: frozenset[str] = frozenset(_FAULT_MODES)
 
 #: Measurement kinds and the length of ``z`` for each.
 MEASUREMENT_KINDS: dict[str, int] = {"position": 2, "pose": 3, "velocity": 2}
@@ -122,6 +124,7 @@ class Sensor(Protocol):
         """Measure the true ``state`` in ``world``; ``None`` when there is nothing to report."""
         ...
 
-    def inject(self, mode: str, t: float) -> None:
-        """Inject fault ``mode`` (in :data:`FAULT_MODES`) taking effect for measurements at time ``>= t``."""
+    def inject(self, mode: str, t: float, *, severity: float | None = None) -> None:
+        """Inject fault ``mode`` (in :data:`FAULT_MODES`) at ``severity`` (``None``: the mode's default),
+        taking effect for measurements at time ``>= t``."""
         ...
