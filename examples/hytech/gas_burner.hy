@@ -7,12 +7,13 @@
 -- of the time once a minute has passed).  Written by us from the paper's description.
 --
 -- EXPECTED: safe
--- EXPECTED-GNC: inconclusive
 -- GNC-ARGS: --max-states 300 --timeout 2
 -- The literature proves the property (safe).  Plain forward reachability does not terminate
 -- on this form: after k leaks the reachable (y, t) are 0 <= y <= k, t >= y + 30(k - 1), a new
 -- polyhedron each cycle that no earlier one contains; HyTech needed the observer reformulation
--- of gas_burner_observer.hy.  gnc must answer inconclusive here, never safe.
+-- of gas_burner_observer.hy, and gnc's exact fixpoint alone answers inconclusive.  gnc's first
+-- phase (a widened convex hull per location, an over-approximation) finds the inductive
+-- invariant 31 y <= t + 30, which gives 20 y <= t once t >= 60: a proof, so gnc answers safe.
 
 var
   x, t: clock;

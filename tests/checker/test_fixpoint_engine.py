@@ -57,11 +57,12 @@ if empty(reach forward from init_reg endreach & bad) then prints "safe"; endif;
 
 
 def test_a_bound_gives_inconclusive_never_safe():
+    # the exact fixpoint alone (the two-phase default proves this one safe by widening)
     system = read_hytech(COUNTER)
-    res = fixpoint.check(system, max_states=50)
+    res = fixpoint.check(system, max_states=50, two_phase=False)
     assert res.verdict == "inconclusive"
     assert "50" in res.reason
-    res = fixpoint.check(system, max_states=10**9, timeout=0.2)
+    res = fixpoint.check(system, max_states=10**9, timeout=0.2, two_phase=False)
     assert res.verdict == "inconclusive"
     assert "time" in res.reason
 

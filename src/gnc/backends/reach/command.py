@@ -155,5 +155,6 @@ def render_text(system, result, file: str) -> str:
                          + ("" if result.unsafe_parameters_complete else "  (incomplete: a bound stopped the search or a projection)"))
     work = f"{s.iterations} exact LPs" if s.engine == "paths" else f"{s.iterations} iterations"
     lines.append(f"  {s.symbolic_states} symbolic states, {s.locations_reached} of {s.locations_total} location "
-                 f"tuples reached, {work}, {s.seconds:.3f} s ({s.engine} engine)")
+                 f"tuples reached, {work}, {s.seconds:.3f} s ({s.engine} engine)"
+                 + (f", answered by the {dict(s.extra)['phase']} phase" if "phase" in dict(s.extra) else ""))
     return "\n".join(lines)

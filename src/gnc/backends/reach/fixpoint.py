@@ -713,28 +713,45 @@ def _discrete_holds(constraints: Iterable[Constraint], key: tuple, search: _Sear
     return True
 
 
+class _Targets:
+    """The unsafe disjuncts as ``(index, disjunct, location pattern, polyhedron)``, looked up by tuple."""
+
+    def __init__(self, product: _Product, system: System) -> None:
+        self.all = []
+        for n, d in enumerate(system.unsafe.disjuncts):
+            pattern = {}
+            ok = True
+            for aut, loc in d.locations:
+                idx = next((i for i, a in enumerate(product.automata) if a.name == aut), None)
+                if idx is None:
+                    ok = False
+                    break
+                if idx in pattern and pattern[idx] != loc:
+                    ok = False  # two different locations of one automaton: the disjunct is empty
+                    break
+                pattern[idx] = loc
+            if ok:
+                self.all.append((n, d, pattern, _polyhedron(product.space.dim,
+                                                            _constraints_to_ppl(d.constraints, product.index))))
+        self._by_tuple: dict[tuple[str, ...], list] = {}
+
+    def at(self, locs: tuple[str, ...]) -> list:
+        """The targets whose location pattern matches ``locs`` (computed once per tuple)."""
+        got = self._by_tuple.get(locs)
+        if got is None:
+            got = [t for t in self.all if all(locs[i] == loc for i, loc in t[2].items())]
+            self._by_tuple[locs] = got
+        return got
+
+
 def _unsafe_targets(product: _Product, system: System):
     """Per unsafe disjunct: its location pattern and its polyhedron."""
-    out = []
-    for n, d in enumerate(system.unsafe.disjuncts):
-        pattern = {}
-        ok = True
-        for aut, loc in d.locations:
-            idx = next((i for i, a in enumerate(product.automata) if a.name == aut), None)
-            if idx is None:
-                ok = False
-                break
-            if idx in pattern and pattern[idx] != loc:
-                ok = False  # two different locations of one automaton: the disjunct is empty
-                break
-            pattern[idx] = loc
-        if ok:
-            out.append((n, d, pattern, _polyhedron(product.space.dim, _constraints_to_ppl(d.constraints, product.index))))
-    return out
+    return _Targets(product, system).all
 
 
 def explore(system: System, max_states: int = 100_000, timeout: float | None = None,
-            keep_reach: bool = False) -> FixpointOutcome:
+            keep_reach: bool = False, relevant: frozenset | set | None = None,
+            product: "_Product | None" = None, t0: float | None = None) -> FixpointOutcome:
     """Run the fixpoint on ``system`` and return this engine's :class:`FixpointOutcome`.
 
     Parameters
@@ -748,16 +765,25 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         Wall-clock seconds before giving up (then *inconclusive*, or *unsafe* with a witness).
     keep_reach
         Return the reached set too (as IR constraints; for tests and tools).
+    relevant
+        Explore only these location tuples (``None``: all).  Sound when every location tuple
+        from which the unsafe region is reachable is in the set and the set is closed under
+        predecessors of its members that can reach it -- the backward closure of the hit
+        locations in an over-approximation's location graph (:mod:`.overapprox`): then the
+        states computed in the set, the hits, witnesses and parameter region are exactly those
+        of the unrestricted search.
     """
     from ppl import NNC_Polyhedron
 
-    t0 = time.perf_counter()
-    product = _Product(system)
+    if t0 is None:
+        t0 = time.perf_counter()
+    if product is None:
+        product = _Product(system)
     space = product.space
     guards: dict[int, list] = {}  # PPL constraints of each joint jump's guard (jumps are cached per tuple)
     search = _Search(product, discrete_dims=tuple(
         i for i, k in enumerate(space.kinds) if k == "discrete"))
-    targets = _unsafe_targets(product, system)
+    targets = _Targets(product, system)
     params = system.parameters
     waiting: deque[int] = deque()
     hits: list[tuple[int, Any, RegionDisjunct]] = []
@@ -767,6 +793,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
     for d in system.initial.disjuncts:
         init_poly = _polyhedron(space.dim, _constraints_to_ppl(d.constraints, product.index))
         for locs in product.all_tuples(d):
+            if relevant is not None and tuple(locs) not in relevant:
+                continue
             data = product.data(tuple(locs))
             P = _intersect(init_poly, data.invariant)
             if P.is_empty():
@@ -789,15 +817,13 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         k = waiting.popleft()
         st = search.states[k]
         iterations = max(iterations, st.depth + 1)
-        for n, d, pattern, U in targets:
-            if all(st.locs[i] == loc for i, loc in pattern.items()) and _discrete_holds(d.constraints, st.key, search):
-                Q = _intersect(st.poly, U)
-                if not Q.is_empty():
-                    hits.append((k, Q, d))
-                    reached_unsafe.add(n)
-                    if not params and early is None:
-                        # no parameter region to complete: the first exact witness settles it
-                        early = concretise(system, product, search, k, d)
+        for n, d, pattern, U in targets.at(st.locs):
+            if _discrete_holds(d.constraints, st.key, search) and not st.poly.is_disjoint_from(U):
+                hits.append((k, _intersect(st.poly, U), d))
+                reached_unsafe.add(n)
+                if not params and early is None:
+                    # no parameter region to complete: the first exact witness settles it
+                    early = concretise(system, product, search, k, d)
         if early is not None:
             complete = False
             break
@@ -811,6 +837,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
                 break
             if not jump.consistent or not _discrete_holds(jump.guard, st.key, search):
                 continue
+            if relevant is not None and jump.target not in relevant:
+                continue  # no run to the unsafe region passes there
             search.jumps_tried += 1
             G = NNC_Polyhedron(st.poly)
             if jump.guard:
@@ -1147,16 +1175,61 @@ def replay(system: System, witness: Witness, target: RegionDisjunct | None = Non
 # The shared answer type.
 
 
-def check(system: System, max_states: int = 100_000, timeout: float | None = None):
-    """Decide ``system``'s safety question with the polyhedral fixpoint.
+PHASES = ("over-approximation", "exact")
+"""Which phase of :func:`decide` answered: the convex-hull over-approximation proved safety, or
+the exact fixpoint (restricted to the relevant location tuples when phase 1 ran to its end)."""
 
-    Returns a :class:`~gnc.backends.reach.result.CheckResult` (``stats.engine == "fixpoint"``),
-    the same type as the path engine's, so the two can be compared verdict by verdict.  Raises
-    :class:`ImportError` when ``pplpy`` is not installed (see :func:`available`).
+
+def decide(system: System, max_states: int = 100_000, timeout: float | None = None,
+           two_phase: bool = True) -> tuple[FixpointOutcome, dict[str, Any]]:
+    """The two-phase decision: a convex over-approximation first, the exact fixpoint where needed.
+
+    Phase 1 (:func:`gnc.backends.reach.overapprox.overapproximate`) computes one time-closed convex
+    polyhedron per location tuple and discrete valuation.  If none meets the unsafe region the
+    answer is *safe* (the over-approximation contains every reachable state).  Otherwise phase 2,
+    :func:`explore`, decides exactly -- *unsafe* only with an exactly replayed witness -- on the
+    location tuples from which a hit is reachable in phase 1's location graph (all of them if
+    phase 1 stopped at its bound).  Phase 1 gets at most half of ``timeout``.  Returns the
+    outcome and the phase information (``phase`` is one of :data:`PHASES`).
+    """
+    t0 = time.perf_counter()
+    info: dict[str, Any] = {}
+    product = _Product(system)
+    relevant = None
+    if two_phase:
+        from gnc.backends.reach.overapprox import overapproximate
+
+        search = _Search(product, discrete_dims=tuple(
+            i for i, k in enumerate(product.space.kinds) if k == "discrete"))
+        deadline = None if timeout is None else t0 + timeout / 2
+        hull = overapproximate(system, product, search, _Targets(product, system), max_states, deadline)
+        info.update(hull_polyhedra=hull.buckets, hull_iterations=hull.processed,
+                    hull_widenings=hull.widened, hull_seconds=round(hull.seconds, 6))
+        if hull.complete and hull.safe:
+            stats = FixpointStats(hull.buckets, hull.locations, hull.processed, time.perf_counter() - t0, 0)
+            info["phase"] = PHASES[0]
+            out = FixpointOutcome("safe", None, () if system.parameters else None, stats, True, None,
+                                  reached_locations=tuple(sorted({l for l in hull.edges})))
+            return out, info
+        if hull.complete:
+            relevant = hull.relevant
+            info["relevant_locations"] = len(relevant)
+    info["phase"] = PHASES[1]
+    out = explore(system, max_states=max_states, timeout=timeout, relevant=relevant, product=product, t0=t0)
+    return out, info
+
+
+def check(system: System, max_states: int = 100_000, timeout: float | None = None, two_phase: bool = True):
+    """Decide ``system``'s safety question with the polyhedral fixpoint (two phases, :func:`decide`).
+
+    Returns a :class:`~gnc.backends.reach.result.CheckResult` (``stats.engine == "fixpoint"``,
+    ``stats.extra`` names the ``phase`` that answered), the same type as the path engine's, so
+    the two can be compared verdict by verdict.  ``two_phase=False`` runs the exact fixpoint
+    alone.  Raises :class:`ImportError` when ``pplpy`` is not installed (see :func:`available`).
     """
     from gnc.backends.reach.result import CheckResult, Counterexample, Jump, Stats, Step
 
-    out = explore(system, max_states=max_states, timeout=timeout)
+    out, info = decide(system, max_states=max_states, timeout=timeout, two_phase=two_phase)
     cex = None
     if out.witness is not None:
         steps = tuple(
@@ -1168,9 +1241,11 @@ def check(system: System, max_states: int = 100_000, timeout: float | None = Non
     total = 1
     for a in system.automata:
         total *= max(1, len(a.locations))
+    extra = (("phase", info["phase"]), ("jumps_tried", st.jumps_tried)) + tuple(
+        (k, v) for k, v in info.items() if k != "phase")
     stats = Stats(symbolic_states=st.symbolic_states, locations_reached=st.locations_reached,
                   locations_total=total, iterations=st.iterations, seconds=st.seconds, engine="fixpoint",
-                  extra=(("jumps_tried", st.jumps_tried),))
+                  extra=extra)
     return CheckResult(
         verdict=out.verdict,
         counterexample=cex,

@@ -1,0 +1,223 @@
+"""Phase 1 of the fixpoint engine: a convex over-approximation of the reachable set.
+
+The exact engine (:func:`gnc.backends.reach.fixpoint.explore`) keeps the reachable set as a union
+of polyhedra per location tuple, and the number of pieces is what makes it slow on models where
+many interleavings reach a location with slightly different constraints.  This phase keeps **one
+convex polyhedron per bucket** -- a location tuple and the fixed values of the discrete variables
+(the same index as the exact engine's passed list) -- and replaces the union by its convex hull
+(PPL's ``poly_hull_assign``), as PHAVer and PHAVerLite do by default:
+
+* a bucket's polyhedron ``H`` is time-closed: after every enlargement it is replaced by
+  ``post_t(H)`` (the exact time successors of a convex set inside the invariant, the same
+  operator as the exact engine's; the zero-dwell and positive-dwell pieces of an unbounded or
+  strict rate set are hulled too);
+* a successor ``S`` of a jump goes into the target's bucket unless ``H`` already contains it;
+  otherwise ``H := post_t(hull(H, S))``; after :data:`WIDEN_DELAY` enlargements of one bucket the
+  hull is widened (H79, then intersected with the invariant and the bucket's discrete values,
+  which every piece satisfies), which makes the iteration terminate on loops that count;
+* every bucket whose value changed is processed again, so the final value of each bucket has its
+  successors computed and its intersection with the unsafe region tested.
+
+Every operation over-approximates (the hull and the widening contain the union; time and jump
+successors are the exact monotone operators), so the final buckets contain every reachable state:
+**if no bucket meets the unsafe region, the system is safe** -- a proof, for every parameter
+valuation.  Otherwise the over-approximation says nothing about the run (the hit may be spurious)
+and the exact engine decides; it needs to explore only the location tuples from which a hit
+location is reachable in the *abstract location graph* recorded here (a pair ``l -> l'`` whenever
+a bucket of ``l`` has a non-empty jump successor in ``l'``): a concrete run to the unsafe region
+visits only such tuples, and every reachable state of such a tuple is reached through such tuples
+only, so the restricted exact search computes exactly the same symbolic states there, the same
+hits, witnesses and unsafe parameter region.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+from gnc.ir.automaton import System
+
+#: enlargements of one bucket before its hull is widened
+WIDEN_DELAY = 6
+#: distinct discrete valuations kept apart per location tuple; further ones share one bucket
+#: (a counter in a discrete variable would otherwise make a new bucket per value, and no
+#: widening would ever apply)
+MAX_KEYS = 16
+
+
+@dataclass
+class HullOutcome:
+    """What phase 1 found.
+
+    ``safe``: no bucket meets the unsafe region (a proof).  ``complete`` is ``False`` when the
+    work bound stopped the iteration (then nothing may be concluded, and ``relevant`` is
+    ``None``).  ``relevant``: the location tuples from which a hit location is reachable in the
+    abstract location graph (the hit locations included).
+    """
+
+    safe: bool
+    complete: bool
+    buckets: int
+    locations: int
+    processed: int
+    widened: int
+    seconds: float
+    hit_locations: frozenset = frozenset()
+    relevant: frozenset | None = None
+    edges: dict = field(default_factory=dict)
+    #: the final polyhedron of every bucket ``(location tuple, discrete key)``
+    polyhedra: dict = field(default_factory=dict)
+
+
+def _hull_pieces(P, data, product, search):
+    """``post_t(P)`` as one polyhedron (the hull of the exact engine's time pieces)."""
+    from gnc.backends.reach.fixpoint import _time_pieces
+
+    pieces = _time_pieces(P, data, product.index, product.space.dim)
+    H = pieces[0][1]
+    if len(pieces) > 1:
+        from ppl import NNC_Polyhedron
+
+        H = NNC_Polyhedron(H)
+        for _, Q in pieces[1:]:
+            H.poly_hull_assign(Q)
+    return H
+
+
+def overapproximate(system: System, product, search, targets, max_work: int,
+                    deadline: float | None) -> HullOutcome:
+    """Iterate the convex-hull abstraction to its fixpoint (see the module docstring).
+
+    ``product`` and ``search`` are the exact engine's :class:`_Product` and :class:`_Search`
+    (for the location data and the discrete-value keys); ``targets`` its unsafe targets.
+    ``max_work`` bounds the number of bucket processings, ``deadline`` (``time.perf_counter``)
+    the time; either stops the phase with ``complete = False``.
+    """
+    from ppl import NNC_Polyhedron
+
+    from gnc.backends.reach.fixpoint import (
+        _constraints_to_ppl, _discrete_holds, _intersect, _polyhedron, _affine_image)
+
+    t0 = time.perf_counter()
+    space = product.space
+    dim = space.dim
+    H: dict[tuple, Any] = {}
+    updates: dict[tuple, int] = {}
+    queued: set[tuple] = set()
+    waiting: deque[tuple] = deque()
+    edges: dict[tuple, set] = {}
+    hit_locations: set = set()
+    guards: dict[int, list] = {}
+    widened = 0
+
+    def key_polyhedron(key: tuple):
+        from ppl import Variable
+
+        P = NNC_Polyhedron(dim, "universe")
+        for i, v in zip(search.discrete_dims, key):
+            if v is not None:
+                P.add_constraint(v.denominator * Variable(i) == v.numerator)
+        return P
+
+    keys: dict[tuple, set] = {}
+
+    def insert(locs: tuple, key: tuple, S) -> None:
+        nonlocal widened
+        seen = keys.setdefault(locs, set())
+        if key not in seen:
+            if len(seen) >= MAX_KEYS:
+                key = (None,) * len(key)
+            seen.add(key)
+        b = (locs, key)
+        old = H.get(b)
+        data = product.data(locs)
+        if old is None:
+            H[b] = _hull_pieces(S, data, product, search)
+            updates[b] = 0
+        else:
+            if old.contains(S):
+                return
+            new = NNC_Polyhedron(old)
+            new.poly_hull_assign(S)
+            updates[b] += 1
+            if updates[b] > WIDEN_DELAY:
+                new.H79_widening_assign(old)
+                new.intersection_assign(data.invariant)
+                if key and any(v is not None for v in key):
+                    new.intersection_assign(key_polyhedron(key))
+                widened += 1
+            H[b] = _hull_pieces(new, data, product, search)
+        if b not in queued:
+            queued.add(b)
+            waiting.append(b)
+
+    for d in system.initial.disjuncts:
+        init_poly = _polyhedron(dim, _constraints_to_ppl(d.constraints, product.index))
+        for locs in product.all_tuples(d):
+            locs = tuple(locs)
+            data = product.data(locs)
+            P = _intersect(init_poly, data.invariant)
+            if P.is_empty():
+                continue
+            key = search.key(P) if search.discrete_dims else ()
+            insert(locs, key, P)
+
+    processed = 0
+    complete = True
+    while waiting:
+        if processed >= max_work or (deadline is not None and time.perf_counter() > deadline):
+            complete = False
+            break
+        b = waiting.popleft()
+        queued.discard(b)
+        processed += 1
+        locs, key = b
+        P = H[b]
+        data = product.data(locs)
+        for n, d, pattern, U in targets.at(locs):
+            if locs in hit_locations:
+                break
+            if _discrete_holds(d.constraints, key, search) and not P.is_disjoint_from(U):
+                hit_locations.add(locs)
+        fixed = search.fixed_discrete(key)
+        out = edges.setdefault(locs, set())
+        for jump in data.jumps:
+            if not jump.consistent or not _discrete_holds(jump.guard, key, search):
+                continue
+            G = NNC_Polyhedron(P)
+            if jump.guard:
+                guard = guards.get(id(jump))
+                if guard is None:
+                    guard = guards[id(jump)] = _constraints_to_ppl(jump.guard, product.index)
+                for c in guard:
+                    G.add_constraint(c)
+            S = _affine_image(G, jump.resets, product.index, dim, fixed)
+            S.intersection_assign(product.data(jump.target).invariant)
+            if S.is_empty():
+                continue
+            out.add(jump.target)
+            skey = search.successor_key(key, jump.resets, S) if search.discrete_dims else ()
+            insert(jump.target, skey, S)
+    seconds = time.perf_counter() - t0
+    locations = len({locs for locs, _ in H})
+    if not complete:
+        return HullOutcome(False, False, len(H), locations, processed, widened, seconds)
+    if not hit_locations:
+        return HullOutcome(True, True, len(H), locations, processed, widened, seconds, edges=edges, polyhedra=H)
+    back: dict[tuple, set] = {}
+    for src, dsts in edges.items():
+        for dst in dsts:
+            back.setdefault(dst, set()).add(src)
+    relevant = set(hit_locations)
+    stack = list(hit_locations)
+    while stack:
+        l = stack.pop()
+        for p in back.get(l, ()):
+            if p not in relevant:
+                relevant.add(p)
+                stack.append(p)
+    return HullOutcome(False, True, len(H), locations, processed, widened, seconds,
+                       frozenset(hit_locations), frozenset(relevant), edges, H)
+

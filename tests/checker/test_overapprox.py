@@ -1,0 +1,133 @@
+"""The two-phase decision (convex-hull over-approximation, then the exact fixpoint where needed).
+
+* the over-approximation contains every state a random simulation visits (it is one);
+* two-phase and exact-only answers are identical: verdict, counterexample (the restricted exact
+  search computes the same states in the relevant location tuples) and unsafe parameter region;
+* *safe* from phase 1 is never contradicted by an exactly replayed run;
+* on the leaking gas burner the widened hull proves the classic inductive invariant.
+"""
+
+from __future__ import annotations
+
+import sys
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("ppl")
+
+sys.path.insert(0, str(Path(__file__).parent))
+from automata_gen import in_unsafe, simulate, small_systems  # noqa: E402
+
+from gnc.backends.reach import fixpoint  # noqa: E402
+from gnc.backends.reach.overapprox import overapproximate  # noqa: E402
+from gnc.backends.reach.replay import replay  # noqa: E402
+from gnc.parser.hytech import read_hytech, read_hytech_file  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+BOUND = 400
+
+
+def _phase1(system):
+    product = fixpoint._Product(system)
+    search = fixpoint._Search(product, discrete_dims=tuple(
+        i for i, k in enumerate(product.space.kinds) if k == "discrete"))
+    return product, overapproximate(system, product, search, fixpoint._Targets(product, system), 2000, None)
+
+
+def _point(product, values):
+    from math import lcm
+
+    from ppl import Generator_System, Linear_Expression, Variable, point
+
+    m = 1
+    for v in values.values():
+        m = lcm(m, v.denominator)
+    expr = Linear_Expression(0)
+    for i, n in enumerate(product.space.names):
+        expr += int(values[n] * m) * Variable(i)
+    gs = Generator_System()
+    gs.insert(point(expr, m))
+    return fixpoint._from_generators(gs, product.space.dim)
+
+
+@SETTINGS
+@given(small_systems(), st.integers(0, 2**32 - 1))
+def test_the_hull_contains_every_simulated_state(system, seed):
+    product, hull = _phase1(system)
+    if not hull.complete:
+        return
+    rng = np.random.default_rng(seed)
+    for _ in range(6):
+        for visit in simulate(system, rng):
+            pt = _point(product, visit.values)
+            assert any(locs == visit.locs and H.contains(pt) for (locs, _), H in hull.polyhedra.items()), visit
+            if in_unsafe(system, visit):
+                assert not hull.safe
+
+
+@SETTINGS
+@given(small_systems())
+def test_two_phase_answers_exactly_as_the_exact_fixpoint(system):
+    exact = fixpoint.check(system, max_states=BOUND, timeout=5.0, two_phase=False)
+    both = fixpoint.check(system, max_states=BOUND, timeout=5.0)
+    phase = dict(both.stats.extra)["phase"]
+    assert phase in fixpoint.PHASES
+    if phase == "over-approximation":
+        assert both.verdict == "safe"
+        assert exact.verdict != "unsafe"
+        assert both.unsafe_parameters == (() if system.parameters else None)
+        return
+    if exact.verdict == "inconclusive" or both.verdict == "inconclusive":
+        return
+    assert both.verdict == exact.verdict
+    assert both.counterexample == exact.counterexample
+    assert both.unsafe_parameters == exact.unsafe_parameters
+    if both.counterexample is not None:
+        assert replay(system, both.counterexample) == []
+
+
+def test_phase_one_answers_the_shipped_safe_models():
+    res = fixpoint.check(read_hytech_file(str(ROOT / "examples" / "hytech" / "fischer_safe.hy")))
+    assert res.verdict == "safe" and dict(res.stats.extra)["phase"] == "over-approximation"
+    res = fixpoint.check(read_hytech_file(str(ROOT / "examples" / "hytech" / "fischer_unsafe.hy")))
+    assert res.verdict == "unsafe" and dict(res.stats.extra)["phase"] == "exact"
+    assert replay(read_hytech_file(str(ROOT / "examples" / "hytech" / "fischer_unsafe.hy")), res.counterexample) == []
+
+
+def test_widening_proves_the_gas_burner_invariant():
+    system = read_hytech_file(str(ROOT / "examples" / "hytech" / "gas_burner.hy"))
+    product, hull = _phase1(system)
+    assert hull.complete and hull.safe and hull.widened > 0
+    # the inductive invariant 31 y <= t + 30 holds in every bucket (after k leaks y <= k and
+    # t >= y + 30 (k - 1)), which gives 20 y <= t once t >= 60
+    from ppl import Variable
+
+    y, t = (Variable(product.space.names.index(n)) for n in ("y", "t"))
+    for H in hull.polyhedra.values():
+        worst = H.maximize(31 * y - t)
+        assert worst["bounded"] and Fraction(int(worst["sup_n"]), int(worst["sup_d"])) <= 30
+
+
+def test_a_counting_loop_terminates_by_widening():
+    text = """var n: discrete; x: clock;
+automaton a
+synclabs: ;
+initially L & n = 0 & x = 0;
+loc L: while x <= 1 wait {}
+  when x = 1 do {n' = n + 1, x' = 0} goto L;
+end
+var init_reg, bad: region;
+init_reg := loc[a] = L & n = 0 & x = 0;
+bad := n < 0;
+if empty(reach forward from init_reg endreach & bad) then prints "ok"; endif;
+"""
+    system = read_hytech(text, "count.hy")
+    res = fixpoint.check(system, max_states=500)
+    assert res.verdict == "safe" and dict(res.stats.extra)["phase"] == "over-approximation"
+    assert fixpoint.check(system, max_states=500, two_phase=False).verdict == "inconclusive"
