@@ -1,5 +1,4 @@
-import sys
+# ``python -m gnc``: the entry module comes first (it installs the SIGINT handler).
+from gnc.entry import console
 
-from gnc.cli import main
-
-sys.exit(main())
+console()

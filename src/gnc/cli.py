@@ -17,7 +17,7 @@ import traceback
 from typing import Callable, Sequence
 
 from gnc import __version__, exit_codes
-from gnc.diagnostics import GncError, SourceMap, render_all
+from gnc.diagnostics import GncError, SourceMap, printable, render_all
 
 # Each command lives in its own module, imported only when it runs.
 COMMANDS: dict[str, str] = {
@@ -40,7 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gnc",
         description="Compile, verify and run goal networks (.gn) and check HyTech models (.hy).",
-        epilog="exit status: 0 ok/safe, 1 unsafe, 2 invalid input or usage, 3 inconclusive, 70 internal error",
+        epilog="exit status: 0 ok/safe, 1 unsafe, 2 invalid input or usage, 3 inconclusive, 70 internal error, "
+               "130 interrupted",
     )
     parser.add_argument("--version", action="version", version=f"gnc {__version__}")
     parser.add_argument("--debug", action="store_true", help="show Python tracebacks of internal errors")
@@ -48,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     p = sub.add_parser("compile", help="lower a goal network to a target", description="Lower FILE to a target text.")
-    p.add_argument("file", help="a .gn goal network")
+    p.add_argument("file", help="a .gn goal network ('-': standard input)")
     p.add_argument(
         "--target",
         "-t",
@@ -64,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="check restrictions and verify safety",
         description="Check a goal network (.gn) or a HyTech model (.hy): restrictions and reachability.",
     )
-    p.add_argument("file", help="a .gn goal network or a .hy HyTech model")
+    p.add_argument("file", help="a .gn goal network or a .hy HyTech model ('-': standard input)")
     p.add_argument("--static", action="store_true", help="only parse and run the static checks (Section IV)")
     p.add_argument("--format", choices=["text", "json"], default="text")
     p.add_argument("--engine", choices=["auto", "paths", "fixpoint", "both"], default="auto",
@@ -97,19 +98,29 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated-time budget of each run")
 
     p = sub.add_parser("fmt", help="print the source in canonical layout",
-                       description="Print FILE in canonical layout (idempotent, meaning-preserving).")
-    p.add_argument("file", help="a .gn goal network")
+                       description="Print each FILE in canonical layout (idempotent, meaning-preserving).")
+    p.add_argument("file", nargs="+", help="a .gn goal network ('-': standard input)")
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--check", action="store_true", help="exit 1 if the file is not in canonical layout")
-    group.add_argument("--in-place", "-i", action="store_true", help="rewrite the file")
+    group.add_argument("--check", action="store_true", help="exit 1 if a file is not in canonical layout")
+    group.add_argument("--in-place", "-i", action="store_true", help="rewrite the files")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from gnc import entry
+
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
-    # Passes recurse over goal trees and expressions; the parser bounds their nesting (GN005).
-    sys.setrecursionlimit(max(sys.getrecursionlimit(), 5000))
+    # Passes recurse over goal trees and expressions; the parser bounds their nesting (GN005) and
+    # resolution the depth of goal trees (GN008), so this limit is never reached.
+    old_limits = sys.getrecursionlimit(), getattr(sys, "get_int_max_str_digits", lambda: None)()
+    sys.setrecursionlimit(max(old_limits[0], 10000))
+    # Literals are bounded (gnc.parser.literals); computed exact numbers may be longer than
+    # Python's int-to-text limit and must still print.
+    if old_limits[1] is not None:
+        sys.set_int_max_str_digits(0)
+    was_raising = entry.raising(True)
+    args = None
     try:
         parser = build_parser()
         try:
@@ -118,23 +129,37 @@ def main(argv: Sequence[str] | None = None) -> int:
             return int(exc.code or 0)
         return int(_resolve(COMMANDS[args.command])(args))
     except GncError as exc:
-        report_diagnostics(exc, getattr(locals().get("args"), "format", "text"))
+        report_diagnostics(exc, getattr(args, "format", "text"))
         return exit_codes.INVALID
     except KeyboardInterrupt:
         print("gnc: interrupted", file=sys.stderr)
-        return 130
+        return exit_codes.INTERRUPTED
     except BrokenPipeError:
         return exit_codes.OK
     except Exception as exc:  # the one place a bug is caught: report it without a traceback
         if debug:
             traceback.print_exc()
-        print(
-            f"gnc: internal error: {type(exc).__name__}: {exc}\n"
-            "gnc: this is a bug in gnc; please report it with the input file "
-            "and the output of the same command run with --debug",
-            file=sys.stderr,
-        )
+        print(internal_error_message(exc), file=sys.stderr)
         return exit_codes.INTERNAL
+    finally:
+        entry.raising(was_raising)
+        sys.setrecursionlimit(old_limits[0])
+        if old_limits[1] is not None:
+            sys.set_int_max_str_digits(old_limits[1])
+        loader = sys.modules.get("gnc.parser.loader")
+        if loader is not None:
+            loader.forget_read_texts()  # standard input is read once per command
+
+
+def internal_error_message(exc: BaseException) -> str:
+    """One line naming the bug, then one line asking for a report."""
+    text = " ".join(str(exc).split())  # never several lines, whatever the exception says
+    if len(text) > 200:
+        text = text[:200] + "..."
+    what = f"{type(exc).__name__}: {printable(text)}" if text else type(exc).__name__
+    return (f"gnc: internal error: {what}\n"
+            "gnc: this is a bug in gnc; please report it with the input and the output of the same "
+            "command run with --debug")
 
 
 def report_diagnostics(exc: GncError, fmt: str = "text", sources: SourceMap | None = None) -> None:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import difflib
 import os
+import unicodedata
 from dataclasses import dataclass, field
 from typing import Iterable, Literal
 
@@ -106,36 +107,95 @@ class Diagnostic:
     def render(self, sources: "SourceMap | None" = None) -> str:
         sources = sources or SourceMap()
         out: list[str] = []
-        where = f"{self.span}: " if self.span else "gnc: "
-        out.append(f"{where}{self.severity}[{self.code}]: {self.message}")
+        where = f"{printable(str(self.span))}: " if self.span else "gnc: "
+        out.append(f"{where}{self.severity}[{self.code}]: {printable(self.message)}")
         if self.span is not None:
             out.extend(_excerpt(sources, self.span, self.label))
         for note in self.notes:
             if note.span is not None:
-                out.append(f"{note.span}: note: {note.message}")
+                out.append(f"{printable(str(note.span))}: note: {printable(note.message)}")
                 out.extend(_excerpt(sources, note.span, None))
             else:
-                out.append(f"   = note: {note.message}")
+                out.append(f"   = note: {printable(note.message)}")
         if self.help:
-            out.append(f"   = help: {self.help}")
+            out.append(f"   = help: {printable(self.help)}")
         return "\n".join(out)
 
 
+#: Excerpts longer than this many display columns are cut to a window around the span.
+EXCERPT_WIDTH = 160
+
+
+def _unprintable(c: str) -> bool:
+    """Control characters, line/paragraph separators and format characters (bidi overrides)."""
+    return unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp", "Cs", "Co", "Cn") and c != "\t"
+
+
+def _escape_char(c: str) -> str:
+    code = ord(c)
+    return f"\\x{code:02x}" if code < 0x100 else (f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}")
+
+
+def printable(text: str) -> str:
+    """``text`` with raw control characters escaped (``\\x1b``, ``\\u2028``), safe for a terminal."""
+    if text.isprintable():
+        return text
+    return "".join(_escape_char(c) if (_unprintable(c) or c == "\t") else c for c in text)
+
+
+def _display(raw: str) -> tuple[str, list[int]]:
+    """The line as shown (tabs expanded to 4, control characters escaped) and, for every raw
+    character index (and one past the end), its display column."""
+    out: list[str] = []
+    where: list[int] = []
+    width = 0
+    for c in raw:
+        where.append(width)
+        if c == "\t":
+            piece = " " * (4 - width % 4)
+        elif _unprintable(c):
+            piece = _escape_char(c)
+        else:
+            piece = c
+        out.append(piece)
+        width += len(piece)
+    where.append(width)
+    return "".join(out), where
+
+
 def _excerpt(sources: "SourceMap", span: Span, label: str | None) -> list[str]:
-    text = sources.line(span.file, span.line)
-    if text is None:
+    raw = sources.line(span.file, span.line)
+    if raw is None:
         return []
-    raw = text
-    text = text.expandtabs(4)
+    text, where = _display(raw)
     gutter = len(str(span.line))
-    # Columns count characters of the raw line; tabs are expanded for display, carets with them.
-    start = len(raw[: span.col - 1].expandtabs(4))
+    # Columns count characters of the raw line; the caret follows the displayed text.
+    first = min(max(span.col - 1, 0), len(raw))
     end_col = span.end_col if span.end_line == span.line else len(raw) + 1
-    end = len(raw[: max(end_col - 1, span.col - 1)].expandtabs(4))
+    last = min(max(end_col - 1, first), len(raw))
+    start, end = where[first], where[last]
+    if len(text) > EXCERPT_WIDTH:  # a window around the span, marked with '...'
+        left = max(0, start - EXCERPT_WIDTH // 4)
+        right = min(len(text), left + EXCERPT_WIDTH)
+        shown = ("..." if left else "") + text[left:right] + ("..." if right < len(text) else "")
+        offset = (3 if left else 0) - left
+        text = shown
+        start, end = start + offset, min(end + offset, len(shown))
     caret = " " * start + "^" * max(1, end - start)
     if label:
-        caret += " " + label
+        caret += " " + printable(label)
     return [f" {span.line} | {text}", f" {' ' * gutter} | {caret}"]
+
+
+def source_lines(text: str) -> list[str]:
+    """The lines of a source by gnc's one rule (the lexers' and ``gnc fmt``'s): a line ends at LF
+    or CRLF, nothing else (form feed, U+2028, a lone CR ... are characters of the line)."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    lines = text.replace("\r\n", "\n").split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines
 
 
 class SourceMap:
@@ -145,14 +205,16 @@ class SourceMap:
         self._texts: dict[str, list[str]] = {}
 
     def add(self, file: str, text: str) -> None:
-        self._texts[file] = text.splitlines()
+        self._texts[file] = source_lines(text)
 
     def line(self, file: str, line: int) -> str | None:
         lines = self._texts.get(file)
         if lines is None:
             try:
-                with open(file, encoding="utf-8", errors="replace") as handle:
-                    lines = handle.read().splitlines()
+                if not os.path.isfile(file):  # never open a FIFO or a device to quote it
+                    return None
+                with open(file, encoding="utf-8", errors="replace", newline="") as handle:
+                    lines = source_lines(handle.read())
             except OSError:
                 return None
             self._texts[file] = lines

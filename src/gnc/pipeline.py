@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gnc.diagnostics import GncError
+from gnc.diagnostics import Diagnostic, GncError, Note
 from gnc.lowering.restrictions import StaticReport, check_static
 from gnc.lowering.resolve import resolve
 from gnc.parser.loader import LoadedProgram, load_file, load_text
@@ -17,8 +17,35 @@ from gnc.parser.loader import LoadedProgram, load_file, load_text
 PASSES = ("parse", "resolve", "schedule+restrictions")
 
 
+#: Goal trees deeper than this (root = depth 1) are refused (GN008): every later pass (schedule,
+#: lowering, the executive, each backend) walks goal trees recursively.
+MAX_GOAL_DEPTH = 1000
+
+
+def check_goal_depth(network, program_sources=None) -> None:
+    """Refuse a goal tree deeper than :data:`MAX_GOAL_DEPTH` with a diagnostic (iterative walk)."""
+    goals = network.goals
+    depth: dict[str, int] = {}
+    for root in network.roots:
+        stack = [(root, 1)]
+        while stack:
+            name, d = stack.pop()
+            if name not in goals or depth.get(name, 0) >= d:
+                continue
+            depth[name] = d
+            if d > MAX_GOAL_DEPTH:
+                goal = goals[name]
+                raise GncError(Diagnostic(
+                    "GN008", f"goal '{name}' is nested {d} goals deep, deeper than gnc's limit of {MAX_GOAL_DEPTH}",
+                    goal.span, notes=(Note(f"the chain of elaborations starts at the root goal '{root}'",
+                                           goals[root].span),),
+                    help="flatten the goal tree (a sequence 'A then B then C' is one level deep)"), program_sources)
+            stack.extend((child, d + 1) for child in goals[name].children())
+
+
 def analyse(program: LoadedProgram) -> StaticReport:
     network = resolve(program)
+    check_goal_depth(network, program.sources)
     report = check_static(network)
     if not report.valid:
         raise GncError(report.diagnostics, program.sources)

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 from gnc.backends import render_template
 from gnc.backends.ir import constraint as constraint_text
+from gnc.diagnostics import printable
 from gnc.ir import automaton as ha
 from gnc.ir import goalnet as ir
 from gnc.lowering.restrictions import StaticReport
 
 
 def _esc(text: str) -> str:
-    return text.replace("\\", "\\\\").replace('"', '\\"')
+    """Text for a DOT double-quoted string: backslashes and quotes escaped, control characters
+    (newlines included) written as escapes, so no input text can close the string or the graph."""
+    return printable(text.replace("\\", "\\\\").replace('"', '\\"'))
 
 
 def view(report: StaticReport, system: ha.System | None) -> dict:
@@ -24,7 +27,7 @@ def view(report: StaticReport, system: ha.System | None) -> dict:
     for goal in net.goals.values():
         var = net.states[goal.var]
         levels = var.domain.levels if isinstance(var.domain, ir.LevelType) else ()
-        label = f"{goal.name}\\n{goal.kind} {goal.var} {_esc(constraint_text(goal.constraint, levels))}"
+        label = f"{_esc(goal.name)}\\n{goal.kind} {_esc(goal.var)} {_esc(constraint_text(goal.constraint, levels))}"
         if goal.duration is not None:
             lb, ub = goal.duration
             label += f"\\nduration [{lb}, {'inf' if ub is None else ub}]"
@@ -48,14 +51,14 @@ def view(report: StaticReport, system: ha.System | None) -> dict:
         for loc in a.locations:
             body = [_esc(str(c)) for c in loc.invariant]
             rates = [_esc(ha.format_constraint(c, "d")) for c in loc.rates]
-            label = loc.name + ("\\n" + " & ".join(body) if body else "") + ("\\n" + ", ".join(rates) if rates else "")
+            label = _esc(loc.name) + ("\\n" + " & ".join(body) if body else "") + ("\\n" + ", ".join(rates) if rates else "")
             shape = "doublecircle" if loc.name == a.initial_location else "ellipse"
             locs.append({"name": loc.name, "shape": shape, "label": label})
             for t in loc.transitions:
                 if t.target == loc.name and not t.guard and not t.resets:
                     continue
                 guard = " & ".join(_esc(str(c)) for c in t.guard)
-                label = " ".join(x for x in (guard, f"sync {t.label}" if t.label else "") if x)
+                label = " ".join(x for x in (guard, f"sync {_esc(t.label)}" if t.label else "") if x)
                 transitions.append({"source": loc.name, "target": t.target, "label": label,
                                     "dashed": t.label is not None})
         automata.append({"name": a.name, "locations": locs, "transitions": transitions})
@@ -63,7 +66,9 @@ def view(report: StaticReport, system: ha.System | None) -> dict:
 
 
 def render(data: dict) -> str:
-    return render_template("network.dot.j2", data)
+    # ids and names go through ``dq`` (quoted-string escapes), comments through ``comment``;
+    # labels are escaped piece by piece in view() (they hold DOT's own \\n line breaks).
+    return render_template("network.dot.j2", data, dq=_esc, comment=printable)
 
 
 def convert(report: StaticReport) -> str:

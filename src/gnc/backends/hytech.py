@@ -8,12 +8,13 @@ goals they came from and an analysis section that asks HyTech the paper's questi
 from __future__ import annotations
 
 from gnc.backends.hytech_writer import write_hytech
+from gnc.diagnostics import printable
 from gnc.lowering.automata import lower
 from gnc.lowering.restrictions import StaticReport
 
 
 def convert(report: StaticReport) -> str:
     lowered = lower(report)
-    header = [f"-- {report.network.file}: goal network lowered to linear hybrid automata by gnc"]
-    header += [f"-- note: {n}" for n in lowered.notes]
+    header = [f"-- {printable(report.network.file)}: goal network lowered to linear hybrid automata by gnc"]
+    header += [f"-- note: {printable(n)}" for n in lowered.notes]
     return "\n".join(header) + "\n" + write_hytech(lowered.system)

@@ -12,21 +12,27 @@ from pathlib import Path
 from gnc.backends import render_template
 from gnc.lowering.restrictions import StaticReport
 from gnc.parser.goalnet import parse_text
-from gnc.parser.loader import read_source, stdlib_dir
+from gnc.parser.loader import read_source, remembered_text, stdlib_dir
 from gnc.parser.printer import format_module
+
+
+def _text(file: str) -> str:
+    """The source as this run read it (standard input included), else read again."""
+    text = remembered_text(file)
+    return text if text is not None else read_source(file)
 
 
 def view(report: StaticReport) -> dict:
     net = report.network
     main = Path(net.file)
-    sources = [(main.name, format_module(parse_text(read_source(main), net.file)))]
+    sources = [(main.name, format_module(parse_text(_text(net.file), net.file)))]
     stdlib = stdlib_dir().resolve()
     for file in net.modules[1:]:
         path = Path(file).resolve()
         if stdlib in path.parents:
             continue
         rel = path.relative_to(main.resolve().parent) if main.resolve().parent in path.parents else Path(path.name)
-        sources.append((rel.as_posix(), format_module(parse_text(read_source(path), file))))
+        sources.append((rel.as_posix(), format_module(parse_text(_text(file), file))))
     return {
         "title": f"Mission {main.stem}: the goal network of {main.name}, flown by gnc's goal executive.",
         "source": net.file,
@@ -36,8 +42,28 @@ def view(report: StaticReport) -> dict:
     }
 
 
+def docstring_text(text: str) -> str:
+    """``text`` safe inside a triple-quoted docstring: backslashes and quotes escaped, control and
+    other unprintable characters (newlines included) written as escapes.  No file name can end
+    the docstring early and inject code."""
+    out = []
+    for c in text:
+        if c == "\\":
+            out.append("\\\\")
+        elif c == '"':
+            out.append('\\"')
+        elif not c.isprintable():
+            code = ord(c)
+            out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}")
+        else:
+            out.append(c)
+    return "".join(out)
+
+
 def render(data: dict) -> str:
-    return render_template("mission.py.j2", data, pyrepr=repr)  # Python literals for the sources
+    # Every text from the input goes through a filter: Python literals (repr) for the embedded
+    # sources and names, docstring escapes for the prose.  autoescape is off (not HTML).
+    return render_template("mission.py.j2", data, pyrepr=repr, doc=docstring_text)
 
 
 def convert(report: StaticReport) -> str:

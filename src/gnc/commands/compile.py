@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
 from gnc import exit_codes
 from gnc.backends import TARGETS
-from gnc.output import emit
+from gnc.diagnostics import Diagnostic, GncError, display_path, printable
+from gnc.output import check_writable, emit
 from gnc.pipeline import analyse_file
+
+
+def _same_file(a: str, b: str) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
 
 
 def run(args) -> int:
@@ -16,8 +25,19 @@ def run(args) -> int:
     if target.module is None:
         print(f"gnc: error: target '{args.target}' is not implemented yet", file=sys.stderr)
         return exit_codes.INVALID
+    out = args.output
+    if out is not None and out != "-":
+        check_writable(out)  # a directory or a missing folder: refused before any work
+        if args.file != "-" and _same_file(out, args.file):
+            raise GncError(Diagnostic("GN903", f"cannot write '{printable(display_path(out))}': it is the input file",
+                                      help="choose another output file"))
     report = analyse_file(args.file)
+    if out is not None and out != "-":
+        for module in report.network.modules:  # nor any module the program uses
+            if _same_file(out, module):
+                raise GncError(Diagnostic("GN903", f"cannot write '{printable(display_path(out))}': the program "
+                                          f"reads it (module '{printable(module)}')"))
     backend = importlib.import_module(target.module)
     text = backend.convert(report)
-    emit(text, args.output)  # only after the whole text exists: no partial output files
+    emit(text, out)  # only after the whole text exists: no partial output files
     return exit_codes.OK

@@ -169,6 +169,7 @@ class _Lowering:
         self.names: dict[str, str] = {}
         self.variables: list[ha.Variable] = []
         self.degrading: dict[str, Degrading] = {}
+        self._labels_taken: set[str] = set()  # labels given so far (see _label)
         self.notes: list[str] = []
         self.errors: list[Diagnostic] = []
         self.timed = [g for g in self.net.goals.values() if g.duration is not None and not g.is_implicit]
@@ -234,9 +235,23 @@ class _Lowering:
                 levels = tuple(reversed(var.domain.levels[: top + 1]))
                 d = Degrading(var, model, levels, var.name, level_var=self.names[f"{var.name}.level"])
             for level in d.levels[1:]:
-                label = level.capitalize()
-                d.labels[level] = f"{var.name}_{label}" if several else label
+                d.labels[level] = self._label(level, var.name if several else None)
             self.degrading[var.name] = d
+
+    def _label(self, level: str, prefix: str | None) -> str:
+        """The label of reaching ``level``: ``Fair`` (``var_Fair``); unique even when level names
+        differ only in case (``Wait`` and ``wait``: ``Wait``, then ``wait``, then ``wait_2``)."""
+        taken = {l for d in self.degrading.values() for l in d.labels.values()} | self._labels_taken
+        for candidate in (level.capitalize(), level):
+            label = f"{prefix}_{candidate}" if prefix else candidate
+            if label not in taken:
+                break
+        k = 2
+        base = label
+        while label in taken:
+            label, k = f"{base}_{k}", k + 1
+        self._labels_taken.add(label)
+        return label
 
     # -------------------------------------------------------------- level semantics
     def _assignments(self) -> list[dict[str, str]]:

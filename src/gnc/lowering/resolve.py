@@ -23,6 +23,7 @@ from typing import Callable
 from gnc.diagnostics import DiagnosticBag, GncError, Note, Span, did_you_mean
 from gnc.ir import ast
 from gnc.ir import goalnet as ir
+from gnc.parser.literals import MAX_COMPUTED_BITS, too_large
 from gnc.parser.loader import LoadedProgram
 
 SENSOR_KINDS = ("dgps", "ladar", "odometry")
@@ -245,8 +246,15 @@ class _Resolver:
                 return tuple(-x for x in v) if isinstance(v, tuple) else -v
             case ast.BinOp(op=op, left=left, right=right):
                 a, b = self._const_value(left, what), self._const_value(right, what)
-                return self._arith(op, a, b, expr.span)
+                return self._bounded(self._arith(op, a, b, expr.span), expr.span)
         raise TypeError(f"not an expression: {expr!r}")
+
+    def _bounded(self, value, span):
+        """Folded arithmetic stays within gnc's number limits (docs/language.md, lexical rules)."""
+        if too_large(value):
+            self._fail("GN007", "this expression's value is too large for gnc "
+                       f"(more than {MAX_COMPUTED_BITS} bits in a numerator or denominator)", span)
+        return value
 
     def _arith(self, op, a, b, span):
         if isinstance(a, tuple) or isinstance(b, tuple):
@@ -574,26 +582,31 @@ class _Resolver:
                 return -self._linexpr(operand, focus)
             case ast.BinOp(op=op, left=left, right=right):
                 a, b = self._linexpr(left, focus), self._linexpr(right, focus)
-                if op == "+":
-                    return a + b
-                if op == "-":
-                    return a - b
-                if op == "*":
-                    if a.is_constant:
-                        return b.scale(a.const)
-                    if b.is_constant:
-                        return a.scale(b.const)
-                    self._fail("GN173", "only linear expressions are allowed (a product of two variables)",
-                               expr.span)
-                if not b.is_constant:
-                    self._fail("GN173", "only linear expressions are allowed (division by a variable)", expr.span)
-                if b.const == 0:
-                    self._fail("GN133", "division by zero", expr.span)
-                return a.scale(1 / b.const)
+                result = self._linear_arith(op, a, b, expr)
+                self._bounded((result.const,) + tuple(c for _, c in result.terms), expr.span)
+                return result
             case ast.Point():
                 self._fail("GN134", "a point cannot appear in a linear constraint; compare its coordinates",
                            expr.span)
         raise TypeError(f"not an expression: {expr!r}")
+
+    def _linear_arith(self, op, a, b, expr):
+        if op == "+":
+            return a + b
+        if op == "-":
+            return a - b
+        if op == "*":
+            if a.is_constant:
+                return b.scale(a.const)
+            if b.is_constant:
+                return a.scale(b.const)
+            self._fail("GN173", "only linear expressions are allowed (a product of two variables)",
+                       expr.span)
+        if not b.is_constant:
+            self._fail("GN173", "only linear expressions are allowed (division by a variable)", expr.span)
+        if b.const == 0:
+            self._fail("GN133", "division by zero", expr.span)
+        return a.scale(1 / b.const)
 
     def _linear_name(self, name: ast.Name, focus: ir.StateVar | None) -> ir.LinExpr:
         parts = name.parts

@@ -18,6 +18,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from gnc.diagnostics import Diagnostic, DiagnosticBag, GncError, Span
 from gnc.ir import ast
+from gnc.parser.literals import MAX_DIGITS, MAX_EXPONENT, LiteralError, exact_number
 
 MAX_SYNTAX_ERRORS = 50
 DECL_KEYWORDS = ("use", "type", "const", "site", "sensor", "state", "goal", "timing", "verify")
@@ -92,10 +93,10 @@ def _check_depth(tree: Tree, file: str) -> None:
 
 def _comments(text: str) -> list[ast.Comment]:
     out = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
+    for lineno, line in enumerate(text.split("\n"), start=1):
         index = _comment_start(line)
         if index is not None:
-            out.append(ast.Comment(line[index:].rstrip(), lineno, not line[:index].strip()))
+            out.append(ast.Comment(line[index:].rstrip(" \t\r"), lineno, not line[:index].strip()))
     return out
 
 
@@ -165,7 +166,7 @@ def _syntax_diagnostic(exc: UnexpectedInput, file: str, text: str) -> Diagnostic
         span = Span.point(file, exc.line, exc.column)
         return Diagnostic("GN001", f"unexpected character {char!r}", span, label="not part of the language")
     if isinstance(exc, UnexpectedEOF) or (isinstance(exc, UnexpectedToken) and exc.token.type == "$END"):
-        lines = text.rstrip().splitlines() or [""]
+        lines = text.rstrip().split("\n")
         line = len(lines)
         span = Span.point(file, line, len(lines[-1]) + 1)
         expected = _describe_expected(getattr(exc, "expected", ()) or ())
@@ -192,16 +193,19 @@ def _syntax_diagnostic(exc: UnexpectedInput, file: str, text: str) -> Diagnostic
 
 
 def _token_text(token: Token) -> str:
+    text = str(token) if len(token) <= 40 else str(token)[:40] + "..."
     if token.type == "NAME":
-        return f"name '{token}'"
+        return f"name '{text}'"
     if token.type == "NUMBER":
-        return f"number {token}"
-    return f"'{token}'"
+        return f"number {text}"
+    return f"'{text}'"
 
 
 def number(text: str) -> Fraction:
-    """An exact rational from a decimal literal ('0.3' is 3/10, '1e-2' is 1/100)."""
-    return Fraction(text)
+    """An exact rational from a decimal literal ('0.3' is 3/10, '1e-2' is 1/100).
+
+    Bounded (:mod:`gnc.parser.literals`): raises :class:`LiteralError` for an absurd literal."""
+    return exact_number(text)
 
 
 class _Builder(Transformer_NonRecursive):
@@ -541,7 +545,14 @@ class _Builder(Transformer_NonRecursive):
     @v_args(meta=True)
     def number(self, meta, children):
         token = children[0]
-        return ast.Num(number(str(token)), str(token), span=self._span(meta))
+        try:
+            value = number(str(token))
+        except LiteralError as exc:
+            self.bag.error("GN006", str(exc), self._tok(token), label="number out of range",
+                           help=f"gnc's numbers have at most {MAX_DIGITS} digits and an exponent of at most "
+                                f"{MAX_EXPONENT}")
+            value = Fraction(0)
+        return ast.Num(value, str(token), span=self._span(meta))
 
     @v_args(meta=True)
     def name_ref(self, meta, children):

@@ -6,7 +6,8 @@ collected in a :class:`~gnc.diagnostics.DiagnosticBag` and raised together as on
 :class:`~gnc.diagnostics.GncError`:
 
 * ``HY001`` unexpected token, ``HY002`` unexpected character, ``HY003`` unexpected end of input,
-  ``HY004`` input nested too deeply, ``HY010`` ``==`` where HyTech writes ``=``;
+  ``HY004`` input nested too deeply, ``HY005`` a number literal beyond gnc's limits
+  (:mod:`gnc.parser.literals`), ``HY010`` ``==`` where HyTech writes ``=``;
 * ``HY101`` undeclared variable, ``HY102`` unknown location, ``HY103`` label not in synclabs,
   ``HY104`` nonlinear term, ``HY105`` duplicate declaration, ``HY106`` rate not allowed for the
   variable's kind, ``HY107`` assignment to a parameter, ``HY108`` unknown automaton,
@@ -46,6 +47,7 @@ from gnc.ir.automaton import (
     Transition,
     Variable,
 )
+from gnc.parser.literals import MAX_DIGITS, LiteralError, exact_number
 
 MAX_DISJUNCTS = 4096
 
@@ -186,15 +188,11 @@ def read_hytech(text: str, file: str = "<input>") -> System:
 
 
 def read_hytech_file(path: str) -> System:
-    from gnc.diagnostics import Diagnostic, display_path
+    """Read a HyTech model from a file (``-``: standard input), by the loader's rules: a regular
+    UTF-8 file, a byte-order mark and CRLF line endings accepted."""
+    from gnc.parser.loader import read_source, source_name
 
-    shown = display_path(path)
-    try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise GncError(Diagnostic("GN901", f"cannot read '{shown}': {exc}")) from None
-    return read_hytech(text, shown)
+    return read_hytech(read_source(path), source_name(path))
 
 
 class _Reader:
@@ -419,19 +417,28 @@ class _Reader:
         return None
 
     # -- expressions --------------------------------------------------------------------------
+    def _number(self, token) -> Fraction:
+        """The exact value of a NUMBER token, bounded like the .gn reader's (HY005 beyond)."""
+        try:
+            return exact_number(str(token))
+        except LiteralError as exc:
+            self.bag.error("HY005", str(exc), self.span(token), help="gnc's numbers have at most "
+                           f"{MAX_DIGITS} digits")
+            return Fraction(0)
+
     def expr(self, tree) -> _Node:
         """A lark subtree (or token) to an untyped expression node."""
         from lark import Token
 
         if isinstance(tree, Token):  # a bare NAME or NUMBER can reach here through `?` rules
             if tree.type == "NUMBER":
-                return _Num(self.span(tree), Fraction(str(tree)))
+                return _Num(self.span(tree), self._number(tree))
             return _Name(self.span(tree), str(tree))
         span = self.span(tree.meta)
         kind = tree.data
         ch = tree.children
         if kind == "number":
-            return _Num(span, Fraction(str(ch[0])))
+            return _Num(span, self._number(ch[0]))
         if kind == "name":
             return _Name(span, str(ch[0]))
         if kind == "primed":

@@ -2,16 +2,21 @@
 
 ``use rover`` resolves to ``rover.gn`` in the using file's own folder first, then in the
 standard library shipped with gnc (``stdlib/``); ``use a.b`` to ``a/b.gn``.  A module is read
-once however often it is used; a cycle of uses is an error.
+once however often it is used; a cycle of uses is an error.  The file ``-`` is standard input
+(named ``<stdin>`` in diagnostics; its ``use``s resolve from the working directory).
 """
 
 from __future__ import annotations
 
+import os
+import stat
+import sys
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from gnc.diagnostics import Diagnostic, DiagnosticBag, GncError, Note, SourceMap, display_path, did_you_mean
+from gnc.diagnostics import (Diagnostic, DiagnosticBag, GncError, Note, SourceMap, did_you_mean, display_path,
+                             printable)
 from gnc.ir import ast
 from gnc.parser.goalnet import parse_text
 
@@ -28,17 +33,98 @@ def stdlib_dir() -> Path:
     return Path(str(resources.files("gnc").joinpath("stdlib")))
 
 
-def read_source(path: str | Path, bag: DiagnosticBag | None = None) -> str:
+#: The name diagnostics give the source read from standard input (the command-line file ``-``).
+STDIN_NAME = "<stdin>"
+_read_texts: dict[str, str] = {}  # display name -> raw text, for the files this process read
+
+
+def is_stdin(path: str | os.PathLike) -> bool:
+    return os.fspath(path) == "-"
+
+
+def source_name(path: str | os.PathLike) -> str:
+    """The name of a source in diagnostics: ``<stdin>`` for ``-``, else the displayed path."""
+    return STDIN_NAME if is_stdin(path) else display_path(path)
+
+
+def read_raw(path: str | os.PathLike) -> str:
+    """The exact text of a source: ``-`` is standard input (read once, then remembered); a file must
+    be a regular file (a directory, device, FIFO or socket is refused at once, GN901) holding UTF-8
+    (GN902).  Line endings and a byte-order mark are kept; :func:`read_source` removes them."""
+    name = source_name(path)
+    if is_stdin(path):
+        if STDIN_NAME not in _read_texts:
+            data = sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read().encode("utf-8")
+            _read_texts[STDIN_NAME] = _decode(data, name)
+        return _read_texts[STDIN_NAME]
     try:
-        return Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise GncError(Diagnostic("GN902", f"cannot read '{display_path(path)}': not UTF-8 text ({exc.reason})"))
+        info = os.stat(path)
     except OSError as exc:
-        raise GncError(Diagnostic("GN901", f"cannot read '{display_path(path)}': {exc.strerror or exc}"))
+        raise GncError(Diagnostic("GN901", f"cannot read '{printable(name)}': {exc.strerror or exc}")) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise GncError(Diagnostic("GN901", f"cannot read '{printable(name)}': it is a directory"))
+    if not stat.S_ISREG(info.st_mode):
+        raise GncError(Diagnostic("GN901", f"cannot read '{printable(name)}': not a regular file "
+                                  "(a device, FIFO or socket)", help="to read standard input, give '-' as the file"))
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read()
+    except OSError as exc:
+        raise GncError(Diagnostic("GN901", f"cannot read '{printable(name)}': {exc.strerror or exc}")) from None
+    text = _decode(data, name)
+    _read_texts[name] = text
+    return text
+
+
+def _decode(data: bytes, name: str) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise GncError(Diagnostic("GN902", f"cannot read '{printable(name)}': not UTF-8 text ({exc.reason} "
+                                  f"at byte {exc.start})")) from None
+
+
+def normalise(text: str) -> str:
+    """Source text as the readers see it: a leading UTF-8 byte-order mark dropped, CRLF read as LF.
+
+    One rule for line breaks, shared by the lexer, diagnostics and ``gnc fmt``: a line ends at LF
+    (``\\n``) or CRLF.  Nothing else breaks a line: a lone CR, form feed, vertical tab, NEL,
+    U+2028 or U+2029 is an ordinary character (inside a comment it is part of the comment)."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    return text.replace("\r\n", "\n")
+
+
+def read_source(path: str | Path, bag: DiagnosticBag | None = None) -> str:
+    """The text of a source, normalised (:func:`normalise`); ``-`` is standard input."""
+    return normalise(read_raw(path))
+
+
+def looks_like_hytech(path: str | os.PathLike) -> bool:
+    """For a source without a suffix (standard input): does its first word open a HyTech model
+    (``var`` or ``automaton``, after ``--`` comments)?  A goal network starts with a declaration
+    keyword (``use``, ``state``, ``goal``, ...), after ``#`` comments."""
+    for line in read_source(path).split("\n"):
+        words = line.split()
+        if not words or line.lstrip().startswith(("--", "#")):
+            continue
+        return words[0].split(":")[0] in ("var", "automaton")
+    return False
+
+
+def forget_read_texts() -> None:
+    _read_texts.clear()
+
+
+def remembered_text(file: str) -> str | None:
+    """The normalised text of a source this process already read, by its displayed name."""
+    text = _read_texts.get(file)
+    return None if text is None else normalise(text)
 
 
 def load_text(text: str, file: str) -> LoadedProgram:
     """Parse ``text`` as the main module (its ``use``s resolved relative to ``file``)."""
+    text = normalise(text)
     sources = SourceMap()
     sources.add(file, text)
     bag = DiagnosticBag()
@@ -56,8 +142,8 @@ def load_text(text: str, file: str) -> LoadedProgram:
 
 
 def load_file(path: str | Path) -> LoadedProgram:
-    file = display_path(path)
-    return load_text(read_source(path), file)
+    """Load a program from a file, or from standard input when ``path`` is ``-``."""
+    return load_text(read_source(path), source_name(path))
 
 
 def _candidates(name: ast.Name, folder: Path) -> list[Path]:

@@ -20,6 +20,7 @@ STATUS = {"safe": exit_codes.OK, "unsafe": exit_codes.UNSAFE, "inconclusive": ex
 def check_hytech(args) -> int:
     from gnc.backends.reach.paths import Limits
     from gnc.parser.hytech import read_hytech_file
+    from gnc.parser.loader import source_name
 
     t0 = time.monotonic()
     if getattr(args, "max_states", 1) is not None and args.max_states < 1:
@@ -36,7 +37,7 @@ def check_hytech(args) -> int:
         data["stats"]["command_seconds"] = round(time.monotonic() - t0, 6)
         print(json.dumps(data, indent=2))
     else:
-        print(render_text(system, result, args.file))
+        print(render_text(system, result, source_name(args.file)))
         if result.warnings:
             print(render_all(result.warnings, SourceMap()), file=sys.stderr)
     return STATUS[result.verdict]
