@@ -137,18 +137,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         return exit_codes.OK
     except Exception as exc:  # the one place a bug is caught: report it without a traceback
+        if _caused_by_interrupt(exc):  # e.g. RuntimeError from __set_name__ wrapping Ctrl-C
+            print("gnc: interrupted", file=sys.stderr)
+            return exit_codes.INTERRUPTED
         if debug:
             traceback.print_exc()
         print(internal_error_message(exc), file=sys.stderr)
         return exit_codes.INTERNAL
     finally:
         entry.raising(was_raising)
+        entry.reinstall()
         sys.setrecursionlimit(old_limits[0])
         if old_limits[1] is not None:
             sys.set_int_max_str_digits(old_limits[1])
         loader = sys.modules.get("gnc.parser.loader")
         if loader is not None:
             loader.forget_read_texts()  # standard input is read once per command
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def internal_error_message(exc: BaseException) -> str:

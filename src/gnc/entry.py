@@ -13,8 +13,12 @@ Importing :mod:`gnc.cli` as a library does not install it.
 """
 
 import os
-import signal
 import sys
+
+try:  # the C module: ``signal`` itself imports ``enum``, too slow for the first line of a program
+    import _signal as _sig
+except ImportError:  # pragma: no cover - another Python implementation
+    import signal as _sig
 
 INTERRUPTED = 130
 _MAIN_PID = os.getpid()
@@ -32,11 +36,23 @@ def _on_sigint(signum, frame):  # pragma: no cover - exercised through subproces
     os._exit(INTERRUPTED)
 
 
+_installed = False
+
+
 def install() -> None:
+    global _installed
     try:
-        signal.signal(signal.SIGINT, _on_sigint)
+        _sig.signal(_sig.SIGINT, _on_sigint)
+        _installed = True
     except (ValueError, OSError):  # not the main thread, or no SIGINT on this platform
         pass
+
+
+def reinstall() -> None:
+    """Put the handler back if this process installed it (an extension such as cysignals, which
+    pplpy uses, replaces the Python-level SIGINT handler when it is imported)."""
+    if _installed and os.getpid() == _MAIN_PID:
+        install()
 
 
 def raising(on: bool) -> bool:
@@ -59,4 +75,12 @@ def console() -> None:
     except OSError:  # a closed pipe: the status still counts, without a shutdown warning
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
+    if status == INTERRUPTED:
+        # An interrupt that crossed an ``exec`` of a string (dataclasses build methods that way)
+        # leaves CPython set to re-raise SIGINT at exit; leave now, with the status promised.
+        try:
+            sys.stderr.flush()
+        except OSError:
+            pass
+        os._exit(INTERRUPTED)
     sys.exit(status)

@@ -346,3 +346,60 @@ def test_fmt_round_trips_on_the_examples(path):
     assert parse_text(formatted, path.name) == module
     assert format_module(parse_text(formatted, path.name)) == formatted
     assert formatted == text, f"{path.name} is not in canonical layout: run 'gnc fmt -i'"
+
+
+# ---- byte-level mutations (any bytes a file may hold) ------------------------------------------
+
+HYTECH_EXAMPLES = sorted((ROOT / "examples" / "hytech").glob("*.hy"))
+LONG_DIGITS = st.sampled_from(["1" * 4400, "9" * 5000 + ".5", "0." + "0" * 4400 + "1", "1e999999999", "2E-99999999",
+                               "1" * 1001, "3e1001"])
+
+
+@st.composite
+def byte_mutants(draw) -> tuple[str, bytes]:
+    """An example (.gn or .hy) with byte-level damage: truncation, NUL, CRLF, a BOM, long digits,
+    random bytes (invalid UTF-8 included), deleted ranges."""
+    path = draw(st.sampled_from(EXAMPLES + HYTECH_EXAMPLES))
+    data = bytearray(path.read_bytes())
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.integers(0, len(data)))
+        op = draw(st.sampled_from(["truncate", "nul", "crlf", "bom", "digits", "bytes", "delete"]))
+        if op == "truncate":
+            data = data[:i]
+        elif op == "nul":
+            data[i:i] = b"\x00"
+        elif op == "crlf":
+            data = bytearray(bytes(data).replace(b"\n", b"\r\n"))
+        elif op == "bom":
+            data[0:0] = b"\xef\xbb\xbf"
+        elif op == "digits":
+            # replace the number at or after i, or insert one
+            match = re.compile(rb"[0-9]+(?:\.[0-9]+)?").search(bytes(data), i)
+            digits = draw(LONG_DIGITS).encode()
+            if match:
+                data[match.start():match.end()] = digits
+            else:
+                data[i:i] = digits
+        elif op == "bytes":
+            data[i:i] = draw(st.binary(min_size=1, max_size=6))
+        elif op == "delete":
+            del data[i:i + draw(st.integers(1, 40))]
+    return path.suffix, bytes(data)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                  HealthCheck.too_slow])
+@given(case=byte_mutants())
+def test_byte_mutations_through_the_cli_give_only_verdicts_or_diagnostics(case, tmp_path_factory):
+    suffix, data = case
+    path = tmp_path_factory.mktemp("bytes") / f"mutant{suffix}"
+    path.write_bytes(data)
+    if suffix == ".hy":
+        commands = [["check", str(path), "--timeout", "2", "--max-states", "2000"]]
+    else:
+        commands = [["check", str(path), "--static"], ["fmt", str(path)], ["compile", str(path), "--target", "hytech"],
+                    ["check", str(path), "--timeout", "2", "--max-states", "2000"]]
+    for argv in commands:
+        status, out, err = _cli(*argv)
+        assert status in (0, 1, 2, 3), (argv, err)
+        assert "Traceback" not in err and "internal error" not in err, err

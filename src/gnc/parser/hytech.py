@@ -50,6 +50,9 @@ from gnc.ir.automaton import (
 from gnc.parser.literals import MAX_DIGITS, LiteralError, exact_number
 
 MAX_DISJUNCTS = 4096
+#: Deepest expression tree the reader accepts (a sum of N terms is N deep; parentheses alone add
+#: nothing); docs/cli.md, "Limits".
+MAX_NESTING = 5000
 
 
 @lru_cache(maxsize=1)
@@ -210,10 +213,12 @@ class _Reader:
     def read(self, text: str) -> System:
         tree = self._parse(text)
         self.bag.raise_if_errors()
+        self._check_depth(tree)
         try:
             self._program(tree)
-        except RecursionError:
+        except RecursionError:  # a backstop: _check_depth keeps the reader's recursion bounded
             self.bag.error("HY004", "input nested too deeply", None)
+            self.bag.raise_if_errors()
         variables = tuple(Variable(n, k, self.var_spans[n]) for n, k in self.kinds.items())  # type: ignore[arg-type]
         automata = tuple(self.automata.values())
         initial, unsafe = self._question(automata)
@@ -225,6 +230,20 @@ class _Reader:
 
     def span(self, meta) -> Span | None:
         return Span.from_meta(self.file, meta)
+
+    def _check_depth(self, tree) -> None:
+        """Refuse expressions nested deeper than :data:`MAX_NESTING` (HY004, with a span), by an
+        iterative walk, before the recursive reader sees them."""
+        from lark import Tree
+
+        stack = [(tree, 0)]
+        while stack:
+            node, depth = stack.pop()
+            if depth > MAX_NESTING:
+                self.bag.error("HY004", f"expression nested deeper than {MAX_NESTING} levels",
+                               self.span(node.meta), help="split it with region variables (r := ...;)")
+                self.bag.raise_if_errors()
+            stack.extend((child, depth + 1) for child in node.children if isinstance(child, Tree))
 
     def _parse(self, text: str):
         from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
