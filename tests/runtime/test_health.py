@@ -190,10 +190,11 @@ def test_a_slow_sensor_is_not_failed_for_being_slow():
     assert mon.changes[0].sensor == "slow" and mon.changes[0].t == pytest.approx(16.0)
 
 
-@pytest.mark.parametrize("sensor, small, large", [("gps", F, P), ("ladar", F, P)])
-def test_degradations_land_in_fair_or_poor_by_their_size(sensor, small, large):
-    # severity scales the degradation (noise x (1 + 4 s), bias x s): 0.25 is mild, 1 the full fault.
-    for severity, expected in ((0.25, small), (1.0, large)):
+@pytest.mark.parametrize("sensor, mild, small, large", [("gps", 0.25, F, P), ("ladar", 0.1, F, P)])
+def test_degradations_land_in_fair_or_poor_by_their_size(sensor, mild, small, large):
+    # severity scales the degradation (noise x (1 + 4 s), bias x s): 1 is the full fault; mild is a
+    # bias the other sensors can just see (the LADAR's 2 cm bias against the GPS's 2 cm noise).
+    for severity, expected in ((mild, small), (1.0, large)):
         for seed in (0, 1):
             sensors = default_sensors()
             next(s for s in sensors if s.name == sensor).inject("degrade", 8.0, severity=severity)

@@ -78,7 +78,9 @@ def test_prediction_jacobian_matches_finite_differences(command):
     dt = 0.05
 
     def propagate(x):
-        bank = FilterBank([("gps", "position")], x, np.eye(5) * 1e-2, rate_limits=(1.0, 3.0), backend="numpy")
+        bank = FilterBank([("gps", "position")], x, np.eye(5) * 1e-2, rate_limits=(1.0, 3.0), backend="numpy",
+                          slip=(0.0, 0.0))
+        bank._profile = x0[3:5].copy()  # the commanded profile is the flight software's, not a state
         if command is not None:
             bank.set_control(0.0, *command)
         bank.predict(dt)
@@ -90,7 +92,7 @@ def test_prediction_jacobian_matches_finite_differences(command):
     numeric = np.column_stack(columns)
     np.testing.assert_allclose(F, numeric, atol=1e-6)
     if command is not None:
-        # v' = v + clip(v_c - v, -a dt, a dt): 0.6 -> 0.65 when rate limited, -> 0.62 when settling.
+        # v' = v + clip(v_c - u_p, -a dt, a dt), profile u_p = 0.6: 0.65 when rate limited, 0.62 settling.
         assert x1[3] == pytest.approx(min(command[0], 0.6 + 1.0 * dt))
 
 

@@ -105,8 +105,11 @@ def convert(report: StaticReport) -> str:
     for site in net.sites.values():
         out.append(f"  (site {site.name} {point(site.point)})")
     for sensor in net.sensors.values():
-        opts = "".join(f" ({k} {q(v)})" for k, v in sensor.options)
+        opts = "".join(f" ({k} {v if isinstance(v, str) else q(v)})" for k, v in sensor.options)
         out.append(f"  (sensor {sensor.name} {sensor.kind}{opts})")
+    for inj in net.injections:
+        out.append(f"  (inject {inj.name}" + (f" {q(inj.severity)}" if inj.severity is not None else "")
+                   + f" (at {q(inj.t)}))")
     for var in net.states.values():
         parts = [f"  (state {var.name} {var.category} {domain(var.domain)}"]
         if var.speed:
@@ -115,7 +118,8 @@ def convert(report: StaticReport) -> str:
             parts.append(f"(rate {q(var.rate[0])} {q(var.rate[1])})")
         for label, b in (("controlled-by", var.controller), ("estimated-by", var.estimator)):
             if b is not None:
-                parts.append(f"({label} {b.func}" + "".join(f" {a}" for a in b.args) + ")")
+                parts.append(f"({label} {b.func}" + "".join(f" {a}" for a in b.args)
+                             + "".join(f" ({k} {v if isinstance(v, str) else q(v)})" for k, v in b.options) + ")")
         if var.initial is not None:
             parts.append(f"(initially {var.initial if isinstance(var.initial, str) else point(var.initial)})")
         line = " ".join(parts)

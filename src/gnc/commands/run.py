@@ -20,7 +20,7 @@ from gnc import exit_codes
 def run(args) -> int:
     from gnc.parser.loader import load_file
     from gnc.pipeline import analyse
-    from gnc.runtime.driver import parse_injections, plot_health, plot_position
+    from gnc.runtime.driver import parse_injections, plot_consistency, plot_health, plot_position
     from gnc.runtime.executive import TIMEOUT, ExecutiveConfig, prepare, result_text
 
     program = load_file(args.file)
@@ -41,13 +41,14 @@ def run(args) -> int:
                                                                result.outcome == "completed" else "")
         plot_position(result, mission.world, f"{args.plot}_position.png", title=title)
         plot_health(result, f"{args.plot}_health.png", title=f"Health variables ({what})")
+        plot_consistency(result.trace, f"{args.plot}_consistency.png", title=f"Filter consistency ({what})")
     if args.format == "json":
         data = result.summary()
         data["file"] = args.file
         if args.trace:
             data["trace"] = args.trace
         if args.plot:
-            data["plots"] = [f"{args.plot}_position.png", f"{args.plot}_health.png"]
+            data["plots"] = [f"{args.plot}_position.png", f"{args.plot}_health.png", f"{args.plot}_consistency.png"]
         print(json.dumps(data, indent=2))
     else:
         sys.stdout.write(result_text(result) + "\n")

@@ -208,7 +208,16 @@ class SensorDecl:
 @dataclass(frozen=True, slots=True)
 class Call:
     func: Name
-    args: tuple[Expr, ...] = ()
+    args: tuple[Expr | Arg, ...] = ()  # Arg: a keyword option, ``waypoint(position, slip = 1/50)``
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class InjectDecl:
+    """``inject ladar_drift(1/50) at 10``: a fault the runtime injects (``call``: SENSOR_MODE(severity))."""
+
+    call: Call
+    at: Expr
     span: Span | None = _span()
 
 
@@ -435,7 +444,7 @@ class VerifyDecl:
     span: Span | None = _span()
 
 
-Decl = Union[Use, TypeDecl, ConstDecl, SiteDecl, SensorDecl, StateDecl, GoalDecl, TimingDecl, VerifyDecl]
+Decl = Union[Use, TypeDecl, ConstDecl, SiteDecl, SensorDecl, StateDecl, GoalDecl, TimingDecl, VerifyDecl, InjectDecl]
 
 
 @dataclass(frozen=True, slots=True)

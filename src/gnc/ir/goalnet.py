@@ -211,7 +211,7 @@ class Site:
 class Sensor:
     name: str
     kind: str  # dgps | ladar | odometry (the runtime's models)
-    options: tuple[tuple[str, Fraction], ...] = ()
+    options: tuple[tuple[str, Fraction | str], ...] = ()  # str: a word value (mode = scan)
     span: Span | None = _span()
 
 
@@ -221,6 +221,17 @@ class Binding:
 
     func: str
     args: tuple[str, ...] = ()
+    options: tuple[tuple[str, Fraction | str], ...] = ()  # keyword options: waypoint(position, slip = 1/50)
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True, slots=True)
+class Inject:
+    """``inject ladar_drift(1/50) at 10``: ``name`` is SENSOR_MODE; the runtime checks both."""
+
+    name: str
+    severity: Fraction | None
+    t: Fraction
     span: Span | None = _span()
 
 
@@ -462,6 +473,7 @@ class GoalNetwork:
     timings: tuple[Timing, ...] = ()
     verify: Verify = field(default_factory=Verify)
     modules: tuple[str, ...] = ()  # files read, the main one first
+    injections: tuple[Inject, ...] = ()  # fault injections the runtime applies (``inject``)
 
     def goal(self, name: str) -> Goal:
         return self.goals[name]

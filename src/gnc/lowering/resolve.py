@@ -133,6 +133,12 @@ class _Resolver:
                 self.bag.error("GN183", f"'{deg.var}' has two degradation models", deg.span,
                                notes=(Note("the first is here", seen_deg[deg.var].span),))
             seen_deg[deg.var] = deg
+        injections = []
+        for _, d in decls:
+            if isinstance(d, ast.InjectDecl):
+                inj = self._guard(self._inject_decl, d)
+                if inj is not None:
+                    injections.append(inj)
         goals = dict(self.goals)
         goals.update(self.implicit)
         return ir.GoalNetwork(
@@ -148,6 +154,7 @@ class _Resolver:
             verify=ir.Verify(tuple(self.params.values()), tuple(degradations), tuple(unsafe),
                              span=verify[0].span if verify else None),
             modules=tuple(m.file for m in reversed(self.program.modules)),
+            injections=tuple(injections),
         )
 
     def _guard(self, fn: Callable, *args):
@@ -192,7 +199,7 @@ class _Resolver:
                         if isinstance(item, ast.ParamItem):
                             for name in item.names:
                                 declare(name, "param", item, item.span, file)
-                case ast.Use() | ast.TimingDecl():
+                case ast.Use() | ast.TimingDecl() | ast.InjectDecl():
                     pass
                 case _:
                     raise TypeError(f"unknown declaration {d!r}")
@@ -357,10 +364,28 @@ class _Resolver:
         if d.kind not in SENSOR_KINDS:
             self._fail("GN138", f"unknown sensor kind '{d.kind}' (the runtime has: {', '.join(SENSOR_KINDS)})",
                        d.span, label=did_you_mean(d.kind, SENSOR_KINDS))
-        options = []
-        for arg in d.args:
-            options.append((arg.name, self._number(arg.value)))
-        self.sensors[d.name] = ir.Sensor(d.name, d.kind, tuple(options), span=d.span)
+        self.sensors[d.name] = ir.Sensor(d.name, d.kind, self._options(d.args), span=d.span)
+
+    def _options(self, args) -> tuple[tuple[str, Fraction | str], ...]:
+        """Keyword options of a runtime binding: a number, or a word (``mode = scan``: a name that
+        is not a declared constant or site); the runtime checks names and values."""
+        out = []
+        for arg in args:
+            v = arg.value
+            if isinstance(v, ast.Name) and len(v.parts) == 1 and v.parts[0] not in self.scope.symbols:
+                out.append((arg.name, v.parts[0]))
+            else:
+                out.append((arg.name, self._number(v)))
+        return tuple(out)
+
+    def _inject_decl(self, d: ast.InjectDecl) -> ir.Inject:
+        args = [a for a in d.call.args if not isinstance(a, ast.Arg)]
+        if len(args) != len(d.call.args) or len(args) > 1:
+            self._fail("GN190", "an injection takes at most one argument, its severity: "
+                       "'inject ladar_drift(1/50) at 10'", d.call.span)
+        severity = self._number(args[0], "a number (the severity)") if args else None
+        at = self._number(d.at, "a number (the injection time, s)")
+        return ir.Inject(d.call.func.dotted, severity, at, span=d.span)
 
     def _param_item(self, item: ast.ParamItem) -> None:
         lo = hi = None
@@ -412,11 +437,14 @@ class _Resolver:
     def _binding(self, call: ast.Call) -> ir.Binding:
         args = []
         for a in call.args:
+            if isinstance(a, ast.Arg):
+                continue
             if not isinstance(a, ast.Name):
                 self._fail("GN139", "binding arguments are sensor or state variable names", getattr(a, "span", None))
             name, _ = self._lookup(a, "sensor", "state", what="sensor or state variable")
             args.append(name)
-        return ir.Binding(call.func.dotted, tuple(args), span=call.span)
+        options = self._options([a for a in call.args if isinstance(a, ast.Arg)])
+        return ir.Binding(call.func.dotted, tuple(args), options, span=call.span)
 
     def _initial(self, expr: ast.Expr, domain: ir.Domain):
         if isinstance(domain, ir.LevelType):

@@ -21,7 +21,7 @@ from gnc.ir import ast
 from gnc.parser.literals import MAX_DIGITS, MAX_EXPONENT, LiteralError, exact_number
 
 MAX_SYNTAX_ERRORS = 50
-DECL_KEYWORDS = ("use", "type", "const", "site", "sensor", "state", "goal", "timing", "verify")
+DECL_KEYWORDS = ("use", "type", "const", "site", "sensor", "state", "goal", "timing", "verify", "inject")
 _DECL_START = re.compile(r"^[ \t]*(?:%s)\b" % "|".join(DECL_KEYWORDS), re.MULTILINE)
 
 _READABLE = {
@@ -437,6 +437,11 @@ class _Builder(Transformer_NonRecursive):
     @v_args(meta=True)
     def elab_ref(self, meta, children):
         return ast.ERef(str(children[0]), span=self._span(meta))
+
+    @v_args(meta=True)
+    def inject_decl(self, meta, children):
+        call, at = children
+        return ast.InjectDecl(call, at, span=self._span(meta))
 
     # ---- timing ----------------------------------------------------------------
     @v_args(meta=True)

@@ -14,7 +14,7 @@ from gnc.ir.automaton import format_number
 
 INDENT = "    "
 _EXPR_PREC = {"+": 1, "-": 1, "*": 2, "/": 2}
-_ONE_LINE = (ast.Use, ast.TypeDecl, ast.ConstDecl, ast.SiteDecl, ast.SensorDecl, ast.TimingDecl)
+_ONE_LINE = (ast.Use, ast.TypeDecl, ast.ConstDecl, ast.SiteDecl, ast.SensorDecl, ast.TimingDecl, ast.InjectDecl)
 
 
 def format_module(module: ast.Module) -> str:
@@ -65,6 +65,8 @@ def format_decl(decl: ast.Decl) -> str:
             return f"timing {s.kind}({s.goal}) -> {t.kind}({t.goal}) in {format_interval(i)}"
         case ast.VerifyDecl(items=items):
             return "\n".join(["verify"] + [INDENT + format_verify_item(i) for i in items])
+        case ast.InjectDecl(call=call, at=at):
+            return f"inject {_format_call(call)} at {format_expr(at)}"
     raise TypeError(f"not a declaration: {decl!r}")
 
 
@@ -114,7 +116,8 @@ def _format_state_clause(c: ast.StateClause) -> str:
 def _format_call(call: ast.Call) -> str:
     if not call.args:
         return call.func.dotted
-    return f"{call.func.dotted}({', '.join(format_expr(a) for a in call.args)})"
+    args = (f"{a.name} = {format_expr(a.value)}" if isinstance(a, ast.Arg) else format_expr(a) for a in call.args)
+    return f"{call.func.dotted}({', '.join(args)})"
 
 
 def _format_goal(d: ast.GoalDecl) -> str:

@@ -18,8 +18,9 @@ _TWO_PI = 2.0 * math.pi
 
 
 @numba.njit(cache=True, nogil=True)
-def predict(x, P, dt, u, has_u, limits, qdiag):  # pragma: no cover - compiled
-    """Propagate every row of ``x`` (N, 5) and ``P`` (N, 5, 5) by ``dt`` in place (midpoint rule)."""
+def predict(x, P, dt, dvw, qdiag):  # pragma: no cover - compiled
+    """Propagate every row of ``x`` (N, 5) and ``P`` (N, 5, 5) by ``dt`` in place (midpoint rule);
+    speed and turn rate change by ``dvw`` (the commanded profile's step, the same for every row)."""
     n = x.shape[0]
     F = np.zeros((5, 5))
     T = np.empty((5, 5))
@@ -27,20 +28,10 @@ def predict(x, P, dt, u, has_u, limits, qdiag):  # pragma: no cover - compiled
     for r in range(n):
         v = x[r, 3]
         w = x[r, 4]
-        if has_u:
-            step_v = limits[0] * dt
-            step_w = limits[1] * dt
-            du_v = u[0] - v
-            du_w = u[1] - w
-            g_v = 1.0 if abs(du_v) > step_v else 0.0
-            g_w = 1.0 if abs(du_w) > step_w else 0.0
-            dv = min(max(du_v, -step_v), step_v)
-            dw = min(max(du_w, -step_w), step_w)
-        else:
-            g_v = 1.0
-            g_w = 1.0
-            dv = 0.0
-            dw = 0.0
+        g_v = 1.0
+        g_w = 1.0
+        dv = dvw[0]
+        dw = dvw[1]
         h_v = (g_v + 1.0) * 0.5
         h_w = (g_w + 1.0) * 0.5
         v_mean = v + 0.5 * dv

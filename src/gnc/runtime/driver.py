@@ -58,7 +58,7 @@ from gnc.runtime.health import (
     healthy_set,
 )
 from gnc.runtime.kalman import STATE_NAMES, FilterBank, ProcessNoise
-from gnc.runtime.rover import STOP, Rover, RoverLimits, WaypointController
+from gnc.runtime.rover import STOP, Rover, RoverLimits, RoverTruth, WaypointController
 from gnc.runtime.faults import Injection, parse_injection, parse_injections, validate_injections
 from gnc.runtime.types import RoverState, Sensor
 from gnc.runtime.world import Leg, World
@@ -74,6 +74,7 @@ __all__ = [
     "drive",
     "parse_injection",
     "parse_injections",
+    "plot_consistency",
     "plot_health",
     "plot_position",
     "validate_injections",
@@ -118,6 +119,9 @@ class DriverConfig:
         ``None``: the paper's, compiled from its mission text. Its variables must be sensors.
     limits : RoverLimits
         The rover's actuator limits (also the filters' command model).
+    truth : RoverTruth
+        How the true rover differs from the filters' model (slip, disturbances);
+        :data:`~gnc.runtime.rover.IDEAL` for none.
     backend : {"auto", "numba", "numpy"}
         The filter bank's implementation (:class:`~gnc.runtime.kalman.FilterBank`).
     """
@@ -132,6 +136,7 @@ class DriverConfig:
     health: HealthConfig = field(default_factory=HealthConfig)
     rule: RuleTable | None = None
     limits: RoverLimits = field(default_factory=RoverLimits)
+    truth: RoverTruth = field(default_factory=RoverTruth)
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -313,11 +318,12 @@ def drive(
         )
     for inj in injections:
         sensors[names.index(inj.sensor)].inject(inj.mode, inj.t, severity=inj.severity)
-    rngs = [np.random.default_rng(child) for child in np.random.SeedSequence(seed).spawn(len(sensors))]
+    children = np.random.SeedSequence(seed).spawn(len(sensors) + 1)  # the last: the true rover's
+    rngs = [np.random.default_rng(child) for child in children[:-1]]
 
     start = legs[0].start
     state0 = RoverState(t=0.0, x=start.x, y=start.y, theta=legs[0].heading, v=0.0, omega=0.0)
-    rover = Rover(state0, config.limits)
+    rover = Rover(state0, config.limits, truth=config.truth, rng=np.random.default_rng(children[-1]))
     x0 = np.array([state0.x, state0.y, state0.theta, 0.0, 0.0])
     bank = FilterBank(
         [(s.name, s.kind) for s in sensors],
@@ -615,6 +621,44 @@ def plot_health(result: DriveResult, path: str | os.PathLike, title: str | None 
             ax.grid(True, axis="y", alpha=0.3)
         axes[-1].set_xlabel("t (s)")
         axes[0].set_title(title or "Health variables")
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())
+
+
+def plot_consistency(trace: Trace, path: str | os.PathLike, title: str | None = None) -> None:
+    """Draw the selected filter's pose NEES and every sensor's NIS per degree of freedom over time,
+    with their single-sample 95% chi-square intervals (PNG); needs the executive's ``nees`` and
+    ``nis_<sensor>`` trace columns."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gnc.runtime.consistency import chi2_quantile
+
+    cols = trace.columns
+    nis_cols = [f"nis_{s}" for s in trace.sensors if f"nis_{s}" in cols]
+    fig, axes = plt.subplots(1 + len(nis_cols), 1, figsize=(7.0, 1.6 * (1 + len(nis_cols)) + 0.6), sharex=True)
+    axes = np.atleast_1d(axes)
+    try:
+        t = cols["t"]
+        ax = axes[0]
+        ax.semilogy(t, np.maximum(cols["nees"], 1e-4), color="tab:blue", lw=0.8, label="NEES (pose)")
+        ax.axhline(3.0, color="k", lw=0.6, ls="--")
+        ax.axhspan(chi2_quantile(0.025, 3), chi2_quantile(0.975, 3), color="tab:green", alpha=0.15, label="95%")
+        ax.set_ylabel("NEES", fontsize=8)
+        ax.legend(loc="upper right", fontsize=7)
+        for ax, name in zip(axes[1:], nis_cols):
+            values = cols[name]
+            ok = np.isfinite(values)
+            ax.semilogy(t[ok], np.maximum(values[ok], 1e-4), ".", ms=2, color="tab:orange")
+            ax.axhline(1.0, color="k", lw=0.6, ls="--")
+            ax.set_ylabel(name.removeprefix("nis_") + "\nNIS/dof", fontsize=8)
+        axes[-1].set_xlabel("t (s)")
+        axes[0].set_title(title or "Filter consistency (selected filter)")
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     finally:

@@ -54,7 +54,7 @@ row.  Then the rover is integrated to the next event under the held command.
 Runtime error codes
 -------------------
 =======  =====================================================================
-RT010    unknown sensor option (options: ``hz`` all; ``sigma`` dgps, ladar (range noise);
+RT010    unknown or bad binding option (:mod:`gnc.runtime.bindings`; sensors: ``hz`` all; ``sigma`` dgps, ladar (range noise);
          ``beams``, ``range`` ladar; ``tau`` odometry)
 RT011    the runtime cannot fly this network (no pose, two poses, a continuous
          condition it cannot read, a level type it cannot estimate)
@@ -85,11 +85,19 @@ from gnc.runtime.driver import (
     validate_injections,
     warm_start,
 )
+from gnc.runtime.bindings import (
+    binding_problems,
+    build_sensors,
+    mission_injections,
+    process_noise,
+    rover_limits,
+    rover_truth,
+)
+from gnc.runtime.consistency import Consistency
 from gnc.runtime.faults import detection_report, late_injection_warnings
 from gnc.runtime.health import Health, HealthMonitor, healthy_set
 from gnc.runtime.kalman import FilterBank
 from gnc.runtime.rover import STOP, Command, Rover, WaypointController
-from gnc.runtime.sensors import DGPS, Ladar, Odometry
 from gnc.runtime.types import RoverState, Sensor
 from gnc.runtime.world import Leg, Site, World, room_world, world_from_route
 
@@ -330,15 +338,6 @@ def _rt(code: str, message: str, span=None, help: str | None = None) -> GncError
     return GncError(Diagnostic(code, message, span, help=help))
 
 
-# Sensor declaration options -> constructor arguments: ``sensor gps : dgps(hz = 10, sigma = 1/50)``.
-_SENSOR_OPTIONS = {
-    "dgps": {"hz": "rate_hz", "sigma": "sigma"},
-    "ladar": {"hz": "rate_hz", "beams": "beams", "range": "max_range", "sigma": "sigma_r"},
-    "odometry": {"hz": "rate_hz", "tau": "tau"},
-}
-_SENSOR_CLASSES = {"dgps": DGPS, "ladar": Ladar, "odometry": Odometry}
-
-
 @dataclass(frozen=True, slots=True)
 class _LegSpec:
     goal: str
@@ -403,14 +402,17 @@ class Mission:
 
     def sensors(self) -> list[Sensor]:
         """Fresh runtime sensors of the mission's declarations (injections mutate them)."""
-        out = []
-        for decl in self.network.sensors.values():
-            names = _SENSOR_OPTIONS[decl.kind]
-            kwargs: dict = {}
-            for key, value in decl.options:
-                kwargs[names[key]] = int(value) if key == "beams" else float(value)
-            out.append(_SENSOR_CLASSES[decl.kind](name=decl.name, **kwargs))
-        return out
+        return build_sensors(self.network)
+
+    @property
+    def truth(self):
+        """The true rover of the ``controlled by`` options (``None``: the configuration's)."""
+        return rover_truth(self.network)
+
+    @property
+    def injections(self) -> tuple[Injection, ...]:
+        """The mission's own ``inject`` declarations (:meth:`fly` adds them to its argument's)."""
+        return mission_injections(self.network)
 
     def fly(self, injections: Iterable[Injection] = (), seed: int = 0,
             config: ExecutiveConfig | None = None) -> RunResult:
@@ -425,7 +427,7 @@ class Mission:
             seed and injections give the same run.
         config : ExecutiveConfig, optional
         """
-        return _Flight(self, tuple(injections), seed, config or ExecutiveConfig()).run()
+        return _Flight(self, self.injections + tuple(injections), seed, config or ExecutiveConfig()).run()
 
 
 def prepare(report: StaticReport) -> Mission:
@@ -438,13 +440,7 @@ def prepare(report: StaticReport) -> Mission:
     """
     net = report.network
     problems: list[Diagnostic] = []
-    for decl in net.sensors.values():
-        allowed = _SENSOR_OPTIONS[decl.kind]
-        for key, _ in decl.options:
-            if key not in allowed:
-                problems.append(Diagnostic("RT010", f"sensor '{decl.name}' ({decl.kind}) has no option '{key}'",
-                                           decl.span, help=did_you_mean(key, allowed)
-                                           or f"options are {', '.join(allowed)}"))
+    problems += binding_problems(net)
     if not net.sensors:
         problems.append(Diagnostic("RT011", "the mission declares no sensor (write 'use rover' for the built-in ones)"))
     poses = [v for v in net.states.values() if v.category == "controllable" and isinstance(v.domain, ir.VectorDomain)]
@@ -852,14 +848,18 @@ class _Flight:
         validate_injections(self.injections, names)
         for inj in self.injections:
             sensors[names.index(inj.sensor)].inject(inj.mode, inj.t, severity=inj.severity)
-        rngs = [np.random.default_rng(c) for c in np.random.SeedSequence(self.seed).spawn(len(sensors))]
+        # one generator per sensor, then one for the true rover's slip and disturbances
+        rngs = [np.random.default_rng(c) for c in np.random.SeedSequence(self.seed).spawn(len(sensors) + 1)]
         heading = self._initial_heading()
         state0 = RoverState(0.0, m.start[0], m.start[1], heading, 0.0, 0.0)
-        limits = replace(cfg.limits, v_max=max(m.speed[1], 1e-3))
-        self.rover = rover = Rover(state0, limits)
+        limits = replace(cfg.limits, v_max=max(m.speed[1], 1e-3))  # the filters' actuator model
+        true_limits = replace(rover_limits(self.net, cfg.limits), v_max=limits.v_max)  # the true rover's
+        truth = rover_truth(self.net, cfg.truth)
+        self.rover = rover = Rover(state0, true_limits, truth=truth, rng=rngs[-1])
         x0 = np.array([state0.x, state0.y, state0.theta, 0.0, 0.0])
         bank = FilterBank([(s.name, s.kind) for s in sensors], x0,
-                          np.square(np.asarray(cfg.initial_sigma, dtype=float)), noise=cfg.noise,
+                          np.square(np.asarray(cfg.initial_sigma, dtype=float)),
+                          noise=process_noise(self.net, cfg.noise),
                           rate_limits=(limits.accel_max, limits.alpha_max), backend=cfg.backend)
         bank.warm_up()  # a one-time kernel load is not flight time (the real-time factor below)
         m.world.map_model()  # nor is building the LADAR's map lookup (cached on the world)
@@ -872,6 +872,8 @@ class _Flight:
         warm = [hasattr(s, "set_prior") for s in sensors]
         discrete = [n for n, v in self.net.states.items() if v.is_discrete]
         extra: dict[str, list] = {"location": []} | {f"level_{n}": [] for n in discrete}
+        stats = Consistency(names, bank.dims)
+        extra |= {"nees": []} | {f"nis_{n}": [] for n in names}
         extra |= {f"csv_{n}": [] for n in self.axis}
         axis_t = 0.0
         system_var = next((n for n, v in self.net.states.items() if v.is_discrete and v.category == "dependent"
@@ -912,7 +914,9 @@ class _Flight:
                         warm_start(sensors[i], bank, selected, t)
                     meas = sensors[i].measure(state, m.world, rngs[i])
                     if meas is not None:
-                        bank.update(meas)
+                        res = bank.update(meas)
+                        if res is not None and bank.member[selected, i]:
+                            stats.add_nis(i, float(res.nis[selected]))
             if nxt[i_health] <= due:
                 ks[i_health] += 1
                 nxt[i_health] = ks[i_health] * periods[i_health]
@@ -967,6 +971,10 @@ class _Flight:
                 system = Health[self.levels[system_var]] if system_var else min(self.sensor_levels.values())
                 recorder.add(state, selected, self.sensor_levels, system, li, dev)
                 extra["location"].append(len(self.visits) - 1)
+                extra["nees"].append(stats.add_nees((state.x, state.y, state.theta), bank.x[selected], bank.P[selected]))
+                for j, name in enumerate(names):
+                    extra[f"nis_{name}"].append(stats.last_nis[j])
+                    stats.last_nis[j] = math.nan
                 for n in discrete:
                     extra[f"level_{n}"].append(self.net.states[n].domain.rank(self.levels[n]))
                 for n, value in self.axis.items():
@@ -984,7 +992,7 @@ class _Flight:
         trace = recorder.finish(tuple(leg.name for leg in m.world.legs))
         columns = dict(trace.columns)
         for key, values in extra.items():
-            columns[key] = np.asarray(values, dtype=float if key.startswith("csv_") else np.int64)
+            columns[key] = np.asarray(values, dtype=float if key.startswith(("csv_", "nees", "nis_")) else np.int64)
         trace = Trace(columns=columns, filters=trace.filters, sensors=trace.sensors, legs=trace.legs)
         t_end = rover.state.t
         faults, wrong = detection_report(self.injections, monitor.changes, t_end)
@@ -1000,6 +1008,7 @@ class _Flight:
             visits=tuple(self.visits), legs=tuple(self.legs), injections=self.injections, seed=self.seed,
             final_levels=dict(self.levels), trace=trace, wall_time=wall,
             faults=tuple(faults), wrong_blame=tuple(wrong), warnings=tuple(warnings),
+            consistency=stats.summary(),
         )
 
     def _initial_heading(self) -> float:

@@ -31,21 +31,25 @@ constant-acceleration step):
 
 Without a known command ``dv = dw = 0`` (speed and turn rate are random walks). With the commanded
 ``(v_c, omega_c)`` known (:meth:`FilterBank.set_control`, as flight software knows its own
-commands) they follow it at bounded rate, the rover's actuator model:
-``dv = clip(v_c - v, -a dt, a dt)``, ``dw = clip(omega_c - omega, -alpha dt, alpha dt)``, whose
-derivatives are ``g_v = d v'/d v = 1`` while the limit binds and ``0`` once the command is reached.
-With ``h_v = (1 + g_v) / 2`` and ``h_w = (1 + g_w) / 2`` the Jacobian is
+commands), ``(dv, dw)`` is the step of the *commanded profile* ``u_p``: the command approached at
+the actuators' rate limits, ``dv = clip(v_c - u_p, -a dt, a dt)`` (likewise ``dw`` with
+``alpha``), the same for every filter. Speed and turn rate thus follow the wheels' commanded
+profile while their offset from it (wheel slip, terrain: the ground does not move exactly as the
+wheels turn) is a random walk that the measurements estimate, ``d v' / d v = 1``. (An earlier
+model pinned ``v'`` to the command once reached, ``d v'/d v = 0``: it forgot every measured
+offset at each prediction, and with slip in the truth the filters went inconsistent.) The
+Jacobian is
 
 .. math::
 
     F = \begin{bmatrix}
-        1 & 0 & -\bar v \sin\theta_m \Delta t & h_v \cos\theta_m \Delta t
-              & -h_w \bar v \sin\theta_m \Delta t^2 / 2 \
-        0 & 1 &  \bar v \cos\theta_m \Delta t & h_v \sin\theta_m \Delta t
-              &  h_w \bar v \cos\theta_m \Delta t^2 / 2 \
-        0 & 0 & 1 & 0 & h_w \Delta t \
-        0 & 0 & 0 & g_v & 0 \
-        0 & 0 & 0 & 0 & g_w
+        1 & 0 & -\bar v \sin\theta_m \Delta t & \cos\theta_m \Delta t
+              & -\bar v \sin\theta_m \Delta t^2 / 2 \
+        0 & 1 &  \bar v \cos\theta_m \Delta t & \sin\theta_m \Delta t
+              &  \bar v \cos\theta_m \Delta t^2 / 2 \
+        0 & 0 & 1 & 0 & \Delta t \
+        0 & 0 & 0 & 1 & 0 \
+        0 & 0 & 0 & 0 & 1
     \end{bmatrix},
 
 and ``P' = F P F^T + Q dt`` where ``Q = diag(q_xy, q_xy, q_theta, q_v, q_omega)`` is a spectral
@@ -200,10 +204,10 @@ class ProcessNoise:
         Turn-rate random walk (rad^2/s^3).
     """
 
-    q_xy: float = 1e-4
-    q_theta: float = 1e-4
-    q_v: float = 0.01
-    q_omega: float = 0.02
+    q_xy: float = 1e-5
+    q_theta: float = 1e-5
+    q_v: float = 1e-3
+    q_omega: float = 2e-3
 
     def diag(self) -> np.ndarray:
         """The diagonal of ``Q`` as an array of shape ``(5,)``."""
@@ -280,6 +284,12 @@ class FilterBank:
     nis_clip : float
         Each NIS sample (per degree of freedom) is clipped to this before averaging, so one outlier
         cannot dominate the statistics for longer than a few time constants.
+    slip, slip_sd : (float, float)
+        The nominal slip ratios of speed and turn rate (commanded changes are scaled by
+        ``1 - slip``) and their uncertainty (variance ``(slip_sd dv)^2`` added per change ``dv``).
+    reinit_after : float
+        Seconds of continuous gate rejections of a sensor after which a filter's covariance is
+        reset to ``P0`` (:meth:`_watch_gate`).
     rate_limits : (float, float), optional
         ``(accel_max, alpha_max)`` (m/s^2, rad/s^2) of the rover's actuators. With them, and a
         command given by :meth:`set_control`, speed and turn rate follow the command (see there);
@@ -314,6 +324,9 @@ class FilterBank:
         nis_clip: float = 100.0,
         rate_limits: tuple[float, float] | None = None,
         backend: str = "auto",
+        slip: tuple[float, float] = (0.02, 0.03),
+        slip_sd: tuple[float, float] = (0.02, 0.03),
+        reinit_after: float = 1.0,
     ) -> None:
         sensors = [(str(name), str(kind)) for name, kind in sensors]
         n = len(sensors)
@@ -359,7 +372,10 @@ class FilterBank:
             if rate_limits.shape != (2,) or not np.all(rate_limits > 0.0):
                 raise ValueError(f"rate_limits must be (accel_max, alpha_max) > 0, got {rate_limits}")
         self._rate_limits = rate_limits
+        self._slip_gain = np.array([1.0 - float(slip[0]), 1.0 - float(slip[1])])
+        self._slip_sd2 = np.square(np.array([float(slip_sd[0]), float(slip_sd[1])]))
         self._u: np.ndarray | None = None
+        self._profile = np.array([float(x0[3]), float(x0[4])])
         self._kernels = _load_kernels(backend)
         #: ``"numba"`` or ``"numpy"``: which implementation runs the filters.
         self.backend = "numpy" if self._kernels is None else "numba"
@@ -393,6 +409,13 @@ class FilterBank:
         self.x = np.tile(x0, (self.n_rows, 1))
         self.x[:, _THETA] = wrap_angle(self.x[:, _THETA])
         self.P = np.tile(P0, (self.n_rows, 1, 1))
+        self._P0 = P0.copy()
+        #: Seconds of gate rejections of one sensor after which a filter is re-initialised.
+        self.reinit_after = float(reinit_after)
+        #: ``(t, filter, sensor)`` of every re-initialisation (:meth:`_watch_gate`).
+        self.reinits: list[tuple[float, int, str]] = []
+        self._reject_since = np.full((self.n_rows, n), math.nan)
+        self._any_rejecting = [False] * n
         self.nis_mean = np.ones((self.n_rows, n))
         # Plain lists: per-measurement scalar bookkeeping is cheaper outside numpy.
         self.nis_count = [0] * n
@@ -426,6 +449,11 @@ class FilterBank:
     def sensors_of(self, index: int) -> frozenset[str]:
         """The sensor names of filter ``index``."""
         return self._subsets[index]
+
+    @property
+    def dims(self) -> tuple[int, ...]:
+        """Measurement dimension of each sensor, in bit order."""
+        return tuple(self._kind_dim[k] for k in self.sensor_kinds)
 
     def last_R(self, sensor: int) -> np.ndarray | None:
         """The advertised covariance of the last valid measurement of sensor ``sensor``."""
@@ -483,29 +511,24 @@ class FilterBank:
         dt = float(t) - self.t
         if dt <= 0.0:
             return
+        if self._u is not None:
+            # the commanded profile: the command approached at the actuators' rate limits
+            step = self._rate_limits * dt
+            dvw = np.minimum(np.maximum(self._u - self._profile, -step), step)
+            self._profile = self._profile + dvw
+            dvw = dvw * self._slip_gain  # the ground follows the wheels less the nominal slip
+        else:
+            dvw = self._zero_vw
         if self._kernels is not None:
-            has_u = self._u is not None
-            self._kernels.predict(
-                self.x, self.P, dt, self._u if has_u else self._zero2, has_u,
-                self._rate_limits if has_u else self._zero2, self._qdiag,
-            )
+            self._kernels.predict(self.x, self.P, dt, dvw, self._qdiag)
             self.t = float(t)
+            if dvw is not self._zero_vw:
+                self._slip_noise(dvw)
             return
         # Written for few numpy calls: at 7-31 filters the cost is call overhead, not arithmetic.
         x = self.x
         F = self._F
-        if self._u is not None:
-            step = self._rate_limits * dt
-            du = self._u - x[:, 3:5]
-            # d(v')/dv is 1 while the rate limit binds (v' = v +- a dt) and 0 once v' reaches
-            # the command (v' = u): the Jacobian of the clipped step.
-            sat = (np.abs(du) > step).astype(float)
-            dvw = np.minimum(np.maximum(du, -step), step)  # np.clip costs several times more
-            half = 0.5 + 0.5 * sat  # d(mean speed)/d(speed), d(mean turn rate)/d(turn rate)
-            F[:, self._vw, self._vw] = sat
-        else:
-            dvw = self._zero_vw
-            half = self._one_vw
+        half = self._one_vw
         vw_mean = x[:, 3:5] + 0.5 * dvw
         theta_mid = x[:, _THETA] + (0.5 * dt) * vw_mean[:, 1]
         cdt = np.cos(theta_mid) * dt
@@ -532,15 +555,26 @@ class FilterBank:
         P += self._Qdt
         self.P = P
         self.t = float(t)
+        if dvw is not self._zero_vw:
+            self._slip_noise(dvw)
+
+    def _slip_noise(self, dvw: np.ndarray) -> None:
+        """The slip's uncertainty in a commanded change: its variance ``(slip_sd dv)^2`` on the
+        speed and turn rate (the slip ratio scales the change, so the error is in proportion)."""
+        add = self._slip_sd2 * dvw * dvw
+        if add[0] > 0.0:
+            self.P[:, 3, 3] += add[0]
+        if add[1] > 0.0:
+            self.P[:, 4, 4] += add[1]
 
     def set_control(self, t: float, v: float, omega: float) -> None:
         """Command-aware prediction: from time ``t`` (s) the rover is commanded speed ``v`` (m/s) and
         turn rate ``omega`` (rad/s).
 
         The bank first predicts to ``t`` under the previous command. Afterwards, until the next call,
-        speed and turn rate follow the command at bounded rate (the rover's actuator model,
-        ``rate_limits``), ``v' = v + clip(v_c - v, -a dt, a dt)``, and ``q_v``, ``q_omega`` only
-        cover disturbances. Without ``rate_limits`` (or before the first call) they are random walks.
+        speed and turn rate change as the commanded profile does (the command approached at the
+        ``rate_limits``; module docstring), and ``q_v``, ``q_omega`` cover the ground's offset from
+        it. Without ``rate_limits`` (or before the first call) they are random walks.
         """
         self.predict(t)
         if self._rate_limits is not None:
@@ -581,6 +615,7 @@ class FilterBank:
             if not ok:
                 return None
             self._record(j, t_meas, None, dim, R)
+            self._watch_gate(j, t_meas, accepted)
             return UpdateResult(sensor=j, nis=nis, accepted=accepted)
 
         P = self.P
@@ -612,7 +647,32 @@ class FilterBank:
         A = self._eye_stack.copy()
         A[:, :, sl] -= K
         self.P = A @ P @ A.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
+        self._watch_gate(j, float(m.t), accepted)
         return UpdateResult(sensor=j, nis=nis, accepted=accepted)
+
+    def _watch_gate(self, j: int, t: float, accepted: np.ndarray) -> None:
+        """Re-initialise a filter whose gate has rejected every measurement of sensor ``j`` for
+        ``reinit_after`` seconds: its covariance goes back to ``P0`` (its state is kept), so that
+        the next measurements are accepted and it re-converges instead of coasting on its other
+        sensors, locked out by its own over-confidence. Every re-initialisation is recorded in
+        :attr:`reinits` as ``(t, filter, sensor)``."""
+        rejected = self._users_bool[j] & ~accepted
+        since = self._reject_since[:, j]
+        if not rejected.any():
+            if self._any_rejecting[j]:
+                since[:] = math.nan
+                self._any_rejecting[j] = False
+            return
+        since[~rejected] = math.nan
+        fresh = rejected & np.isnan(since)
+        since[fresh] = t
+        self._any_rejecting[j] = True
+        stale = rejected & (t - since >= self.reinit_after)
+        if stale.any():
+            for row in np.flatnonzero(stale).tolist():
+                self.P[row] = self._P0
+                self.reinits.append((t, row, self.sensor_names[j]))
+                self._reject_since[row, :] = math.nan
 
     def _nis_weight(self, j: int, t_meas: float) -> float:
         """Weight ``1 - exp(-dt / tau)`` of a new NIS sample of sensor ``j`` (1 for the first)."""

@@ -49,7 +49,8 @@ from gnc.runtime.types import RoverState
 if TYPE_CHECKING:
     from gnc.runtime.world import Leg
 
-__all__ = ["STOP", "Command", "Rover", "RoverLimits", "WaypointController", "drive_leg", "wrap_angle"]
+__all__ = ["IDEAL", "STOP", "Command", "Rover", "RoverLimits", "RoverTruth", "WaypointController", "drive_leg",
+           "wrap_angle"]
 
 
 def wrap_angle(a: float) -> float:
@@ -105,6 +106,76 @@ class RoverLimits:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
 
 
+@dataclass(frozen=True, slots=True)
+class RoverTruth:
+    """How the true rover differs from the filters' model: wheel slip and terrain disturbances.
+
+    The wheels follow the command through the actuator limits (:class:`RoverLimits`). The ground
+    speed and turn rate are the wheels' less slip, plus a disturbance::
+
+        v = (1 - s) v_wheel + d_v,    omega = (1 - s_w) omega_wheel + d_w
+
+    where the slip ratios ``s``, ``s_w`` are first-order Gauss-Markov processes with means
+    ``slip``, ``yaw_slip``, standard deviations ``slip_sd``, ``yaw_slip_sd`` and correlation time
+    ``slip_tau``, and ``d_v``, ``d_w`` are zero-mean Gauss-Markov disturbances (bumps, soft
+    patches) with standard deviations ``v_noise``, ``omega_noise`` and correlation time
+    ``noise_tau``, felt only while the wheels turn (a rover at rest with its brakes on stays put).
+    Odometry measures the wheels, so slip is an error the filters must carry.
+
+    Defaults are typical of a small wheeled rover on firm ground: longitudinal slip of a few
+    per cent (Wong, *Theory of Ground Vehicles*, slip-traction curves on firm soil), more in yaw
+    (skid steering); odometry errors of a few per cent of the distance travelled (Borenstein and
+    Feng, "Measurement and correction of systematic odometry errors in mobile robots", IEEE Trans.
+    Robotics and Automation 12(6), 1996). :data:`IDEAL` is the idealised rover (no slip, no
+    disturbance).
+
+    Attributes
+    ----------
+    slip, slip_sd : float
+        Mean and standard deviation of the longitudinal slip ratio.
+    yaw_slip, yaw_slip_sd : float
+        Mean and standard deviation of the turn-rate slip ratio.
+    slip_tau : float
+        Slip correlation time (s).
+    v_noise : float
+        Standard deviation of the ground-speed disturbance (m/s).
+    omega_noise : float
+        Standard deviation of the turn-rate disturbance (rad/s).
+    noise_tau : float
+        Disturbance correlation time (s).
+    """
+
+    slip: float = 0.02
+    slip_sd: float = 0.01
+    yaw_slip: float = 0.03
+    yaw_slip_sd: float = 0.02
+    slip_tau: float = 3.0
+    v_noise: float = 0.01
+    omega_noise: float = 0.01
+    noise_tau: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("slip", "yaw_slip"):
+            if not -0.5 <= getattr(self, name) < 0.9:
+                raise ValueError(f"{name} must be a slip ratio in [-0.5, 0.9), got {getattr(self, name)!r}")
+        for name in ("slip_sd", "yaw_slip_sd", "v_noise", "omega_noise"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        for name in ("slip_tau", "noise_tau"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name} must be > 0 s, got {getattr(self, name)!r}")
+
+    @property
+    def ideal(self) -> bool:
+        """No slip and no disturbance: the rover is exactly the filters' model."""
+        return not (self.slip or self.slip_sd or self.yaw_slip or self.yaw_slip_sd or self.v_noise
+                    or self.omega_noise)
+
+
+#: The idealised rover: no slip, no disturbance (the truth is the filters' model).
+IDEAL = RoverTruth(0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.5)
+
+
 class Rover:
     """The true (simulated) rover.
 
@@ -117,16 +188,30 @@ class Rover:
     step_s : float
         Largest integration sub-step (s); a call to :meth:`step` uses ``ceil(dt / step_s)`` equal
         sub-steps.
+    truth : RoverTruth, optional
+        Slip and disturbances (default :data:`IDEAL`: none).
+    rng : numpy.random.Generator, optional
+        The truth's random numbers (needed unless ``truth`` is ideal).
     """
 
-    __slots__ = ("_state", "limits", "step_s")
+    __slots__ = ("_state", "limits", "step_s", "truth", "_rng", "_buf", "_bi", "_wv", "_ww", "_s", "_sw",
+                 "_dv", "_dw", "_gm_for", "_gm")
 
-    def __init__(self, state: RoverState, limits: RoverLimits | None = None, step_s: float = 0.01) -> None:
+    def __init__(self, state: RoverState, limits: RoverLimits | None = None, step_s: float = 0.01,
+                 truth: RoverTruth | None = None, rng: np.random.Generator | None = None) -> None:
         if not step_s > 0.0:
             raise ValueError(f"step_s must be > 0 s, got {step_s!r}")
-        self._state = state
         self.limits = limits if limits is not None else RoverLimits()
         self.step_s = float(step_s)
+        self.truth = truth if truth is not None else IDEAL
+        if not self.truth.ideal and rng is None:
+            raise ValueError("a rover with slip or disturbances needs an rng")
+        self._rng = rng
+        self._buf: list[float] = []
+        self._bi = 0
+        self._gm_for = math.nan
+        self._gm = (0.0, 0.0, 0.0, 0.0)
+        self.reset(state)
 
     @property
     def state(self) -> RoverState:
@@ -135,8 +220,8 @@ class Rover:
 
     @property
     def at_rest(self) -> bool:
-        """``v == 0`` and ``omega == 0`` exactly (the rate limiter lands on zero, it does not ring)."""
-        return self._state.v == 0.0 and self._state.omega == 0.0
+        """The wheels stand still exactly (the rate limiter lands on zero, it does not ring)."""
+        return self._wv == 0.0 and self._ww == 0.0
 
     def step(self, dt: float, command: Command) -> RoverState:
         """Advance the rover by ``dt`` seconds under ``command``.
@@ -165,26 +250,74 @@ class Rover:
         h = dt / n
         dv_max, dw_max = lim.accel_max * h, lim.alpha_max * h
         s = self._state
-        x, y, th, v, w = s.x, s.y, s.theta, s.v, s.omega
-        # plain floats and math: a sub-step costs ~1 us this way, numpy would cost ~20x more
+        x, y, th = s.x, s.y, s.theta
+        v, w = self._wv, self._ww
+        tr = self.truth
+        if tr.ideal:
+            # plain floats and math: a sub-step costs ~1 us this way, numpy would cost ~20x more
+            for _ in range(n):
+                v += min(max(v_cmd - v, -dv_max), dv_max)
+                w += min(max(w_cmd - w, -dw_max), dw_max)
+                dth = w * h
+                if abs(dth) < 1e-9:
+                    x += v * h * math.cos(th)
+                    y += v * h * math.sin(th)
+                else:
+                    th_new = th + dth
+                    x += (v / w) * (math.sin(th_new) - math.sin(th))
+                    y -= (v / w) * (math.cos(th_new) - math.cos(th))
+                th += dth
+            self._wv, self._ww = v, w
+            self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=v, omega=w)
+            return self._state
+        if h != self._gm_for:
+            ps, pd = math.exp(-h / tr.slip_tau), math.exp(-h / tr.noise_tau)
+            self._gm = (ps, math.sqrt(1.0 - ps * ps), pd, math.sqrt(1.0 - pd * pd))
+            self._gm_for = h
+        ps, qs, pd, qd = self._gm
+        sl, sw, d_v, d_w = self._s, self._sw, self._dv, self._dw
+        m_s, m_w = tr.slip, tr.yaw_slip
+        q_s, q_w, q_dv, q_dw = qs * tr.slip_sd, qs * tr.yaw_slip_sd, qd * tr.v_noise, qd * tr.omega_noise
+        buf, bi = self._buf, self._bi
+        vg = wg = 0.0
         for _ in range(n):
+            if bi + 4 > len(buf):
+                buf = self._buf = self._rng.standard_normal(4096).tolist()
+                bi = 0
+            sl = m_s + ps * (sl - m_s) + q_s * buf[bi]
+            sw = m_w + ps * (sw - m_w) + q_w * buf[bi + 1]
+            d_v = pd * d_v + q_dv * buf[bi + 2]
+            d_w = pd * d_w + q_dw * buf[bi + 3]
+            bi += 4
             v += min(max(v_cmd - v, -dv_max), dv_max)
             w += min(max(w_cmd - w, -dw_max), dw_max)
-            dth = w * h
+            if v == 0.0 and w == 0.0:
+                vg = wg = 0.0
+                continue
+            vg = (1.0 - sl) * v + d_v
+            wg = (1.0 - sw) * w + d_w
+            dth = wg * h
             if abs(dth) < 1e-9:
-                x += v * h * math.cos(th)
-                y += v * h * math.sin(th)
+                x += vg * h * math.cos(th)
+                y += vg * h * math.sin(th)
             else:
                 th_new = th + dth
-                x += (v / w) * (math.sin(th_new) - math.sin(th))
-                y -= (v / w) * (math.cos(th_new) - math.cos(th))
+                x += (vg / wg) * (math.sin(th_new) - math.sin(th))
+                y -= (vg / wg) * (math.cos(th_new) - math.cos(th))
             th += dth
-        self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=v, omega=w)
+        self._bi = bi
+        self._s, self._sw, self._dv, self._dw = sl, sw, d_v, d_w
+        self._wv, self._ww = v, w
+        self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=vg, omega=wg, wheel_v=v, wheel_omega=w)
         return self._state
 
     def reset(self, state: RoverState) -> None:
-        """Place the rover at ``state`` (e.g. the start of a run)."""
+        """Place the rover at ``state`` (e.g. the start of a run); slip starts at its mean."""
         self._state = state
+        self._wv = state.v if state.wheel_v is None else state.wheel_v
+        self._ww = state.omega if state.wheel_omega is None else state.wheel_omega
+        self._s, self._sw = self.truth.slip, self.truth.yaw_slip
+        self._dv = self._dw = 0.0
 
 
 @dataclass(frozen=True, slots=True)

@@ -127,9 +127,15 @@ class Odometry:
 
         b <- exp(-dt / tau) b + sqrt(1 - exp(-2 dt / tau)) drift * w,    w ~ N(0, I)
 
-    (``b = 0`` at the first call: the encoders are calibrated at the start). Advertised
-    ``R = diag(sigma_v^2 + drift_v^2, sigma_w^2 + drift_w^2)``. Degraded: ``z = [v, omega] + b +
-    bias + k n``.
+    (``b = 0`` at the first call: the encoders are calibrated at the start). The encoders see the
+    wheels (``RoverState.wheel_v``, ``wheel_omega``), not the ground: the output is scaled by
+    ``scale`` (the slip calibration, ``1 - `` the mean slip of the terrain it was calibrated on) and
+    its advertised covariance carries the rest of the slip and the terrain disturbances::
+
+        z = scale * ([v_wheel, omega_wheel] + b + n)
+        R = diag(sigma^2 + drift^2 + terrain^2 + (slip * z)^2)     (per component)
+
+    The defaults match the default :class:`~gnc.runtime.rover.RoverTruth`.
 
     Parameters
     ----------
@@ -145,6 +151,12 @@ class Odometry:
         Drift correlation time (s).
     degradation : Degradation
         The ``degrade`` fault (default ``k = 5``, ``bias = (0.1 m/s, 0.05 rad/s)``).
+    scale : tuple of float
+        Slip calibration of ``(v, omega)``.
+    slip : tuple of float
+        Standard deviation of the slip ratio about its calibrated mean ``(v, omega)``.
+    terrain : tuple of float
+        Standard deviation of the terrain disturbances ``(m/s, rad/s)``.
     """
 
     kind = "velocity"
@@ -157,9 +169,18 @@ class Odometry:
         drift: tuple[float, float] = (0.01, 0.005),
         tau: float = 60.0,
         degradation: Degradation | None = None,
+        scale: tuple[float, float] = (0.98, 0.97),
+        slip: tuple[float, float] = (0.01, 0.02),
+        terrain: tuple[float, float] = (0.005, 0.005),
     ) -> None:
         if not rate_hz > 0.0 or not tau > 0.0 or min(sigma) <= 0.0 or min(drift) < 0.0:
             raise ValueError("rate_hz, tau and sigma must be > 0 and drift >= 0")
+        if min(scale) <= 0.0 or min(slip) < 0.0 or min(terrain) < 0.0:
+            raise ValueError("scale must be > 0, slip and terrain >= 0")
+        self.scale = (float(scale[0]), float(scale[1]))
+        self._slip2 = (float(slip[0]) ** 2, float(slip[1]) ** 2)
+        self._R0 = (float(sigma[0] ** 2 + drift[0] ** 2 + terrain[0] ** 2),
+                    float(sigma[1] ** 2 + drift[1] ** 2 + terrain[1] ** 2))
         self.name = name
         self.rate_hz = float(rate_hz)
         self.sigma = np.array(sigma, dtype=float)
@@ -169,7 +190,7 @@ class Odometry:
         self._s = (float(self.sigma[0]), float(self.sigma[1]))
         self._d = (float(self.drift[0]), float(self.drift[1]))
         self.faults = FaultSchedule(self.kind, self.degradation, 10.0)
-        self._R = _frozen(np.diag(self.sigma**2 + self.drift**2))
+        self._R = _frozen(np.diag(self._R0))
         self._bias = (0.0, 0.0)
         self._last_t: float | None = None
 
@@ -192,10 +213,18 @@ class Odometry:
         if faults.failed(state.t):
             return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 10.0), self._R, False)
         k = faults.noise_scale(state.t) if faults.faults else 1.0
-        z = np.array([state.v + self._bias[0] + k * self._s[0] * n0, state.omega + self._bias[1] + k * self._s[1] * n1])
+        wv = state.v if state.wheel_v is None else state.wheel_v
+        ww = state.omega if state.wheel_omega is None else state.wheel_omega
+        zv = self.scale[0] * (wv + self._bias[0] + k * self._s[0] * n0)
+        zw = self.scale[1] * (ww + self._bias[1] + k * self._s[1] * n1)
+        z = np.array([zv, zw])
+        if self._slip2[0] or self._slip2[1]:
+            R = np.array([[self._R0[0] + self._slip2[0] * zv * zv, 0.0], [0.0, self._R0[1] + self._slip2[1] * zw * zw]])
+        else:
+            R = self._R
         if not faults.faults:
-            return Measurement(self.name, self.kind, state.t, z, self._R, True)
-        return faults.apply(self.name, self.kind, state.t, z, self._R, rng)
+            return Measurement(self.name, self.kind, state.t, z, R, True)
+        return faults.apply(self.name, self.kind, state.t, z, R, rng)
 
 
 class Ladar:
@@ -209,10 +238,13 @@ class Ladar:
         Point-to-line ICP against the map (:func:`gnc.runtime.scanmatch.match_to_map`): an
         absolute pose, no drift.
     ``mode="scan"``
-        Lu & Milios IDC against the previous scan (:func:`gnc.runtime.scanmatch.match_scans`),
-        increments accumulated onto the previous pose: a relative sensor that drifts (a few cm
-        per metre here) and costs ~5 ms a scan (KD-tree and ~15 iterations), too slow for the
-        real-time budget; it is there to compare with the map mode.
+        Lu & Milios IDC against the previous scan (:func:`gnc.runtime.scanmatch.match_scans`), the
+        paper's scan matching: a *relative* sensor. Its output is the motion between the two
+        scans as a ``velocity`` measurement ``z = [arc / dt, dtheta / dt]`` (the increment's arc
+        length and turn over the scan interval ``dt``), so that the filters integrate it like
+        odometry instead of taking an accumulated, ever more correlated pose as an absolute fix
+        (which made the filters inconsistent and raised false alarms). ``kind`` is then
+        ``"velocity"``. It costs ~5 ms a scan (KD-tree and ~15 iterations).
 
     The match is warm-started from the sensor's own prediction: the last matched pose moved by
     the last increment rescaled to the elapsed time (constant velocity), or the pose given to
@@ -222,10 +254,16 @@ class Ladar:
     ``4 sigma + 5 mm`` with ``sigma`` the range noise in effect) yields ``None``: nothing to report;
     the prediction carries on.
 
-    Advertised ``R`` is the match's Gauss-Newton covariance computed with the *nominal*
-    ``sigma_r`` (so it reflects the geometry, not the fault) plus ``diag(R_floor^2)``; in scan mode
-    the increments' covariances are accumulated to first order along the path (:func:`_propagate`). Degraded:
-    range noise ``k sigma_r`` and ``z = pose + bias``.
+    Advertised ``R`` (map mode) is ``R_scale`` times the match's Gauss-Newton covariance computed
+    with the *nominal* ``sigma_r`` (so it reflects the geometry, not the fault) plus
+    ``diag(R_floor^2)``; ``R_scale`` and ``R_floor`` are calibrated on the simulated errors
+    (``bench/calibrate_consistency.py``: the point-to-line covariance overstates the error ~2x
+    because the matcher's point pairs are better than independent). Scan mode advertises the
+    calibrated increment noise ``scan_sigma`` (``(m/s, rad/s)``; IDC's own covariance ignores the
+    reference scan's sampling, which dominates) plus the interval-mean lag: the output is the mean
+    rate over ``[t - dt, t]``, off the rate at ``t`` by about half the change between successive
+    outputs, whose excess over the noise is added to ``R``. Faults act on the output (range noise
+    ``k sigma_r`` for noise and degradation).
 
     Parameters
     ----------
@@ -246,6 +284,10 @@ class Ladar:
     R_floor : tuple of float
         Standard deviations ``(m, m, rad)`` added in quadrature to the advertised ones; they cover what the
         Gauss-Newton covariance omits (correspondence errors near corners, linearisation).
+    R_scale : float
+        Factor on the Gauss-Newton covariance (map mode).
+    scan_sigma : tuple of float
+        Advertised noise of the scan-mode rates ``(m/s, rad/s)``.
     degradation : Degradation
         The ``degrade`` fault (default ``k = 5``, bias ``(0.2 m, -0.15 m, 0.03 rad)``).
     max_iterations : int
@@ -263,9 +305,11 @@ class Ladar:
         max_range: float = 10.0,
         sigma_r: float = 0.01,
         mode: str = "map",
-        R_floor: tuple[float, float, float] = (0.005, 0.005, 0.003),
+        R_floor: tuple[float, float, float] = (0.0005, 0.0005, 0.0003),
         degradation: Degradation | None = None,
         max_iterations: int = 8,
+        R_scale: float = 0.55,
+        scan_sigma: tuple[float, float] = (0.025, 0.055),
     ) -> None:
         if mode not in ("map", "scan"):
             raise ValueError(f"mode must be 'map' or 'scan', got {mode!r}")
@@ -278,8 +322,13 @@ class Ladar:
         self.max_range = float(max_range)
         self.sigma_r = float(sigma_r)
         self.mode = mode
+        self.kind = "pose" if mode == "map" else "velocity"
         self.max_iterations = int(max_iterations)
-        self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, (0.2, -0.15, 0.03)), 3)
+        self.R_scale = float(R_scale)
+        self.scan_sigma = (float(scan_sigma[0]), float(scan_sigma[1]))
+        default_bias = (0.2, -0.15, 0.03) if mode == "map" else (0.1, 0.05)
+        self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, default_bias),
+                                    3 if mode == "map" else 2)
         self.faults = FaultSchedule(self.kind, self.degradation, 100.0)
         full = abs(fov - 2.0 * math.pi) < 1e-12
         self.angle_increment = fov / beams if full else fov / (beams - 1)
@@ -295,7 +344,9 @@ class Ladar:
         self._rate = np.zeros(3)
         self._prior: np.ndarray | None = None
         self._last_scan: Scan | None = None
-        self._cov = np.diag(self._R_floor2)
+        self._ref_pose: np.ndarray | None = None
+        self._scan_R = _frozen(np.diag(np.square(self.scan_sigma)))
+        self._last_rate: tuple[float, float] | None = None
         #: The last match (for diagnostics and benchmarks); ``None`` before the first scan.
         self.last_match: MatchResult | None = None
 
@@ -347,62 +398,95 @@ class Ladar:
         """One scan-matched pose at ``state.t``, or ``None`` when the match fails."""
         faults = self.faults
         if faults.failed(state.t):
+            if self.mode == "scan":
+                return Measurement(self.name, self.kind, state.t, _garbage(rng, 2, 10.0), self._scan_R, False)
             return Measurement(self.name, self.kind, state.t, _garbage(rng, 3, 100.0), self._floor, False)
         noise_scale = faults.noise_scale(state.t) if faults.faults else 1.0
         scan = self.scan(state, world, rng, noise_scale)
         guess = self._predict(state)
-        if self.mode == "map":
-            hit = np.isfinite(scan.ranges)
-            points = scan.ranges[hit] * self._u[hit]  # complex x + i y in the sensor frame
-            n_returns = len(points)
-            result = match_to_map(
-                points,
-                self._map_model(world),
-                guess,
-                sigma=self.sigma_r,
-                max_iterations=self.max_iterations,
-                # a Gauss-Newton step below 5 mm / 5 mrad leaves an error far below the noise
-                # (quadratic convergence): stop after it rather than pay an iteration to confirm
-                tol_xy=5e-3,
-                tol_theta=5e-3,
-            )
-            pose = result.pose
-        else:
-            n_returns = int(np.count_nonzero(np.isfinite(scan.ranges)))
-            if self._last_scan is None or self._pose is None:
-                result = MatchResult(guess, np.diag(self._R_floor2), 0, True, 0.0, n_returns)
-                pose = guess
-                cov = np.diag(self._R_floor2)
-            else:
-                result = match_scans(self._last_scan, scan, _relative(self._pose, guess), sigma=self.sigma_r)
-                pose = compose(self._pose, result.pose)
-                cov = _propagate(self._pose, result.pose, self._cov, result.covariance)
-        self.last_match = result
-        # accept a match only if it explains the scan: most returns paired and a residual at the
-        # noise level (a match stuck in a wrong local optimum fails one or the other)
-        sigma_now = self.sigma_r * noise_scale
-        ok = (
-            result.inliers >= max(10, n_returns // 2)
-            and result.rms <= 4.0 * sigma_now + 0.005
-            and np.all(np.isfinite(result.pose))
-        )
-        if not ok:
-            # keep the last good reference scan and pose: the next scan is matched against them
-            return None
         if self.mode == "scan":
-            self._last_scan = scan
-            self._cov = cov
+            return self._measure_scan(state, scan, guess, noise_scale, rng)
+        hit = np.isfinite(scan.ranges)
+        points = scan.ranges[hit] * self._u[hit]  # complex x + i y in the sensor frame
+        n_returns = len(points)
+        result = match_to_map(
+            points,
+            self._map_model(world),
+            guess,
+            sigma=self.sigma_r,
+            max_iterations=self.max_iterations,
+            # stop after a Gauss-Newton step below 1 mm / 1 mrad (quadratic convergence); a looser
+            # tolerance leaves the match near its warm start, so it follows a drifting prior
+            tol_xy=1e-3,
+            tol_theta=1e-3,
+        )
+        pose = result.pose
+        self.last_match = result
+        if not self._accept(result, n_returns, noise_scale):
+            return None
         if self._pose is not None and self._t is not None and state.t > self._t:
             step = pose - self._pose
             step[2] = math.remainder(step[2], math.tau)
             self._rate = step / (state.t - self._t)
         self._pose = pose.copy()
         self._t = state.t
-        R = (result.covariance if self.mode == "map" else self._cov) + self._floor
+        R = self.R_scale * result.covariance + self._floor
         z = pose.copy()
         if not faults.faults:
             return Measurement(self.name, self.kind, state.t, z, R, True)
         return faults.apply(self.name, self.kind, state.t, z, R, rng, wrap=2)
+
+    def _accept(self, result: MatchResult, n_returns: int, noise_scale: float) -> bool:
+        """A match explains the scan: most returns paired and a residual at the noise level (a
+        match stuck in a wrong local optimum fails one or the other)."""
+        sigma_now = self.sigma_r * noise_scale
+        return bool(
+            result.inliers >= max(10, n_returns // 2)
+            and result.rms <= 4.0 * sigma_now + 0.005
+            and np.all(np.isfinite(result.pose))
+        )
+
+    def _measure_scan(self, state: RoverState, scan: Scan, guess: np.ndarray, noise_scale: float,
+                      rng: np.random.Generator) -> Measurement | None:
+        """Scan mode: the rates of the increment from the reference scan (the last good one)."""
+        t = state.t
+        if self._last_scan is None or self._ref_pose is None or self._t is None or not t > self._t:
+            self._last_scan, self._ref_pose, self._t, self._pose = scan, guess, t, guess
+            return None
+        dt = t - self._t
+        n_returns = int(np.count_nonzero(np.isfinite(scan.ranges)))
+        result = match_scans(self._last_scan, scan, _relative(self._ref_pose, guess), sigma=self.sigma_r)
+        self.last_match = result
+        if not self._accept(result, n_returns, noise_scale):
+            # start afresh from this scan: the next one is matched against it
+            self._last_scan, self._ref_pose, self._t, self._pose = scan, guess, t, guess
+            self._last_rate = None
+            return None
+        inc = result.pose
+        half = 0.5 * float(inc[2])
+        chord = math.hypot(float(inc[0]), float(inc[1]))
+        arc = chord * (half / math.sin(half)) if abs(half) > 1e-9 else chord
+        v = math.copysign(arc, float(inc[0])) / dt
+        w = float(inc[2]) / dt
+        sv, sw = self.scan_sigma
+        Rv, Rw = sv * sv, sw * sw
+        if self._last_rate is not None:
+            # lag of an interval mean: about half the change since the last output, less its noise
+            lv, lw = 0.5 * (v - self._last_rate[0]), 0.5 * (w - self._last_rate[1])
+            Rv += max(0.0, lv * lv - Rv)
+            Rw += max(0.0, lw * lw - Rw)
+        self._last_rate = (v, w)
+        pose = compose(self._ref_pose, inc)
+        if self._pose is not None:
+            step = pose - self._pose
+            step[2] = math.remainder(step[2], math.tau)
+            self._rate = step / dt
+        self._last_scan, self._ref_pose, self._t, self._pose = scan, guess, t, pose
+        z = np.array([v, w])
+        R = np.array([[Rv, 0.0], [0.0, Rw]])
+        if not self.faults.faults:
+            return Measurement(self.name, self.kind, t, z, R, True)
+        return self.faults.apply(self.name, self.kind, t, z, R, rng)
 
 
 def _propagate(a: np.ndarray, inc: np.ndarray, cov_a: np.ndarray, cov_inc: np.ndarray) -> np.ndarray:

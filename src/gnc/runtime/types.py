@@ -49,9 +49,13 @@ class RoverState:
     theta : float
         Heading, counter-clockwise from the world +x axis (rad), in ``(-pi, pi]``.
     v : float
-        Forward speed along the heading (m/s).
+        Forward speed along the heading (m/s), over the ground.
     omega : float
-        Turn rate ``d theta / dt`` (rad/s).
+        Turn rate ``d theta / dt`` (rad/s), over the ground.
+    wheel_v, wheel_omega : float or None
+        What the wheels turn at (m/s, rad/s), which odometry measures; they differ from ``v`` and
+        ``omega`` by wheel slip and terrain disturbances (:class:`gnc.runtime.rover.RoverTruth`).
+        ``None``: the same as ``v`` and ``omega`` (an ideal rover).
     """
 
     t: float
@@ -60,6 +64,8 @@ class RoverState:
     theta: float
     v: float
     omega: float
+    wheel_v: float | None = None
+    wheel_omega: float | None = None
 
     @property
     def position(self) -> np.ndarray:
