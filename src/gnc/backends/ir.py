@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+from gnc.diagnostics import printable
 from gnc.ir import goalnet as ir
 from gnc.ir.automaton import format_number
 from gnc.lowering.restrictions import StaticReport
@@ -97,7 +98,7 @@ def constraint(c: ir.GoalConstraint, levels: tuple[str, ...] = ()) -> str:
 def convert(report: StaticReport) -> str:
     net = report.network
     levels = {n: v.domain.levels for n, v in net.states.items() if isinstance(v.domain, ir.LevelType)}
-    out = [f"(goal-network {net.file}"]
+    out = [f"(goal-network {printable(net.file)}"]
     for name, t in net.types.items():
         out.append(f"  (type {name} {domain(t)})")
     for name, value in net.constants.items():

@@ -13,6 +13,7 @@ Both are read off the lowered automata, so the tables and the verified model can
 from __future__ import annotations
 
 from gnc.backends.ir import cond as cond_text
+from gnc.diagnostics import printable
 from gnc.ir import goalnet as ir
 from gnc.lowering.automata import GOALS, SAFING, SUCCESS, Lowered, lower
 from gnc.lowering.restrictions import StaticReport
@@ -96,7 +97,7 @@ def transition_table(report: StaticReport, lowered: Lowered) -> list[str]:
 
 def convert(report: StaticReport) -> str:
     lowered = lower(report)
-    parts = [f"# Logic tables of {report.network.file}", "",
+    parts = [f"# Logic tables of {printable(report.network.file)}", "",
              "Read off the hybrid automata that `gnc check` verifies (`gnc compile --target hytech`).", ""]
     parts += elaboration_tables(report, lowered)
     parts += transition_table(report, lowered)
