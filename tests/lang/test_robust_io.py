@@ -528,3 +528,67 @@ def test_fmt_handles_several_files(gnc, tmp_path):
     assert run.status == 2 and "broken.gn:1:" in run.err
     assert messy.read_text() == "use rover\n"
     assert gnc("fmt", str(good), str(messy)).out == "use rover\nuse rover\n"
+
+
+def _gn_keywords() -> set[str]:
+    from gnc.parser.goalnet import _parser
+
+    return {t.pattern.value for t in _parser().terminals
+            if t.pattern.type == "str" and re.fullmatch(r"[A-Za-z_]+", t.pattern.value)}
+
+
+GN_SAFE_HOSTILE = [n for n in ["var", "loc", "wait", "Wait", "WAIT", "goto", "automaton", "synclabs", "sync", "when",
+                               "while", "do", "False", "false", "True", "or_", "reach", "reachable", "print", "prints",
+                               "is_empty", "contr_var", "input_var", "parameter", "analog", "clock", "region",
+                               "gnc_store", "gnc_tau1", "goals", "Success", "Safing", "x", "X", "y"]]
+
+
+@st.composite
+def hostile_missions(draw):
+    pool = [n for n in GN_SAFE_HOSTILE if n not in _gn_keywords() and n not in ("x", "y")]
+    picked = draw(st.permutations(pool))  # every name distinct; levels may differ only in case
+    levels, goals = picked[:3], picked[3:6]
+    var, clock, p1, p2 = [n for n in picked[6:] if n.lower() not in {m.lower() for m in picked[:6]}][:4]
+    return f"""\
+type Lvl = levels {levels[0]} < {levels[1]} < {levels[2]}
+type Pose = vector(x, y)
+state pos : controllable Pose
+    speed in [1/10, 1]
+    initially (0, 0)
+state {var} : uncontrollable Lvl initially {levels[2]}
+goal {goals[0]} : maintain pos on route
+    elaborates {goals[1]} then {goals[2]}
+goal {goals[1]} : achieve pos at (6, 0) within 0.5
+    during {var} >= {levels[1]}
+goal {goals[2]} : achieve pos at (6, 4) within 0.5
+    during {var} >= {draw(st.sampled_from(levels[1:]))}
+verify
+    param {p1}, {p2}
+    {var} degrades {levels[2]} -> {levels[1]} at {clock} >= {p1},
+        {levels[1]} -> {levels[0]} at {clock} >= {p2},
+        d{clock} in [0, 1],
+        {clock} = 1 initially
+"""
+
+
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                 HealthCheck.too_slow])
+@given(text=hostile_missions())
+def test_missions_with_hostile_names_compile_to_hytech_that_reads_back_with_the_same_verdict(text, tmp_path_factory):
+    from gnc.cli import main
+
+    folder = tmp_path_factory.mktemp("hostile")
+    src, out = folder / "m.gn", folder / "m.hy"
+    src.write_text(text)
+
+    def status(*argv):
+        buf = io.StringIO()
+        with __import__("contextlib").redirect_stdout(buf), __import__("contextlib").redirect_stderr(io.StringIO()):
+            return main(list(argv)), buf.getvalue()
+
+    verdict, _ = status("check", str(src), "--engine", "fixpoint")
+    assert verdict in (0, 1), text
+    assert status("compile", "-t", "hytech", str(src), "-o", str(out))[0] == 0
+    again, _ = status("check", str(out), "--engine", "fixpoint")
+    assert again == verdict
+    assert status("compile", "-t", "phaver", str(src))[0] in (0, 2)
