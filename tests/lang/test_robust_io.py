@@ -592,3 +592,14 @@ def test_missions_with_hostile_names_compile_to_hytech_that_reads_back_with_the_
     again, _ = status("check", str(out), "--engine", "fixpoint")
     assert again == verdict
     assert status("compile", "-t", "phaver", str(src))[0] in (0, 2)
+
+
+def test_a_state_variable_named_like_the_goals_automaton(gnc, tmp_path):
+    src = tmp_path / "g.gn"
+    src.write_text(KEYWORD_MISSION.replace("var", "goals"))
+    first = gnc("check", str(src))
+    assert first.status == 0, first.err
+    out = tmp_path / "g.hy"
+    assert gnc("compile", "-t", "hytech", str(src), "-o", str(out)).status == 0
+    assert "automaton goals_var" in out.read_text()
+    assert gnc("check", str(out)).status == first.status

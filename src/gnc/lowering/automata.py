@@ -228,15 +228,22 @@ class _Lowering:
                     self.errors.append(Diagnostic(
                         "GN301", f"the step {leftover.source} -> {leftover.target} of '{var.name}' is never taken: "
                         f"the chain of steps starts at the initial level {initial}", leftover.span))
-                d = Degrading(var, model, tuple(levels), var.name, clock=self.names[f"{var.name}.{model.clock}"],
+                d = Degrading(var, model, tuple(levels), self._automaton_name(var.name),
+                              clock=self.names[f"{var.name}.{model.clock}"],
                               thresholds=tuple(thresholds), level_var=self.names[f"{var.name}.level"])
             else:
                 top = var.domain.levels.index(initial)
                 levels = tuple(reversed(var.domain.levels[: top + 1]))
-                d = Degrading(var, model, levels, var.name, level_var=self.names[f"{var.name}.level"])
+                d = Degrading(var, model, levels, self._automaton_name(var.name),
+                              level_var=self.names[f"{var.name}.level"])
             for level in d.levels[1:]:
                 d.labels[level] = self._label(level, var.name if several else None)
             self.degrading[var.name] = d
+
+    @staticmethod
+    def _automaton_name(var_name: str) -> str:
+        """The degrading variable's automaton: its own name, unless that is the goals automaton's."""
+        return var_name if var_name != GOALS else f"{var_name}_var"
 
     def _label(self, level: str, prefix: str | None) -> str:
         """The label of reaching ``level``: ``Fair`` (``var_Fair``); unique even when level names
