@@ -6,7 +6,10 @@
   garbage characters inserted);
 
 never raise anything but :class:`GncError` (whose diagnostics must render as text and JSON), and
-through the CLI never exit with anything but 0 or 2 (70 is an internal error, a bug).  ``fmt``
+through the CLI never exit with anything but 0 or 2 (70 is an internal error, a bug).  Byte-level
+damage (truncation, NUL, CRLF, a BOM, absurdly long numbers, random and invalid-UTF-8 bytes) of
+the ``.gn`` and ``.hy`` examples, through every command including a bounded ``check``, gives only
+0/1/2/3.  ``fmt``
 round-trips: ``parse(fmt(x)) == parse(x)`` (equality ignores spans) and ``fmt(fmt(x)) == fmt(x)``.
 """
 

@@ -100,7 +100,7 @@ def test_folded_constants_beyond_the_bound_are_a_diagnostic(gnc, tmp_path):
     path.write_text("use rover\nconst a = " + " * ".join(["1e1000"] * 6) + "\n"
                     "goal G : achieve position where x <= 1e1000 * 1e1000 * 1e1000 * 1e1000 * 1e1000 * x\n")
     run = gnc("compile", "-t", "ir", str(path))
-    assert run.status == 2 and run.err.count("error[GN007]") == 2
+    assert run.status == 2 and run.err.count("error[GN007]") == 2 and "GN120" not in run.err
     _clean(run)
 
 

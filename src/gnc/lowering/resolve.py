@@ -644,6 +644,8 @@ class _Resolver:
             return ir.LinExpr.var(f"{self.clocks[parts[0]]}.{parts[0]}")
         if parts[0] in self.params and len(parts) == 1:
             return ir.LinExpr.var(parts[0])
+        if parts[0] in self._failed and len(parts) == 1:
+            raise _Skip  # a constant whose own error is reported already
         if parts[0] in self.constants and len(parts) == 1:
             return ir.LinExpr.constant(self.constants[parts[0]])
         if parts[0] in self.states:
