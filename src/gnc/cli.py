@@ -140,6 +140,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if _caused_by_interrupt(exc):  # e.g. RuntimeError from __set_name__ wrapping Ctrl-C
             print("gnc: interrupted", file=sys.stderr)
             return exit_codes.INTERRUPTED
+        from gnc.optional import import_error_diagnostic
+
+        if isinstance(exc, ImportError) and (missing := import_error_diagnostic(exc)) is not None:
+            report_diagnostics(missing, getattr(args, "format", "text"))
+            return exit_codes.INVALID  # a missing or broken third-party package: a hint, not a bug
         if debug:
             traceback.print_exc()
         print(internal_error_message(exc), file=sys.stderr)

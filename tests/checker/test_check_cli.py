@@ -75,12 +75,9 @@ def test_bad_bounds_are_usage_errors(capsys):
 
 
 def test_fixpoint_engine_missing_is_a_usage_error(capsys, monkeypatch):
-    import gnc.backends.reach as reach
-
-    monkeypatch.setitem(sys.modules, "gnc.backends.reach.fixpoint", None)  # import fails
-    monkeypatch.delattr(reach, "fixpoint", raising=False)
+    monkeypatch.setitem(sys.modules, "ppl", None)  # pplpy missing: import fails
     code, _out, err = run(capsys, DATA / "fig8.hy", "--engine", "fixpoint")
-    assert code == 2 and "fixpoint engine is not available" in err
+    assert code == 2 and "error[GN910]: the fixpoint engine needs the package 'pplpy'" in err
 
 
 @pytest.mark.skipif(importlib.util.find_spec("gnc.backends.reach.fixpoint") is None, reason="no fixpoint engine")

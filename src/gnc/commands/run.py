@@ -27,6 +27,10 @@ def run(args) -> int:
     report = analyse(program)
     mission = prepare(report)
     injections = parse_injections(args.inject, sensors=mission.sensor_names)
+    if args.trace and args.trace.lower().endswith((".parquet", ".pq")):
+        from gnc.optional import require
+
+        require("pyarrow.parquet", "--trace FILE.parquet")  # before the flight, not after it
     config = ExecutiveConfig(max_time=args.max_time)
     result = mission.fly(injections, seed=args.seed, config=config)
     if result.warnings:

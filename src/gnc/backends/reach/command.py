@@ -44,12 +44,12 @@ def check_hytech(args) -> int:
 
 
 def _fixpoint():
-    try:
-        from gnc.backends.reach import fixpoint
-    except ImportError as exc:
-        raise GncError(Diagnostic("GN901", f"the fixpoint engine is not available ({exc})",
-                                  help="use --engine paths")) from None
-    return fixpoint
+    from gnc.optional import require
+
+    module = require("gnc.backends.reach.fixpoint", "the fixpoint engine")
+    if not module.available():  # pplpy missing or broken: name it
+        require("ppl", "the fixpoint engine")
+    return module
 
 
 def run_engines(system, limits, engine: str):
@@ -82,11 +82,7 @@ def run_engines(system, limits, engine: str):
 
     if not is_cyclic(system):
         return paths.check(system, limits)
-    try:
-        from gnc.backends.reach import fixpoint
-    except ImportError:
-        return paths.check(system, limits)
-    result = fixpoint_check(fixpoint)
+    result = fixpoint_check(_fixpoint())
     if result.verdict == "inconclusive":
         fallback = paths.check(system, limits)
         if fallback.verdict != "inconclusive":
