@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="check restrictions and verify safety",
         description="Check a goal network (.gn) or a HyTech model (.hy): restrictions and reachability.",
     )
-    p.add_argument("file", help="a .gn goal network or a .hy HyTech model ('-': standard input)")
+    p.add_argument("file", nargs="+", help="a .gn goal network or a .hy HyTech model ('-': standard input; several with --static)")
     p.add_argument("--static", action="store_true", help="only parse and run the static checks (Section IV)")
     p.add_argument("--format", choices=["text", "json"], default="text")
     p.add_argument("--engine", choices=["auto", "paths", "fixpoint", "both"], default="auto",

@@ -31,7 +31,7 @@ def test_fig8_safe_text(capsys):
 
 
 def test_unsafe_json_contract(capsys):
-    code, out, _err = run(capsys, DATA / "param_window.hy", "--format", "json")
+    code, out, _err = run(capsys, DATA / "param_window.hy", "--format", "json", "--engine", "paths")
     assert code == 1
     data = json.loads(out)
     assert set(data) >= {"verdict", "counterexample", "unsafe_parameters", "warnings", "stats"}

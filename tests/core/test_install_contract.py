@@ -132,7 +132,15 @@ def test_every_shipped_example_documents_its_verdict_in_one_place():
 
 @pytest.mark.parametrize("path", sorted((ROOT / "examples").glob("*.gn")), ids=lambda p: p.name)
 def test_gn_example_gets_its_documented_verdict(path, capsys):
+    """Its JSON answer is also validated against docs/check-output.schema.json."""
+    import json
+
     exp = _check_examples().expectation(path)
-    code = main(["check", str(path), *exp.args])
+    code = main(["check", str(path), *exp.args, "--format", "json"])
     out = capsys.readouterr()
     assert code == {"safe": 0, "unsafe": 1, "inconclusive": 3}[exp.verdict], out.out[-2000:] + out.err[-2000:]
+    data = json.loads(out.out)
+    assert data["verdict"] == exp.verdict and data["kind"] == "goal-network"
+    jsonschema = pytest.importorskip("jsonschema")
+    schema = json.loads((ROOT / "docs" / "check-output.schema.json").read_text(encoding="utf-8"))
+    jsonschema.Draft202012Validator(schema).validate(data)

@@ -1,70 +1,61 @@
 """``gnc check FILE.gn``: the static checks of Section IV, then the reachability verdict.
 
-``--static`` stops after the checks: a summary for people, or with ``--format json``
-``{"valid", "time_points", "groups", "state_variables", "diagnostics"}``.  Otherwise the network
-is lowered to hybrid automata (:mod:`gnc.lowering.automata`) and checked: exit 0 safe, 1 unsafe
-(with a counterexample and the derived unsafe region it reaches), 3 inconclusive; the JSON is the
-checker's (``verdict``, ``counterexample``, ``unsafe_parameters``, ``warnings``, ``stats``) plus
-``static`` and ``lowering``.
+``--static`` stops after the checks: a summary for people, or with ``--format json`` the object
+of ``docs/check-output.schema.json`` (``valid``, ``time_points``, ``groups``, ``state_variables``,
+``diagnostics``).  Otherwise the network is lowered to hybrid automata
+(:mod:`gnc.lowering.automata`) and checked by the engine policy (:mod:`gnc.backends.reach.policy`):
+exit 0 safe, 1 unsafe (with a counterexample and the derived unsafe region it reaches), 3
+inconclusive; the JSON adds the checker's answer (``verdict``, ``counterexample``,
+``unsafe_parameters``, ``warnings``, ``stats``, ...) and ``lowering``.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+import time
 
 from gnc import exit_codes
-from gnc.diagnostics import GncError, render_all
+from gnc.diagnostics import render_all
 from gnc.ir import goalnet as ir
 from gnc.lowering.restrictions import StaticReport
 from gnc.parser.loader import load_file
 from gnc.pipeline import analyse
 
 
-def check_goalnet(args) -> int:
-    program = load_file(args.file) if args.format == "text" else _load_json(args)
-    if program is None:
-        return exit_codes.INVALID
-    try:
-        report = analyse(program)
-    except GncError as exc:
-        if args.format == "json":
-            print(json.dumps(_invalid_json(exc), indent=2))
-            return exit_codes.INVALID
-        raise
+def check_goalnet(args, budget=None) -> int:
+    """``gnc check FILE.gn`` (the budget, validated and started, comes from :mod:`gnc.commands.check`)."""
+    from gnc.backends.reach import policy
+
+    budget = budget or policy.budget_from_args(args)
+    program = load_file(args.file)
+    report = analyse(program)
     warnings = [d for d in report.diagnostics if d.severity != "error"]
     if args.static:
         if args.format == "json":
-            print(json.dumps(static_json(report), indent=2))
+            print(json.dumps(static_json(report, args.file), indent=2))
         else:
             if warnings:
                 print(render_all(warnings, program.sources), file=sys.stderr)
             sys.stdout.write(static_text(report))
         return exit_codes.OK
-    return verify(report, args, program.sources)
+    return verify(report, args, program.sources, budget)
 
 
-def verify(report: StaticReport, args, sources) -> int:
+def verify(report: StaticReport, args, sources, budget) -> int:
     """Lower to hybrid automata and decide the safety question (the paper's Section V.B)."""
-    from gnc.backends.reach import fixpoint
-    from gnc.backends.reach.command import STATUS, render_text, run_engines
-    from gnc.backends.reach.paths import Limits
+    from gnc.backends.reach import policy
+    from gnc.backends.reach.command import render_text, status
     from gnc.lowering.automata import lower
 
     lowered = lower(report)
-    limits = Limits(max_states=args.max_states or 100_000, timeout=args.timeout)
-    engine = args.engine or "auto"
-    if engine == "auto" and fixpoint.available():
-        # Lowered goal networks interleave every degradation with every goal: the polyhedral
-        # fixpoint merges those orders where the path engine enumerates them (measured on
-        # examples/multi_fault.gn: 15 s against > 5 min); on the others the two cost the same.
-        engine = "fixpoint"
-    result = run_engines(lowered.system, limits, engine)
+    result = policy.decide(lowered.system, args.engine or "auto", budget)
     if args.format == "json":
-        data = result.to_json()
-        data["static"] = static_json(report)
+        data = static_json(report, args.file, mode="verify")
+        data.update(result.to_json())
         data["lowering"] = {"locations": list(lowered.locations), "notes": lowered.notes,
                             "unsafe_regions": lowered.unsafe_reasons}
+        data["stats"]["command_seconds"] = round(time.monotonic() - budget.start, 6)
         print(json.dumps(data, indent=2))
     else:
         sys.stdout.write(static_text(report))
@@ -74,25 +65,12 @@ def verify(report: StaticReport, args, sources) -> int:
         for note in lowered.notes:
             print(f"note: {note}")
         print(render_text(lowered.system, result, report.network.file))
-        if result.counterexample is not None:
+        if result.counterexample is not None and 0 <= result.counterexample.unsafe_disjunct < len(lowered.unsafe_reasons):
             print(f"  region {result.counterexample.unsafe_disjunct + 1}: "
                   f"{lowered.unsafe_reasons[result.counterexample.unsafe_disjunct]}")
         if result.warnings:
             print(render_all(result.warnings, sources), file=sys.stderr)
-    return STATUS[result.verdict]
-
-
-def _load_json(args):
-    try:
-        return load_file(args.file)
-    except GncError as exc:
-        print(json.dumps(_invalid_json(exc), indent=2))
-        return None
-
-
-def _invalid_json(exc: GncError) -> dict:
-    return {"valid": False, "time_points": [], "groups": [], "state_variables": {},
-            "diagnostics": [d.to_json() for d in exc.diagnostics]}
+    return status(result)
 
 
 def _goal_label(report: StaticReport, name: str) -> str:
@@ -102,9 +80,13 @@ def _goal_label(report: StaticReport, name: str) -> str:
     return name + " [" + ", ".join(f"{c.goal} tactic {c.tactic}" for c in ctx) + "]"
 
 
-def static_json(report: StaticReport) -> dict:
+def static_json(report: StaticReport, file: str | None = None, mode: str = "static") -> dict:
+    """The ``check --format json`` object of a valid goal network (``docs/check-output.schema.json``)."""
+    from gnc.commands.check import envelope
+
     sched = report.schedule
-    return {
+    data = envelope(file or report.network.file, "goal-network", mode, report.valid, [])
+    data.update({
         "valid": report.valid,
         "time_points": [{"index": i, "points": [str(p) for p in cls]} for i, cls in enumerate(sched.classes)],
         "groups": [
@@ -114,7 +96,8 @@ def static_json(report: StaticReport) -> dict:
         ],
         "state_variables": {n: v.category for n, v in report.network.states.items()},
         "diagnostics": [d.to_json() for d in report.diagnostics],
-    }
+    })
+    return data
 
 
 def static_text(report: StaticReport) -> str:

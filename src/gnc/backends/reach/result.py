@@ -3,18 +3,24 @@
 Both engines (:mod:`.paths` and ``fixpoint``) return a :class:`CheckResult`; ``to_json`` gives the
 contract of ``gnc check --format json``::
 
-    {"verdict": "safe"|"unsafe"|"inconclusive",
+    {"verdict": "safe"|"unsafe"|"inconclusive"|"engines-disagree",
+     "reason": null | why inconclusive,
      "counterexample": null | {"parameters": {name: "p/q"},
                                "steps": [{"locations": {automaton: location}, "entry": {var: "p/q"},
                                           "dwell": "p/q", "exit": {var: "p/q"},
                                           "jump": {"label": name|null, "automata": [names]} | null}]},
      "unsafe_parameters": null | "none" | [[constraint text, ...], ...],
+     "unsafe_parameters_complete": null | bool,
      "warnings": [diagnostic json, ...],
-     "stats": {...}}
+     "stats": {...},
+     "engines": null | [{"engine", "verdict", "reason", "stats"}, ...],   (--engine both)
+     "agree": null | bool}
 
 Numbers are exact rationals printed as strings (``"61/10"``).  ``unsafe_parameters`` is ``null``
-for models without parameters, ``"none"`` when no parameter valuation is unsafe, else a union of
-conjunctions (each a list of constraints over the parameters, HyTech spelling).
+for models without parameters and for an inconclusive answer, ``"none"`` when no parameter
+valuation is unsafe (only with *safe*), else a union of conjunctions (each a list of constraints
+over the parameters, HyTech spelling), ``unsafe_parameters_complete`` false when a bound cut the
+region short.  The whole ``gnc check`` output is specified by ``docs/check-output.schema.json``.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from typing import Literal
 from gnc.diagnostics import Diagnostic
 from gnc.ir.automaton import Constraint, format_constraint, format_number
 
-Verdict = Literal["safe", "unsafe", "inconclusive"]
+Verdict = Literal["safe", "unsafe", "inconclusive", "engines-disagree"]
 
 
 def q(value: Fraction) -> str:
@@ -101,6 +107,24 @@ ParameterRegion = tuple[tuple[Constraint, ...], ...]
 
 
 @dataclass(frozen=True, slots=True)
+class EngineRun:
+    """One engine's answer, kept when ``--engine both`` compares the two."""
+
+    engine: str
+    verdict: str
+    reason: str
+    stats: "Stats"
+
+    @staticmethod
+    def of(result: "CheckResult") -> "EngineRun":
+        return EngineRun(result.stats.engine, result.verdict, result.reason, result.stats)
+
+    def to_json(self) -> dict:
+        return {"engine": self.engine, "verdict": self.verdict, "reason": self.reason or None,
+                "stats": self.stats.to_json()}
+
+
+@dataclass(frozen=True, slots=True)
 class CheckResult:
     verdict: Verdict
     counterexample: Counterexample | None = None
@@ -115,18 +139,26 @@ class CheckResult:
     reached_unsafe: frozenset[int] = frozenset()
     #: location tuples reached, each a tuple of location names in system order
     reached_locations: frozenset[tuple[str, ...]] = frozenset()
+    #: ``--engine both``: each engine's answer, and whether their verdicts are the same
+    engines: tuple[EngineRun, ...] = ()
+    agree: bool | None = None
 
     def to_json(self) -> dict:
-        if self.unsafe_parameters is None:
+        if self.unsafe_parameters is None or self.verdict in ("inconclusive", "engines-disagree"):
             params: object = None
         elif not self.unsafe_parameters:
-            params = "none"
+            # "none" only beside *safe*: an unsafe answer's empty region is one not determined
+            params = "none" if self.verdict == "safe" else None
         else:
             params = [[format_constraint(c) for c in conj] for conj in self.unsafe_parameters]
         return {
             "verdict": self.verdict,
+            "reason": self.reason or None,
             "counterexample": None if self.counterexample is None else self.counterexample.to_json(),
             "unsafe_parameters": params,
+            "unsafe_parameters_complete": None if self.unsafe_parameters is None else self.unsafe_parameters_complete,
             "warnings": [w.to_json() for w in self.warnings],
             "stats": self.stats.to_json(),
+            "engines": [e.to_json() for e in self.engines] or None,
+            "agree": self.agree,
         }
