@@ -91,7 +91,7 @@ def test_usage_error_and_missing_file(capsys, tmp_path):
 
 
 def test_both_engines_and_a_timeout(capsys):
-    code, data = run_json(capsys, ROOT / "examples" / "hytech" / "fischer_param.hy", "--engine", "both")
+    code, data = run_json(capsys, ROOT / "examples" / "hytech" / "fig8_m2_relaxed_entry_guard.hy", "--engine", "both")
     assert code == 1 and data["agree"] is True and len(data["engines"]) == 2
     code, data = run_json(capsys, ROOT / "examples" / "hytech" / "gas_burner.hy", "--timeout", "0.2")
     assert code == 3 and data["unsafe_parameters"] is None

@@ -141,7 +141,8 @@ def render_text(system, result, file: str) -> str:
             lines.append("  the engines DISAGREE")
         else:
             answered = [r.engine for r in result.engines if r.verdict != "inconclusive"]
-            lines.append(f"  only the {answered[0]} engine answered (the other stopped on a bound)")
+            lines.append(f"  only the {answered[0]} engine answered (the other stopped on a bound)" if answered
+                         else "  neither engine answered")
     else:
         lines.append(f"  {_figures(s)} ({s.engine} engine)")
     return "\n".join(lines)

@@ -46,6 +46,8 @@ ALARM = 0.3
 #: the vacuity probe after a fixpoint answer is a short look, not a second verification
 PROBE_SECONDS = 0.5
 PROBE_STATES = 60
+#: ``--engine both`` without ``--timeout``: the path engine's time on a cyclic model (at least)
+BOTH_CYCLIC_SECONDS = 5.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -319,12 +321,22 @@ def run_auto(system, budget: Budget):
 
 
 def run_both(system, budget: Budget):
-    """Both engines on the whole budget; the answer says what each found and whether they agree."""
+    """Both engines; the answer says what each found and whether they agree.
+
+    The fixpoint engine runs first, the path engine on what is left of the budget.  Without a
+    ``--timeout`` the path engine on a cyclic model (where it can never prove safety, nor complete a
+    parameter region) gets ``BOTH_CYCLIC_SECONDS`` or three times the fixpoint's time, the longer.
+    """
+    from gnc.backends.reach.product import is_cyclic
     from gnc.backends.reach.result import EngineRun
 
     fixpoint_module()
-    a = run_paths(system, budget)
+    t0 = time.monotonic()
     b = run_fixpoint(system, budget)
+    path_budget = budget
+    if budget.timeout is None and is_cyclic(system):
+        path_budget = Budget(budget.max_states, max(BOTH_CYCLIC_SECONDS, 3 * (time.monotonic() - t0)))
+    a = run_paths(system, path_budget)
     runs = (EngineRun.of(a), EngineRun.of(b))
     conclusive = {r.verdict for r in (a, b)} - {"inconclusive"}
     if len(conclusive) > 1:
@@ -332,14 +344,14 @@ def run_both(system, budget: Budget):
                        unsafe_parameters=None, unsafe_parameters_complete=False,
                        reason=f"the engines disagree: paths says {a.verdict}, fixpoint says {b.verdict}",
                        engines=runs, agree=False, warnings=_merge(a.warnings, b.warnings))
-    best = a if a.verdict != "inconclusive" else b
+    best = b if b.verdict != "inconclusive" else a
     if best.verdict == "unsafe" and a.verdict == b.verdict == "unsafe":
         # the region of the engine that completed it (the fixpoint's when both did: exact projection)
-        if b.unsafe_parameters_complete or not a.unsafe_parameters_complete:
-            best = b
-    # True: the same verdict; None: only one engine answered (the other stopped on a bound)
-    agree = True if a.verdict == b.verdict else None
-    return replace(best, engines=runs, agree=agree, warnings=_merge(a.warnings, b.warnings))
+        if a.unsafe_parameters_complete and not b.unsafe_parameters_complete:
+            best = a
+    # True: the same conclusive verdict; None: at most one engine answered (the other stopped on a bound)
+    agree = True if len(conclusive) == 1 and a.verdict == b.verdict else None
+    return replace(best, engines=runs, agree=agree, warnings=_merge(b.warnings, a.warnings))
 
 
 def _merge(first, second):
