@@ -93,8 +93,13 @@ def test_usage_error_and_missing_file(capsys, tmp_path):
 def test_both_engines_and_a_timeout(capsys):
     code, data = run_json(capsys, ROOT / "examples" / "hytech" / "fig8_m2_relaxed_entry_guard.hy", "--engine", "both")
     assert code == 1 and data["agree"] is True and len(data["engines"]) == 2
-    code, data = run_json(capsys, ROOT / "examples" / "hytech" / "gas_burner.hy", "--timeout", "0.2")
-    assert code == 3 and data["unsafe_parameters"] is None
+    # the path engine cannot prove a cyclic model safe: the bound stops it
+    code, data = run_json(capsys, ROOT / "examples" / "hytech" / "water_level_param.hy", "--engine", "paths",
+                          "--timeout", "0.3")
+    assert code in (1, 3) and (code == 1 or data["unsafe_parameters"] is None)
+    code, data = run_json(capsys, ROOT / "examples" / "hytech" / "water_level.hy", "--engine", "paths",
+                          "--timeout", "0.3")
+    assert code == 3 and data["verdict"] == "inconclusive" and data["reason"]
 
 
 def test_the_schema_rejects_a_contradiction():
