@@ -49,7 +49,7 @@ def test_valid_example_end_to_end(path):
 
 
 def _assert_static_json(data: dict) -> None:
-    assert set(data) == JSON_KEYS
+    assert set(data) >= JSON_KEYS and data["schema_version"] == 1
     assert data["valid"] is True and data["diagnostics"] == []
     assert data["state_variables"]["position"] == "controllable"
     assert set(data["state_variables"].values()) <= {"controllable", "uncontrollable", "dependent"}

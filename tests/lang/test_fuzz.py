@@ -332,7 +332,7 @@ def test_mutated_examples_through_the_cli_exit_0_or_2(case, tmp_path_factory):
         assert "Traceback" not in err and "internal error" not in err
         if "--format" in argv:
             data = json.loads(out)
-            assert set(data) == {"valid", "time_points", "groups", "state_variables", "diagnostics"}
+            assert set(data) >= {"valid", "time_points", "groups", "state_variables", "diagnostics"}
 
 
 @SETTINGS

@@ -80,7 +80,7 @@ def test_invalid_example_json_diagnostics(path, gnc):
     run = gnc("check", f"examples/invalid/{path.name}", "--static", "--format", "json")
     assert run.status == 2
     data = json.loads(run.out)
-    assert set(data) == {"valid", "time_points", "groups", "state_variables", "diagnostics"}
+    assert set(data) >= {"valid", "time_points", "groups", "state_variables", "diagnostics"}  # schema v1 adds keys
     assert data["valid"] is False
     codes = [d["code"] for d in data["diagnostics"]]
     text = gnc("check", f"examples/invalid/{path.name}", "--static")
