@@ -88,14 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("campaign", help="run the fault-injection matrix (the paper's Section V.A)",
                        description="Nominal run, then every sensor failed and degraded at five times spread "
                                    "over the nominal run's duration.")
-    p.add_argument("file", help="a .gn goal network")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--times", type=int, default=5, help="injection times per sensor and mode")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
-    p.add_argument("--dask", metavar="SCHEDULER_ADDRESS", help="run on a Dask cluster (needs dask.distributed)")
-    p.add_argument("--format", choices=["text", "json"], default="text")
-    p.add_argument("--max-time", type=float, default=600.0, metavar="SECONDS",
-                   help="simulated-time budget of each run")
+    from gnc.commands.campaign import add_arguments as campaign_arguments
+
+    campaign_arguments(p)
 
     p = sub.add_parser("fmt", help="print the source in canonical layout",
                        description="Print each FILE in canonical layout (idempotent, meaning-preserving).")

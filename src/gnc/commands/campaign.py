@@ -1,15 +1,23 @@
-"""``gnc campaign MISSION.gn``: the fault-injection matrix of the paper's Section V.A.
+"""``gnc campaign MISSION.gn``: the fault-injection matrix of the paper's Section V.A, and experiments.
 
 The nominal run first (its duration spreads the injection times), then every sensor failed and
 degraded at ``--times`` times, in a local process pool (``--workers``) or on a Dask cluster
-(``--dask SCHEDULER_ADDRESS``).  Prints the table (sensor, mode, t, outcome, goal reached,
-safed-by, corridor ok) or, with ``--format json``, ``{"file", "seed", "times", "rows"}``.
-Exit 0 when every run ended (completed or safed), 3 when some run hit the simulation budget.
+(``--dask SCHEDULER_ADDRESS``).  ``--seeds N`` flies every case with N seeds (Monte Carlo: rates
+with 95 % Wilson intervals, detection latencies, false alarms), ``--faults K`` combines K faults,
+``--sweep`` finds by bisection the injection times where the outcome changes.  ``--out DIR``
+keeps every finished case (``--resume`` continues), ``--report`` writes an HTML page.
+
+Prints the table (sensor, mode, t, outcome, goal reached, safed-by, corridor ok) or, with
+``--format json``, ``{"file", "seed", "times", "rows", ...}``.  Exit 0 when every run ended
+(completed or safed), 3 when some run hit the simulation budget, 130 when interrupted (SIGINT;
+143 for SIGTERM) after keeping every finished case.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import signal
 import sys
 import time
 
@@ -17,21 +25,75 @@ from gnc import exit_codes
 from gnc.diagnostics import Diagnostic, GncError
 
 
+def add_arguments(p) -> None:
+    """The command's options (called by :mod:`gnc.cli`)."""
+    p.add_argument("file", help="a .gn goal network")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--times", type=int, default=5, help="injection times per sensor and mode")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--dask", metavar="SCHEDULER_ADDRESS", help="run on a Dask cluster (needs dask.distributed)")
+    p.add_argument("--format", choices=["text", "json"], default="text")
+    p.add_argument("--max-time", type=float, default=600.0, metavar="SECONDS",
+                   help="simulated-time budget of each run")
+    p.add_argument("--out", metavar="DIR", help="keep every finished case in this folder (a results store)")
+    p.add_argument("--resume", action="store_true", help="continue the campaign in --out: run only what is missing")
+    p.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="Monte Carlo: fly every case with N seeds (SEED .. SEED+N-1)")
+    p.add_argument("--faults", type=int, default=1, metavar="K",
+                   help="combine K faults on distinct sensors at increasing times (every ordered K-tuple)")
+    p.add_argument("--sensors", metavar="A,B", help="only these sensors (default: every sensor of the mission)")
+    p.add_argument("--modes", metavar="M,N", help="only these fault modes (default: every mode)")
+    p.add_argument("--sweep", action="store_true",
+                   help="fault-time sweep: find by bisection every injection time where the outcome changes")
+    p.add_argument("--sweep-step", type=float, default=1.0, metavar="SECONDS", help="the sweep's first grid")
+    p.add_argument("--resolution", type=float, default=0.1, metavar="SECONDS",
+                   help="bisect the sweep's boundaries down to this width")
+    p.add_argument("--report", nargs="?", const="", metavar="FILE.html",
+                   help="write a self-contained HTML report (default: DIR/report.html with --out)")
+
+
+def _err(message: str, help: str | None = None, code: str = "RT020") -> GncError:
+    return GncError(Diagnostic(code, message, help=help))
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that the campaign stops like on SIGINT."""
+
+
+def _names(text: str | None, known, what: str) -> tuple[str, ...]:
+    from gnc.diagnostics import did_you_mean
+
+    if text is None:
+        return tuple(known)
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    bad = [n for n in names if n not in known]
+    if bad or not names:
+        raise _err(f"unknown {what} {bad[0]!r}" if bad else f"--{what}s needs at least one name",
+                   help=(did_you_mean(bad[0], known) if bad else None) or f"{what}s are {', '.join(known)}")
+    return names
+
+
 def run(args) -> int:
+    from gnc import __version__
     from gnc.pipeline import analyse_file
-    from gnc.runtime.campaign import (
-        Case,
-        campaign_cases,
-        injection_times,
-        run_case,
-        run_cases,
-    )
+    from gnc.runtime.campaign import Case, Progress, Runner, campaign_cases, fault_modes, injection_times
     from gnc.runtime.executive import prepare
 
-    if args.times < 1:
-        raise GncError(Diagnostic("RT020", f"--times must be >= 1, got {args.times}"))
+    for name in ("times", "seeds", "faults"):
+        if getattr(args, name) < 1:
+            raise _err(f"--{name} must be >= 1, got {getattr(args, name)}")
     if args.workers is not None and args.workers < 1:
-        raise GncError(Diagnostic("RT020", f"--workers must be >= 1, got {args.workers}"))
+        raise _err(f"--workers must be >= 1, got {args.workers}")
+    if not args.max_time > 0:
+        raise _err(f"--max-time must be > 0 s, got {args.max_time:g}")
+    if args.sweep and (not args.sweep_step > 0 or not args.resolution >= 0.01):
+        raise _err("--sweep-step must be > 0 s and --resolution >= 0.01 s")
+    if args.sweep and args.faults > 1:
+        raise _err("--sweep varies one fault's time; it cannot be combined with --faults")
+    if args.resume and not args.out:
+        raise _err("--resume needs --out DIR (the folder to continue)")
+    if args.report == "" and not args.out:
+        raise _err("--report needs a file name without --out", help="--report report.html, or --out DIR --report")
     if args.dask is not None:
         try:
             import dask.distributed  # noqa: F401
@@ -41,20 +103,141 @@ def run(args) -> int:
                                            "(a local process pool)")) from None
     report = analyse_file(args.file)
     mission = prepare(report)  # validates the mission before any worker starts
+    sensors = _names(args.sensors, mission.sensor_names, "sensor")
+    modes = _names(args.modes, fault_modes(), "mode")
+    if args.faults > len(sensors):
+        raise _err(f"--faults {args.faults} needs {args.faults} distinct sensors; the campaign has {len(sensors)}")
+
+    store = None
+    if args.out:
+        from gnc.runtime.store import Store, file_sha256
+
+        options = {k: getattr(args, k) for k in ("seed", "times", "max_time", "seeds", "faults", "sweep")}
+        options["sensors"] = list(sensors)
+        options["modes"] = list(modes)
+        if args.sweep:
+            options.update(sweep_step=args.sweep_step, resolution=args.resolution)
+        manifest = {"mission": {"file": os.path.basename(args.file), "sha256": file_sha256(args.file)},
+                    "gnc_version": __version__, "seed": args.seed,
+                    "seeds": list(range(args.seed, args.seed + args.seeds)), "options": options}
+        store = Store(args.out, manifest, resume=args.resume)
+        store.open()
+
+    old_term = signal.getsignal(signal.SIGTERM)
+
+    def on_term(signum, frame):
+        raise _Terminated()
+
+    in_main = _is_main_thread()
+    if in_main:
+        signal.signal(signal.SIGTERM, on_term)
+    progress = Progress()
     wall0 = time.perf_counter()
-    nominal = run_case(report, Case(None, None, None), args.seed, args.max_time)
-    times = injection_times(nominal.t_end, args.times)
-    cases = campaign_cases(mission.sensor_names, times)
-    rows = [nominal] + run_cases(report, cases, args.seed, args.max_time, args.workers, args.dask)
+    runner = Runner(report, args.seed, args.max_time, args.workers, args.dask, store, progress)
+    out: dict = {"file": args.file, "seed": args.seed}
+    sweep_result = None
+    interrupted = None
+    try:
+        try:
+            nominals = runner.run([Case(None, None, None, (), s) for s in _seed_list(args)])
+            nominal = nominals[0]
+            times = injection_times(nominal.t_end, args.times)
+            out["times"] = list(times)
+            if args.sweep:
+                from gnc.runtime.experiments import sweep
+
+                events = _event_times(mission, args.seed, args.max_time)
+                sweep_result = sweep(runner, sensors, modes, nominal.t_end, args.sweep_step, args.resolution,
+                                     events, seed=args.seed)
+                rows = nominals + sweep_result.rows
+            else:
+                from gnc.runtime.experiments import combination_cases, seeded
+
+                base = (campaign_cases(sensors, times, modes) if args.faults == 1
+                        else combination_cases(sensors, modes, times, args.faults))
+                rows = nominals + runner.run(seeded(base, args.seed, args.seeds) if args.seeds > 1 else base)
+        except (KeyboardInterrupt, _Terminated) as exc:
+            interrupted = exc
+            runner.close(terminate=True)
+        else:
+            runner.close()
+    finally:
+        runner.close(terminate=True)
+        if in_main:
+            signal.signal(signal.SIGTERM, old_term)
+        if store is not None:
+            try:
+                table = store.write_table()
+            finally:
+                store.close()
+            for note in store.notes:
+                print(f"gnc: note: {note}", file=sys.stderr)
+    if interrupted is not None:
+        kept = len(store.rows) if store is not None else 0
+        where = (f"{kept} finished cases kept in {args.out}; run again with --resume to finish"
+                 if store is not None else "finished cases were not kept (no --out DIR)")
+        print(f"gnc: campaign interrupted: {where}", file=sys.stderr)
+        return 143 if isinstance(interrupted, _Terminated) else 130
     wall = time.perf_counter() - wall0
+    summary = None
+    if args.seeds > 1:
+        from gnc.runtime.experiments import summarize
+
+        summary = summarize(rows)
+    if args.report is not None:
+        from gnc.runtime.report import write_report
+
+        path = args.report or os.path.join(args.out, "report.html")
+        write_report(path, args.file, mission, rows, summary=summary, sweep=sweep_result, seed=args.seed,
+                     max_time=args.max_time)
+        out["report"] = path
+    ran = runner.ran
     if args.format == "json":
-        print(json.dumps({"file": args.file, "seed": args.seed, "times": list(times),
-                          "wall_time": round(wall, 3), "rows": [r.to_json() for r in rows]}, indent=2))
+        out.update(wall_time=round(wall, 3), runs=len(rows), flown=ran, rows=[r.to_json() for r in rows])
+        if summary is not None:
+            out["summary"] = summary
+        if sweep_result is not None:
+            out["sweep"] = sweep_result.to_json()
+        if store is not None:
+            out["out"] = args.out
+            out["table"] = str(table)
+        print(json.dumps(out, indent=2))
     else:
-        sys.stdout.write(table_text(rows) + "\n")
+        if sweep_result is not None:
+            from gnc.runtime.experiments import sweep_text
+
+            sys.stdout.write(sweep_text(sweep_result) + "\n")
+        elif summary is not None:
+            from gnc.runtime.experiments import summary_text
+
+            sys.stdout.write(summary_text(summary) + "\n")
+        else:
+            sys.stdout.write(table_text(rows) + "\n")
         simulated = sum(r.t_end for r in rows)
-        print(f"{len(rows)} runs, {simulated:.0f} s simulated in {wall:.1f} s wall")
+        resumed = f" ({len(rows) - ran} from the store)" if store is not None and ran < len(rows) else ""
+        print(f"{len(rows)} runs{resumed}, {simulated:.0f} s simulated in {wall:.1f} s wall"
+              + (f"; table {table}" if store is not None else "")
+              + (f"; report {out['report']}" if "report" in out else ""))
     return exit_codes.INCONCLUSIVE if any(r.outcome == "timeout" for r in rows) else exit_codes.OK
+
+
+def _is_main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _seed_list(args) -> list[int | None]:
+    return [None] if args.seeds == 1 else list(range(args.seed, args.seed + args.seeds))
+
+
+def _event_times(mission, seed: int, max_time: float) -> list[float]:
+    """Times of the nominal run's group boundaries (elaborations, starts, achievements)."""
+    from gnc.runtime.executive import ExecutiveConfig
+
+    result = mission.fly((), seed=seed, config=ExecutiveConfig(max_time=max_time))
+    kinds = {"elaborate", "start", "achieve", "tactic", "reelaborate"}
+    return sorted({round(e.t, 2) for e in result.events if e.kind in kinds and e.t > 0})
 
 
 def table_text(rows) -> str:
@@ -63,7 +246,8 @@ def table_text(rows) -> str:
     body = []
     for r in rows:
         body.append((
-            r.sensor or "-", r.mode or "nominal", "-" if r.t is None else f"{r.t:g}", r.outcome, r.site or "-",
+            _inj_field(r, 0) if len(r.injections) > 1 else (r.sensor or "-"),
+            _inj_field(r, 1) if len(r.injections) > 1 else (r.mode or "nominal"), _t_text(r), r.outcome, r.site or "-",
             r.safed_by or "-", "-" if r.t_fail is None else f"{r.t_fail:.1f}", "ok" if r.corridor_ok else "LEFT",
             " > ".join(r.locations),
         ))
@@ -72,3 +256,18 @@ def table_text(rows) -> str:
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(c.ljust(w) for c, w in zip(b, widths)).rstrip() for b in body]
     return "\n".join(lines)
+
+
+def _inj_field(r, k: int) -> str:
+    from gnc.runtime.driver import parse_injection
+
+    parts = [parse_injection(i) for i in r.injections]
+    return ",".join(p.sensor if k == 0 else p.mode for p in parts)
+
+
+def _t_text(r) -> str:
+    if r.t is None:
+        return "-"
+    if len(r.injections) > 1:
+        return ",".join(i.rsplit("=", 1)[-1] for i in r.injections)
+    return f"{r.t:g}"
