@@ -108,7 +108,8 @@ class Row:
     ``t_detect`` is when the first injected sensor's estimated health first dropped below GOOD
     at or after its injection (None: never), ``latency`` is ``t_detect - t``; ``false_alarms``
     counts drops below GOOD of a sensor's estimated health while that sensor was not (yet)
-    faulty.
+    faulty.  ``injected_in`` is the location (configuration) the executive was in when the first
+    fault was injected.
     """
 
     sensor: str | None
@@ -127,6 +128,7 @@ class Row:
     t_detect: float | None = None
     latency: float | None = None
     false_alarms: int = 0
+    injected_in: str | None = None
 
     @property
     def label(self) -> str:
@@ -136,6 +138,12 @@ class Row:
         if self.outcome == "safed":
             return f"safed by {self.safed_by}" if self.safed_by else "safed"
         return self.outcome
+
+    @property
+    def phase_label(self) -> str:
+        """:attr:`label` with the location of the first fault: ``safed by GetToP1, fault during
+        GetToC1`` (a fault before the goal that safed started: its re-elaboration came too late)."""
+        return self.label if self.injected_in is None else f"{self.label}, fault during {self.injected_in}"
 
     def to_json(self) -> dict:
         data = asdict(self)
@@ -181,10 +189,14 @@ def row_of(case: Case, result, seed: int) -> Row:
     from gnc.runtime.executive import visited_locations
 
     t_detect, latency, false_alarms = detection(result, case.injections)
+    injected_in = None
+    if case.injections:
+        before = [v for v in result.visits if v.t <= case.injections[0].t + 1e-9]
+        injected_in = before[-1].name if before else None
     return Row(case.sensor, case.mode, case.t, result.outcome,
                result.site if result.outcome == "completed" else None, result.safed_by, result.t_fail,
                result.corridor_ok, tuple(visited_locations(result)), result.t_end, result.wall_time,
-               seed, tuple(str(i) for i in case.injections), t_detect, latency, false_alarms)
+               seed, tuple(str(i) for i in case.injections), t_detect, latency, false_alarms, injected_in)
 
 
 def detection(result, injections: Sequence[Injection]) -> tuple[float | None, float | None, int]:

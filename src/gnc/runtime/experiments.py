@@ -19,7 +19,11 @@ Fault-time sweeps (``--sweep``)
     windows end there), then every pair of neighbouring samples with different outcomes is
     bisected on the injection time until it is narrower than ``resolution``.  The result is a
     partition of ``[0, T]`` into intervals of constant outcome, ``gps fail in [12.9, 13.6) s ->
-    safed by GetToP1``: the lower end is the first sampled time with that outcome, the upper end
+    safed by GetToP1, fault during GetToC1``.  The outcome compared is
+    :attr:`Row.phase_label <gnc.runtime.campaign.Row.phase_label>`: the run's outcome class and
+    the location the first fault was injected in, so that a fault that safes a goal before that
+    goal started (a re-elaboration that came too late) is told apart from one that hits the goal
+    while it runs: the lower end is the first sampled time with that outcome, the upper end
     the first sampled time with the next one (both within ``resolution`` of the true boundary).
     A window narrower than the grid that no candidate point falls into can be missed: sampling
     cannot prove there is none (the checker's parametric analysis can).
@@ -29,6 +33,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -188,11 +193,20 @@ class Interval:
     samples: int
 
     def __str__(self) -> str:
-        return f"{self.sensor} {self.mode} in [{self.lo:g}, {self.hi:g}) s -> {self.label}"
+        late = f"  (late: the fault came before {self.late} started)" if self.late else ""
+        return f"{self.sensor} {self.mode} in [{self.lo:g}, {self.hi:g}) s -> {self.label}{late}"
+
+    @property
+    def late(self) -> str | None:
+        """The goal that safed, when the fault was injected before it started (else None)."""
+        m = re.fullmatch(r"safed by (\S+), fault during (\S+)", self.label)
+        if m and m[1] not in m[2].split("_"):
+            return m[1]
+        return None
 
     def to_json(self) -> dict:
         return {"sensor": self.sensor, "mode": self.mode, "lo": self.lo, "hi": self.hi, "label": self.label,
-                "samples": self.samples}
+                "late": self.late, "samples": self.samples}
 
 
 @dataclass(slots=True)
@@ -264,7 +278,7 @@ def sweep(runner: Runner, sensors: Sequence[str], modes: Sequence[str], duration
         result.rounds += 1
         result.rows.extend(rows)
         for (s, m, t), row in zip(points, rows):
-            result.samples[(s, m)][t] = row.label
+            result.samples[(s, m)][t] = row.phase_label
 
     sample([(s, m, t) for s, m in pairs for t in grid])
     brackets: list[tuple[str, str, float, float]] = []

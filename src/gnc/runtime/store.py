@@ -210,7 +210,7 @@ def _difference(key: str, old, new) -> str:
 
 
 _COLUMNS = ("sensor", "mode", "t", "seed", "injections", "outcome", "label", "site", "safed_by", "t_fail",
-            "corridor_ok", "t_detect", "latency", "false_alarms", "locations", "t_end", "wall_time")
+            "corridor_ok", "t_detect", "latency", "false_alarms", "injected_in", "locations", "t_end", "wall_time")
 
 
 def _parquet_bytes(records: list[dict]) -> bytes:
