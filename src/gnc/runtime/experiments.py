@@ -72,7 +72,9 @@ def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
     centre = p + z2 / (2 * n)
     half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
     denom = 1 + z2 / n
-    return max(0.0, (centre - half) / denom), min(1.0, (centre + half) / denom)
+    lo = 0.0 if k == 0 else max(0.0, (centre - half) / denom)
+    hi = 1.0 if k == n else min(1.0, (centre + half) / denom)
+    return lo, hi
 
 
 def seeded(cases: Sequence[Case], seed: int, n: int) -> list[Case]:
@@ -234,11 +236,11 @@ def _r(t: float) -> float:
 
 def sweep_grid(duration: float, step: float, event_times: Iterable[float] = ()) -> list[float]:
     """The first sampling grid: multiples of ``step`` in ``[0, duration)`` plus points just before
-    each event time (``te - 0.05``, ``te - 0.5 step``), all rounded to 0.01 s."""
+    each event time and before ``duration`` (``te - 0.05``, ``te - 0.5 step``), rounded to 0.01 s."""
     if not step > 0:
         raise ValueError(f"step must be > 0, got {step!r}")
     pts = {_r(k * step) for k in range(int(math.floor(duration / step)) + 1) if k * step < duration}
-    for te in event_times:
+    for te in [*event_times, duration]:
         for back in (0.05, 0.5 * step):
             t = _r(te - back)
             if 0.0 <= t < duration:
