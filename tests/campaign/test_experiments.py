@@ -119,7 +119,7 @@ def test_sweep_finds_boundaries_separated_by_more_than_the_step(bounds):
     if any(b - a <= 1.0 for a, b in zip(bounds, bounds[1:])):
         return
     labels = [f"L{k}" for k in range(len(bounds) + 1)]
-    res = sweep(FakeRunner(bounds, labels), ["s"], ["m"], 20.0, step=1.0, resolution=0.1)
+    res = sweep(FakeRunner(bounds, labels), ["s"], ["fail"], 20.0, step=1.0, resolution=0.1)
     assert len(res.intervals) == len(bounds) + 1
     for iv, b in zip(res.intervals[1:], bounds):
         assert b <= iv.lo <= b + 0.1 + 1e-9
@@ -153,7 +153,7 @@ def test_faults_2_cli(capsys):
 
 
 @pytest.mark.parametrize("argv, code", [
-    (["--sensors", "gpz"], "RT020"), (["--modes", "melt"], "RT020"), (["--seeds", "0"], "RT020"),
+    (["--sensors", "gpz"], "RT020"), (["--modes", "melt"], "RT002"), (["--modes", "fail(2)"], "RT007"), (["--seeds", "0"], "RT020"),
     (["--faults", "4"], "RT020"), (["--sweep", "--faults", "2"], "RT020"), (["--resume"], "RT020"),
 ])
 def test_bad_options_are_diagnostics(capsys, argv, code):

@@ -42,7 +42,9 @@ def add_arguments(p) -> None:
     p.add_argument("--faults", type=int, default=1, metavar="K",
                    help="combine K faults on distinct sensors at increasing times (every ordered K-tuple)")
     p.add_argument("--sensors", metavar="A,B", help="only these sensors (default: every sensor of the mission)")
-    p.add_argument("--modes", metavar="M,N", help="only these fault modes (default: every mode)")
+    p.add_argument("--modes", metavar="M,N",
+                   help="fault modes, each with an optional severity: fail,drift(0.05) or 'all' "
+                        "(default: fail,degrade, the paper's matrix)")
     p.add_argument("--sweep", action="store_true",
                    help="fault-time sweep: find by bisection every injection time where the outcome changes")
     p.add_argument("--sweep-step", type=float, default=1.0, metavar="SECONDS", help="the sweep's first grid")
@@ -73,10 +75,44 @@ def _names(text: str | None, known, what: str) -> tuple[str, ...]:
     return names
 
 
+def _modes(text: str | None, known, default) -> tuple[str, ...]:
+    """``--modes``: mode specs checked by the injection parser (``RT002``/``RT007`` on a bad one)."""
+    from gnc.runtime.campaign import parse_mode
+
+    if text is None:
+        return tuple(m for m in default if m in known)
+    if text.strip() == "all":
+        return tuple(known)
+    specs = tuple(m.strip() for m in _split_top(text) if m.strip())
+    if not specs:
+        raise _err("--modes needs at least one mode", help=f"modes are {', '.join(known)}")
+    for spec in specs:
+        try:
+            parse_mode(spec)
+        except GncError as err:
+            raise GncError([Diagnostic(d.code, d.message.replace(f" in 's_{spec}@t=0'", " in --modes"), help=d.help)
+                            for d in err.diagnostics]) from None
+    return specs
+
+
+def _split_top(text: str) -> list[str]:
+    """Split on commas outside parentheses (``drift(0.02),fail``)."""
+    out, depth, cur = [], 0, ""
+    for ch in text:
+        depth += ch == "("
+        depth -= ch == ")"
+        if ch == "," and depth == 0:
+            out.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    return out + [cur]
+
+
 def run(args) -> int:
     from gnc import __version__
     from gnc.pipeline import analyse_file
-    from gnc.runtime.campaign import Case, Progress, Runner, campaign_cases, fault_modes, injection_times
+    from gnc.runtime.campaign import PAPER_MODES, Case, Progress, Runner, campaign_cases, fault_modes, injection_times
     from gnc.runtime.executive import prepare
 
     for name in ("times", "seeds", "faults"):
@@ -104,7 +140,7 @@ def run(args) -> int:
     report = analyse_file(args.file)
     mission = prepare(report)  # validates the mission before any worker starts
     sensors = _names(args.sensors, mission.sensor_names, "sensor")
-    modes = _names(args.modes, fault_modes(), "mode")
+    modes = _modes(args.modes, fault_modes(), PAPER_MODES)
     if args.faults > len(sensors):
         raise _err(f"--faults {args.faults} needs {args.faults} distinct sensors; the campaign has {len(sensors)}")
 

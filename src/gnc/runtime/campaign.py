@@ -41,6 +41,7 @@ from gnc.runtime.driver import Injection
 from gnc.runtime.types import FAULT_MODES
 
 __all__ = [
+    "PAPER_MODES",
     "Case",
     "Progress",
     "Row",
@@ -49,6 +50,7 @@ __all__ = [
     "case_key",
     "fault_modes",
     "injection_times",
+    "parse_mode",
     "run_case",
     "run_cases",
 ]
@@ -67,10 +69,11 @@ class Case:
     t: float | None
     more: tuple[Injection, ...] = ()
     seed: int | None = None
+    severity: float | None = None
 
     @property
     def injections(self) -> tuple[Injection, ...]:
-        first = () if self.sensor is None else (Injection(self.sensor, self.mode, self.t),)
+        first = () if self.sensor is None else (Injection(self.sensor, self.mode, self.t, self.severity),)
         return first + tuple(self.more)
 
     @classmethod
@@ -79,7 +82,22 @@ class Case:
         if not injections:
             return cls(None, None, None, (), seed)
         first, *rest = injections
-        return cls(first.sensor, first.mode, first.t, tuple(rest), seed)
+        return cls(first.sensor, first.mode, first.t, tuple(rest), seed, first.severity)
+
+    @classmethod
+    def fault(cls, sensor: str, spec: str, t: float, seed: int | None = None) -> Case:
+        """One fault: ``spec`` is a mode with an optional severity, ``drift(0.02)`` (see :func:`parse_mode`)."""
+        mode, severity = parse_mode(spec)
+        return cls(sensor, mode, t, (), seed, severity)
+
+
+def parse_mode(spec: str) -> tuple[str, float | None]:
+    """``"drift(0.02)"`` -> ``("drift", 0.02)``, ``"fail"`` -> ``("fail", None)`` (the injection
+    parser's own rules and diagnostics)."""
+    from gnc.runtime.driver import parse_injection
+
+    inj = parse_injection(f"s_{spec}@t=0")
+    return inj.mode, inj.severity
 
 
 def case_key(case: Case, seed: int) -> str:
@@ -160,9 +178,13 @@ class Row:
         return cls(**data)
 
 
+#: The paper's matrix: the modes a campaign injects unless told otherwise (``--modes``).
+PAPER_MODES: tuple[str, ...] = ("fail", "degrade")
+
+
 def fault_modes() -> tuple[str, ...]:
-    """The fault modes a campaign injects: ``fail``, ``degrade`` first, then any others, sorted."""
-    first = [m for m in ("fail", "degrade") if m in FAULT_MODES]
+    """Every fault mode the runtime knows: ``fail``, ``degrade`` first, then the others, sorted."""
+    first = [m for m in PAPER_MODES if m in FAULT_MODES]
     return tuple(first + sorted(set(FAULT_MODES) - set(first)))
 
 
@@ -176,9 +198,10 @@ def injection_times(duration: float, n: int) -> tuple[float, ...]:
 
 
 def campaign_cases(sensors: Sequence[str], times: Sequence[float], modes: Sequence[str] | None = None) -> list[Case]:
-    """Every sensor x mode (``fail``, then ``degrade``, then the others) x time."""
-    modes = fault_modes() if modes is None else tuple(modes)
-    return [Case(s, m, t) for s in sensors for m in modes for t in times]
+    """Every sensor x mode (default :data:`PAPER_MODES`; a mode may carry a severity,
+    ``drift(0.05)``) x time."""
+    modes = [m for m in PAPER_MODES if m in FAULT_MODES] if modes is None else list(modes)
+    return [Case.fault(s, m, t) for s in sensors for m in modes for t in times]
 
 
 # ---------------------------------------------------------------------------- one case

@@ -81,7 +81,7 @@ def seeded(cases: Sequence[Case], seed: int, n: int) -> list[Case]:
     """Every case with seeds ``seed .. seed + n - 1`` (``n == 1``: the cases unchanged)."""
     if n <= 1:
         return list(cases)
-    return [Case(c.sensor, c.mode, c.t, c.more, seed + k) for c in cases for k in range(n)]
+    return [Case(c.sensor, c.mode, c.t, c.more, seed + k, c.severity) for c in cases for k in range(n)]
 
 
 def _quantile(values: Sequence[float], q: float) -> float:
@@ -169,14 +169,16 @@ def combination_cases(sensors: Sequence[str], modes: Sequence[str], times: Seque
     """Every ordered ``k``-tuple of faults on distinct sensors at strictly increasing ``times``."""
     if k < 1:
         raise ValueError(f"k must be >= 1, got {k}")
-    faults = [(s, m) for s in sensors for m in modes]
+    from gnc.runtime.campaign import parse_mode
+
+    faults = [(s, *parse_mode(m)) for s in sensors for m in modes]
     times = sorted(set(times))
     out = []
     for combo in itertools.permutations(faults, k):
-        if len({s for s, _ in combo}) < k:
+        if len({s for s, _, _ in combo}) < k:
             continue
         for ts in itertools.combinations(times, k):
-            out.append(Case.of([Injection(s, m, t) for (s, m), t in zip(combo, ts)]))
+            out.append(Case.of([Injection(s, m, t, sev) for (s, m, sev), t in zip(combo, ts)]))
     return out
 
 
@@ -274,7 +276,7 @@ def sweep(runner: Runner, sensors: Sequence[str], modes: Sequence[str], duration
         result.samples[p] = {}
 
     def sample(points: list[tuple[str, str, float]]) -> None:
-        cases = [Case(s, m, t, (), seed) for s, m, t in points]
+        cases = [Case.fault(s, m, t, seed) for s, m, t in points]
         rows = runner.run(cases)
         result.runs += len(cases)
         result.rounds += 1
