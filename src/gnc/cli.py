@@ -72,6 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reachability engine (both: run the two and compare)")
     p.add_argument("--max-states", type=int, default=100_000, help="symbolic-state bound (then: inconclusive)")
     p.add_argument("--timeout", type=float, default=None, help="seconds before giving up (then: inconclusive)")
+    p.add_argument("--scenario", metavar="FILE.json", help="unsafe: write a fault scenario from the counterexample "
+                   "(fly it with gnc run --scenario)")
 
     p = sub.add_parser("run", help="simulate the mission with fault injection",
                        description="Fly the mission on the built-in rover.")
@@ -80,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="inject a fault, e.g. gps_fail@t=40 or ladar_drift(0.02)@t=10 (repeatable)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--format", choices=["text", "json"], default="text")
+    p.add_argument("--scenario", metavar="FILE.json",
+                   help="fly a fault scenario written by gnc check --scenario (exit 1 if it reaches its unsafe region)")
     p.add_argument("--trace", help="write the trace to this CSV or Parquet file")
     p.add_argument("--plot", help="write plots (PNG) with this path prefix")
     p.add_argument("--max-time", type=float, default=600.0, metavar="SECONDS",

@@ -50,6 +50,10 @@ def verify(report: StaticReport, args, sources, budget) -> int:
 
     lowered = lower(report)
     result = policy.decide(lowered.system, args.engine or "auto", budget)
+    if getattr(args, "scenario", None):
+        from gnc.runtime.scenario import check_hook
+
+        check_hook(args.scenario, report, result, lowered)
     if args.format == "json":
         data = static_json(report, args.file, mode="verify")
         data.update(result.to_json())

@@ -32,7 +32,20 @@ def run(args) -> int:
 
         require("pyarrow.parquet", "--trace FILE.parquet")  # before the flight, not after it
     config = ExecutiveConfig(max_time=args.max_time)
-    result = mission.fly(injections, seed=args.seed, config=config)
+    flown = None
+    if getattr(args, "scenario", None):
+        from gnc.diagnostics import Diagnostic, GncError, render_all
+        from gnc.runtime.scenario import fly_scenario, load_scenario
+
+        if injections:
+            raise GncError(Diagnostic("RT020", "--scenario gives the injections; it cannot be combined with --inject"))
+        scenario, warnings = load_scenario(args.scenario, args.file)
+        if warnings:
+            print(render_all(warnings, program.sources), file=sys.stderr)
+        flown = fly_scenario(mission, scenario, seed=args.seed, max_time=args.max_time)
+        result = flown.result
+    else:
+        result = mission.fly(injections, seed=args.seed, config=config)
     if result.warnings:
         from gnc.diagnostics import render_all
 
@@ -53,7 +66,13 @@ def run(args) -> int:
             data["trace"] = args.trace
         if args.plot:
             data["plots"] = [f"{args.plot}_position.png", f"{args.plot}_health.png", f"{args.plot}_consistency.png"]
+        if flown is not None:
+            data["scenario"] = flown.to_json()
         print(json.dumps(data, indent=2))
     else:
         sys.stdout.write(result_text(result) + "\n")
+        if flown is not None:
+            sys.stdout.write(flown.text() + "\n")
+    if flown is not None and flown.reached:
+        return exit_codes.UNSAFE
     return exit_codes.INCONCLUSIVE if result.outcome == TIMEOUT else exit_codes.OK

@@ -1,0 +1,78 @@
+"""Counterexamples flown: gnc check --scenario writes a fault scenario, gnc run --scenario flies it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from gnc.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+UNSAFE = ROOT / "examples" / "unsafe"
+PAPER = str(ROOT / "examples" / "two_sites.gn")
+
+
+def _scenario(tmp_path, name, capsys) -> Path:
+    path = tmp_path / f"{name}.json"
+    assert main(["check", str(UNSAFE / f"{name}.gn"), "--scenario", str(path)]) == 1
+    assert "scenario written to" in capsys.readouterr().err
+    return path
+
+
+def test_missing_fault_response_scenario_names_the_degradation_and_reaches_the_region(tmp_path, capsys):
+    path = _scenario(tmp_path, "missing_fault_response", capsys)
+    data = json.loads(path.read_text())
+    assert data["format"] == "gnc-scenario/1" and data["verdict"] == "unsafe"
+    assert data["region"]["locations"] == {"goals": "GetToP1", "system_health": "FAIR"}
+    assert set(data["parameters"]) == {"alpha", "beta"}
+    (deg,) = data["degradations"]
+    assert (deg["variable"], deg["from"], deg["to"], deg["location"]) == ("system_health", "GOOD", "FAIR", "GetToP1")
+    assert deg["faults"] == [{"sensor": "gps", "mode": "fail"}]  # the rule gives FAIR with gps failed alone
+    assert main(["run", str(UNSAFE / "missing_fault_response.gn"), "--scenario", str(path), "--format", "json"]) == 1
+    flown = json.loads(capsys.readouterr().out)["scenario"]
+    assert flown["reached"] is True and flown["injections"][0].startswith("gps_fail@t=")
+    (p,) = flown["placements"]
+    assert p["span"][0] <= flown["t_reached"] <= p["span"][1]
+
+
+def test_tight_timeout_reaches_safing_with_good_health(tmp_path, capsys):
+    path = _scenario(tmp_path, "tight_timeout", capsys)
+    assert json.loads(path.read_text())["region"]["locations"]["goals"] == "Safing"
+    assert main(["run", str(UNSAFE / "tight_timeout.gn"), "--scenario", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "scenario: reached the unsafe region (goals=Safing & system_health=GOOD)" in out
+
+
+def test_slack_timeout_is_a_bound_the_runtime_never_reaches(tmp_path, capsys):
+    path = _scenario(tmp_path, "slack_timeout", capsys)
+    assert main(["run", str(UNSAFE / "slack_timeout.gn"), "--scenario", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "did NOT reach" in out and "a bound the runtime never reaches: GetToC1 ran" in out
+
+
+def test_a_safe_verdict_writes_no_scenario(tmp_path, capsys):
+    path = tmp_path / "s.json"
+    assert main(["check", PAPER, "--scenario", str(path)]) == 0
+    assert "no scenario was written" in capsys.readouterr().err and not path.exists()
+
+
+def test_bad_scenarios_are_diagnostics(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["run", PAPER, "--scenario", str(bad)]) == 2
+    assert "error[RT040]" in capsys.readouterr().err
+    bad.write_text('{"format": "other"}')
+    assert main(["run", PAPER, "--scenario", str(bad)]) == 2
+    assert "error[RT040]" in capsys.readouterr().err
+    path = _scenario(tmp_path, "tight_timeout", capsys)
+    assert main(["run", PAPER, "--scenario", str(path)]) == 2  # written for another mission
+    assert "error[RT042]" in capsys.readouterr().err
+    assert main(["run", str(UNSAFE / "tight_timeout.gn"), "--scenario", str(path), "--inject", "gps_fail@t=1"]) == 2
+    assert "error[RT020]" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["missing_fault_response", "tight_timeout", "slack_timeout"])
+def test_unsafe_examples_are_unsafe(name, capsys):
+    assert main(["check", str(UNSAFE / f"{name}.gn")]) == 1
