@@ -59,13 +59,17 @@ def run(args) -> int:
         plot_position(result, mission.world, f"{args.plot}_position.png", title=title)
         plot_health(result, f"{args.plot}_health.png", title=f"Health variables ({what})")
         plot_consistency(result.trace, f"{args.plot}_consistency.png", title=f"Filter consistency ({what})")
+        from gnc.runtime.report import plot_run
+
+        plot_run(result, mission.world, f"{args.plot}_run.png", title=title)
     if args.format == "json":
         data = result.summary()
         data["file"] = args.file
         if args.trace:
             data["trace"] = args.trace
         if args.plot:
-            data["plots"] = [f"{args.plot}_position.png", f"{args.plot}_health.png", f"{args.plot}_consistency.png"]
+            data["plots"] = [f"{args.plot}_position.png", f"{args.plot}_health.png", f"{args.plot}_consistency.png",
+                             f"{args.plot}_run.png"]
         if flown is not None:
             data["scenario"] = flown.to_json()
         print(json.dumps(data, indent=2))
