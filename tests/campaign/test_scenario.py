@@ -76,3 +76,17 @@ def test_bad_scenarios_are_diagnostics(tmp_path, capsys):
 @pytest.mark.parametrize("name", ["missing_fault_response", "tight_timeout", "slack_timeout"])
 def test_unsafe_examples_are_unsafe(name, capsys):
     assert main(["check", str(UNSAFE / f"{name}.gn")]) == 1
+
+
+def test_a_campaign_samples_the_scenarios_unsafe_timing(tmp_path, capsys):
+    path = _scenario(tmp_path, "tight_timeout", capsys)
+    out = tmp_path / "c"
+    assert main(["campaign", str(UNSAFE / "tight_timeout.gn"), "--scenario", str(path), "--times", "1",
+                 "--seeds", "2", "--workers", "2", "--format", "json", "--out", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)["scenario"]
+    assert data["runs"] == 2 and data["reached"] == 2 and data["ci95"][1] == 1.0
+    from gnc.runtime.store import read_table
+
+    table = read_table(out)  # the nominal runs are these cases (no fault), so the store has 2 rows
+    assert len(table) == 2 and all(4.5 <= r["reached"] <= 5.5 for r in table)
+    assert main(["campaign", str(UNSAFE / "tight_timeout.gn"), "--scenario", str(path), "--sweep"]) == 2

@@ -50,6 +50,9 @@ def add_arguments(p) -> None:
     p.add_argument("--sweep-step", type=float, default=1.0, metavar="SECONDS", help="the sweep's first grid")
     p.add_argument("--resolution", type=float, default=0.1, metavar="SECONDS",
                    help="bisect the sweep's boundaries down to this width")
+    p.add_argument("--scenario", metavar="FILE.json",
+                   help="sample a counterexample's unsafe timing (gnc check --scenario): each degradation at "
+                        "--times places in its location, --seeds each; rates of reaching the unsafe region")
     p.add_argument("--report", nargs="?", const="", metavar="FILE.html",
                    help="write a self-contained HTML report (default: DIR/report.html with --out)")
 
@@ -126,6 +129,8 @@ def run(args) -> int:
         raise _err("--sweep-step must be > 0 s and --resolution >= 0.01 s")
     if args.sweep and args.faults > 1:
         raise _err("--sweep varies one fault's time; it cannot be combined with --faults")
+    if args.scenario and (args.sweep or args.faults > 1):
+        raise _err("--scenario gives the faults; it cannot be combined with --sweep or --faults")
     if args.resume and not args.out:
         raise _err("--resume needs --out DIR (the folder to continue)")
     if args.report == "" and not args.out:
@@ -139,6 +144,15 @@ def run(args) -> int:
                                            "(a local process pool)")) from None
     report = analyse_file(args.file)
     mission = prepare(report)  # validates the mission before any worker starts
+    scenario = None
+    if args.scenario:
+        from gnc.runtime.scenario import load_scenario
+
+        scenario, warnings = load_scenario(args.scenario, args.file)
+        if warnings:
+            from gnc.diagnostics import render_all
+
+            print(render_all(warnings), file=sys.stderr)
     sensors = _names(args.sensors, mission.sensor_names, "sensor")
     modes = _modes(args.modes, fault_modes(), PAPER_MODES)
     if args.faults > len(sensors):
@@ -149,6 +163,10 @@ def run(args) -> int:
         from gnc.runtime.store import Store, file_sha256
 
         options = {k: getattr(args, k) for k in ("seed", "times", "max_time", "seeds", "faults", "sweep")}
+        if args.scenario:
+            from gnc.runtime.store import file_sha256 as _h
+
+            options["scenario"] = _h(args.scenario)
         options["sensors"] = list(sensors)
         options["modes"] = list(modes)
         if args.sweep:
@@ -169,7 +187,9 @@ def run(args) -> int:
         signal.signal(signal.SIGTERM, on_term)
     progress = Progress()
     wall0 = time.perf_counter()
-    runner = Runner(report, args.seed, args.max_time, args.workers, args.dask, store, progress)
+    runner = Runner(report, args.seed, args.max_time, args.workers, args.dask, store, progress,
+                    region=scenario["region"] if scenario is not None else None)
+    fractions = None
     out: dict = {"file": args.file, "seed": args.seed}
     sweep_result = None
     interrupted = None
@@ -179,7 +199,14 @@ def run(args) -> int:
             nominal = nominals[0]
             times = injection_times(nominal.t_end, args.times)
             out["times"] = list(times)
-            if args.sweep:
+            if scenario is not None:
+                from gnc.runtime.scenario import sample_cases
+
+                cases, fractions = sample_cases(mission, scenario, args.times,
+                                                [s for s in _seed_list(args) if s is not None] or [args.seed],
+                                                args.max_time)
+                rows = nominals + runner.run(cases)
+            elif args.sweep:
                 from gnc.runtime.experiments import sweep
 
                 events = _event_times(mission, args.seed, args.max_time)
@@ -228,8 +255,11 @@ def run(args) -> int:
                      max_time=args.max_time)
         out["report"] = path
     ran = runner.ran
+    sampled = _scenario_summary(rows[len(rows) - len(fractions):], fractions, scenario) if fractions else None
     if args.format == "json":
         out.update(wall_time=round(wall, 3), runs=len(rows), flown=ran, rows=[r.to_json() for r in rows])
+        if sampled is not None:
+            out["scenario"] = sampled
         if summary is not None:
             out["summary"] = summary
         if sweep_result is not None:
@@ -239,7 +269,9 @@ def run(args) -> int:
             out["table"] = str(table)
         print(json.dumps(out, indent=2))
     else:
-        if sweep_result is not None:
+        if sampled is not None:
+            sys.stdout.write(_scenario_text(sampled) + "\n")
+        elif sweep_result is not None:
             from gnc.runtime.experiments import sweep_text
 
             sys.stdout.write(sweep_text(sweep_result) + "\n")
@@ -255,6 +287,34 @@ def run(args) -> int:
               + (f"; table {table}" if store is not None else "")
               + (f"; report {out['report']}" if "report" in out else ""))
     return exit_codes.INCONCLUSIVE if any(r.outcome == "timeout" for r in rows) else exit_codes.OK
+
+
+def _scenario_summary(rows, fractions, scenario) -> dict:
+    """Rates of reaching the scenario's unsafe region, per placement and overall (Wilson 95 %)."""
+    from gnc.runtime.experiments import wilson
+
+    per: dict[float, list] = {}
+    for r, f in zip(rows, fractions):
+        per.setdefault(f, []).append(r)
+    places = []
+    for f, rs in per.items():
+        k = sum(r.reached is not None for r in rs)
+        places.append({"fraction": f, "injections": list(rs[0].injections), "runs": len(rs), "reached": k,
+                       "rate": k / len(rs), "ci95": list(wilson(k, len(rs)))})
+    k = sum(r.reached is not None for r in rows)
+    return {"region": scenario["region"], "placements": places, "runs": len(rows), "reached": k,
+            "rate": k / len(rows) if rows else 0.0, "ci95": list(wilson(k, len(rows)))}
+
+
+def _scenario_text(s: dict) -> str:
+    where = " & ".join(f"{k}={v}" for k, v in s["region"]["locations"].items())
+    lines = [f"unsafe region ({where}):"]
+    for p in s["placements"]:
+        lines.append(f"  at {p['fraction']:.0%} of its location ({', '.join(p['injections']) or 'no fault'}): "
+                     f"reached {p['reached']}/{p['runs']}  95% CI [{p['ci95'][0]:.2f}, {p['ci95'][1]:.2f}]")
+    lines.append(f"overall: reached in {s['reached']} of {s['runs']} flights ({s['rate']:.0%}, 95% CI "
+                 f"[{s['ci95'][0]:.2f}, {s['ci95'][1]:.2f}])")
+    return "\n".join(lines)
 
 
 def _is_main_thread() -> bool:

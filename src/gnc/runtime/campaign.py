@@ -127,7 +127,8 @@ class Row:
     at or after its injection (None: never), ``latency`` is ``t_detect - t``; ``false_alarms``
     counts drops below GOOD of a sensor's estimated health while that sensor was not (yet)
     faulty.  ``injected_in`` is the location (configuration) the executive was in when the first
-    fault was injected.
+    fault was injected.  ``reached`` (scenario campaigns only) is when the run first entered the
+    scenario's unsafe region (None: never, or no region).
     """
 
     sensor: str | None
@@ -147,6 +148,7 @@ class Row:
     latency: float | None = None
     false_alarms: int = 0
     injected_in: str | None = None
+    reached: float | None = None
 
     @property
     def label(self) -> str:
@@ -255,8 +257,12 @@ def detection(result, injections: Sequence[Injection]) -> tuple[float | None, fl
 _MISSIONS: dict[int, object] = {}
 
 
-def run_case(report: StaticReport, case: Case, seed: int = 0, max_time: float = 600.0) -> Row:
-    """Fly one case (a top-level function, so that worker processes can receive it)."""
+def run_case(report: StaticReport, case: Case, seed: int = 0, max_time: float = 600.0,
+             region: dict | None = None) -> Row:
+    """Fly one case (a top-level function, so that worker processes can receive it).
+
+    With ``region`` (a scenario's unsafe region), the row's ``reached`` says when the run entered it.
+    """
     from gnc.runtime.executive import ExecutiveConfig, prepare
 
     mission = _MISSIONS.get(id(report))
@@ -264,7 +270,12 @@ def run_case(report: StaticReport, case: Case, seed: int = 0, max_time: float = 
         mission = _MISSIONS[id(report)] = prepare(report)
     seed = seed if case.seed is None else case.seed
     result = mission.fly(case.injections, seed=seed, config=ExecutiveConfig(max_time=max_time))
-    return row_of(case, result, seed)
+    row = row_of(case, result, seed)
+    if region is not None:
+        from gnc.runtime.scenario import reached_at
+
+        row = dataclasses.replace(row, reached=reached_at(result, report.network, region))
+    return row
 
 
 # ---------------------------------------------------------------------------- workers
@@ -297,14 +308,14 @@ def _die_with_parent(parent: int) -> None:
 _WORKER: dict[str, object] = {}
 
 
-def _worker_init(parent: int, report: StaticReport, seed: int, max_time: float) -> None:
+def _worker_init(parent: int, report: StaticReport, seed: int, max_time: float, region) -> None:
     _die_with_parent(parent)
-    _WORKER.update(report=report, seed=seed, max_time=max_time)
+    _WORKER.update(report=report, seed=seed, max_time=max_time, region=region)
 
 
 def _worker_run(item: tuple[int, Case]) -> tuple[int, Row]:
     index, case = item
-    return index, run_case(_WORKER["report"], case, _WORKER["seed"], _WORKER["max_time"])
+    return index, run_case(_WORKER["report"], case, _WORKER["seed"], _WORKER["max_time"], _WORKER["region"])
 
 
 # ---------------------------------------------------------------------------- progress
@@ -410,10 +421,12 @@ class Runner:
         cluster object (tests pass a ``LocalCluster``).
     store : gnc.runtime.store.Store, optional
     progress : Progress, optional
+    region : dict, optional
+        A scenario's unsafe region: every row says whether (when) its run entered it.
     """
 
     def __init__(self, report: StaticReport, seed: int = 0, max_time: float = 600.0, workers: int | None = None,
-                 dask_address=None, store=None, progress: Progress | None = None) -> None:
+                 dask_address=None, store=None, progress: Progress | None = None, region: dict | None = None) -> None:
         self.report = report
         self.seed = seed
         self.max_time = max_time
@@ -421,6 +434,7 @@ class Runner:
         self.dask_address = dask_address
         self.store = store
         self.progress = progress
+        self.region = region
         self._pool = None
         self._client = None
         self.ran = 0
@@ -484,7 +498,7 @@ class Runner:
             yield from self._execute_dask(todo)
         elif self.workers == 1 or len(todo) == 1:
             for i, case in todo:
-                yield i, run_case(self.report, case, self.seed, self.max_time)
+                yield i, run_case(self.report, case, self.seed, self.max_time, self.region)
         else:
             yield from self._pool_of().imap_unordered(_worker_run, todo)
 
@@ -495,7 +509,7 @@ class Runner:
             method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
             ctx = multiprocessing.get_context(method)
             self._pool = ctx.Pool(self.workers, initializer=_worker_init,
-                                  initargs=(os.getpid(), self.report, self.seed, self.max_time))
+                                  initargs=(os.getpid(), self.report, self.seed, self.max_time, self.region))
         return self._pool
 
     def _execute_dask(self, todo: list[tuple[int, Case]]) -> Iterator[tuple[int, Row]]:
@@ -510,7 +524,7 @@ class Runner:
         report = self._scattered
         futures = {}
         for i, case in todo:
-            fut = client.submit(run_case, report, case, self.seed, self.max_time, pure=False)
+            fut = client.submit(run_case, report, case, self.seed, self.max_time, self.region, pure=False)
             futures[fut] = i
         try:
             for fut in as_completed(futures):

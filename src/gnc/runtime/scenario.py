@@ -57,6 +57,7 @@ import hashlib
 import itertools
 import json
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -64,7 +65,8 @@ from pathlib import Path
 from gnc.diagnostics import Diagnostic, GncError
 from gnc.output import write_atomic
 
-__all__ = ["FORMAT", "Flown", "fly_scenario", "load_scenario", "make_scenario", "resolve", "write_scenario"]
+__all__ = ["FORMAT", "Flown", "fly_scenario", "load_scenario", "make_scenario", "reached_at", "resolve",
+           "sample_cases", "write_scenario"]
 
 FORMAT = "gnc-scenario/1"
 GOALS = "goals"
@@ -280,17 +282,22 @@ def _visit_spans(result) -> list[tuple[str, float, float]]:
     return spans
 
 
-def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0):
+def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0, fraction: float | None = None,
+            nominal=None, latencies: dict | None = None):
     """The injections of ``scenario`` in simulated time, and how each was placed.
 
     A nominal flight locates the counterexample's goal-location runs; a calibration flight per
     fault measures its detection latency; each fault is injected that much before its target.
+    ``fraction`` places every degradation at that fraction of its location instead of the
+    counterexample's; ``nominal`` and ``latencies`` (a cache, sensor -> s) save flights.
     """
     from gnc.runtime.driver import Injection
     from gnc.runtime.executive import ExecutiveConfig
 
     config = ExecutiveConfig(max_time=max_time)
-    nominal = mission.fly((), seed=seed, config=config)
+    if nominal is None:
+        nominal = mission.fly((), seed=seed, config=config)
+    latencies = {} if latencies is None else latencies
     spans = _visit_spans(nominal)
     runs = scenario.get("runs", [])
     # match the counterexample's runs of goal locations to the nominal flight's, in order
@@ -312,18 +319,45 @@ def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0):
             continue
         t0, t1 = span
         dur = max(t1 - t0, 0.0)
-        frac = min(max(float(d["fraction"]), 0.1), 0.9)
+        frac = min(max(float(d["fraction"]), 0.1), 0.9) if fraction is None else fraction
         t_target = t0 + frac * dur
         for f in d["faults"]:
             if f["sensor"] in done:
                 continue
             done.add(f["sensor"])
-            latency = _latency(mission, f, t_target, d, seed, config)
+            key = f"{f['sensor']}_{f['mode']}"
+            if key not in latencies:
+                latencies[key] = _latency(mission, f, t_target, d, seed, config)
+            latency = latencies[key]
             t_inj = round(max(t_target - latency, 0.0), 2)
             injections.append(Injection(f["sensor"], f["mode"], t_inj))
             placements.append({**_pl(d), "placed": frac, "sensor": f["sensor"], "mode": f["mode"], "t_target": t_target,
                                "latency": latency, "t_injected": t_inj, "span": [t0, t1]})
     return tuple(injections), placements, nominal
+
+
+def sample_cases(mission, scenario: dict, n: int, seeds: Sequence[int], max_time: float = 600.0):
+    """Cases sampling the counterexample's unsafe timing: every degradation placed at fractions
+    ``k / (n + 1)`` of its location (``k = 1 .. n``), each flown with every seed.
+
+    The unsafe parameter region lets each degradation happen anywhere in its location (the
+    parameters bound when health may degrade); this samples that freedom in simulated time.
+    Returns ``(cases, fractions)`` with ``fractions[i]`` the placement of ``cases[i]``.
+    """
+    from gnc.runtime.campaign import Case
+    from gnc.runtime.executive import ExecutiveConfig
+
+    nominal = mission.fly((), seed=seeds[0], config=ExecutiveConfig(max_time=max_time))
+    latencies: dict = {}
+    resolve(mission, scenario, seeds[0], max_time, 0.5, nominal, latencies)  # calibrate once, mid-location
+    cases, fractions = [], []
+    for k in range(1, n + 1):
+        frac = round(k / (n + 1), 4)
+        injections, _, _ = resolve(mission, scenario, seeds[0], max_time, frac, nominal, latencies)
+        for seed in seeds:
+            cases.append(Case.of(list(injections), seed))
+            fractions.append(frac)
+    return cases, fractions
 
 
 def _pl(d: dict) -> dict:

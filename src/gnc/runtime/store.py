@@ -210,7 +210,7 @@ def _difference(key: str, old, new) -> str:
 
 
 _COLUMNS = ("sensor", "mode", "t", "seed", "injections", "outcome", "label", "site", "safed_by", "t_fail",
-            "corridor_ok", "t_detect", "latency", "false_alarms", "injected_in", "locations", "t_end", "wall_time")
+            "corridor_ok", "t_detect", "latency", "false_alarms", "injected_in", "reached", "locations", "t_end", "wall_time")
 
 
 def _parquet_bytes(records: list[dict]) -> bytes:
@@ -218,7 +218,7 @@ def _parquet_bytes(records: list[dict]) -> bytes:
     import pyarrow.parquet as pq
 
     types = {"t": pa.float64(), "t_fail": pa.float64(), "t_detect": pa.float64(), "latency": pa.float64(),
-             "t_end": pa.float64(), "wall_time": pa.float64(), "seed": pa.int64(), "false_alarms": pa.int64(),
+             "t_end": pa.float64(), "wall_time": pa.float64(), "reached": pa.float64(), "seed": pa.int64(), "false_alarms": pa.int64(),
              "corridor_ok": pa.bool_()}
     schema = pa.schema([(c, types.get(c, pa.string())) for c in _COLUMNS])
     table = pa.table({c: [r.get(c) for r in records] for c in _COLUMNS}, schema=schema)
