@@ -26,7 +26,7 @@ BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
 def test_predict_and_update_match_a_hand_computed_step(backend):
     # One position sensor: filter 1 is a plain EKF. Heading 0, v = 1 m/s, omega = 0, dt = 0.1 s,
     # no command (random-walk speed and turn rate); the initial turn rate is known exactly.
-    noise = ProcessNoise(q_xy=0.01, q_theta=0.02, q_v=0.1, q_omega=0.2)
+    noise = ProcessNoise(q_xy=0.01, q_theta=0.02, q_v=0.1, q_omega=0.2, q_xy_dr=0.01, q_theta_dr=0.02)
     P0 = np.diag([0.04, 0.04, 0.01, 0.09, 0.0])
     bank = FilterBank([("gps", "position")], [0.0, 0.0, 0.0, 1.0, 0.0], P0, noise=noise, backend=backend)
     bank.predict(0.1)

@@ -71,7 +71,7 @@ def predict(x, P, dt, dvw, qdiag):  # pragma: no cover - compiled
                 for k in range(5):
                     acc += T[i, k] * F[j, k]
                 if i == j:
-                    acc += qdiag[i] * dt
+                    acc += qdiag[r, i] * dt
                 P[r, i, j] = acc
                 P[r, j, i] = acc
 

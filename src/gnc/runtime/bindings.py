@@ -52,7 +52,7 @@ TRUTH_OPTIONS: tuple[str, ...] = ("slip", "slip_sd", "yaw_slip", "yaw_slip_sd", 
                                   "omega_noise", "noise_tau", "accel", "alpha", "omega_max", "truth")
 
 #: Options of the pose's ``estimated by`` binding: the filters' process-noise densities.
-FILTER_OPTIONS: tuple[str, ...] = ("q_xy", "q_theta", "q_v", "q_omega")
+FILTER_OPTIONS: tuple[str, ...] = ("q_xy", "q_theta", "q_v", "q_omega", "q_xy_dr", "q_theta_dr")
 
 _SENSOR_CLASSES: dict = {}
 

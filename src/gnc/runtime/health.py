@@ -36,19 +36,43 @@ continuously for ``hold_time`` seconds (hysteresis against single outliers and t
 A sensor whose output has been invalid or missing for ``fail_after`` seconds (or ``fail_periods``
 of its own output intervals, if longer) is FAILED.
 
-Blame. A biased sensor spoils every filter it is in, so when the others are compared with it they
-look faulty too. A sensor voted below its level is therefore lowered only if it is the best
-explanation: with ``pool`` the suspected and the GOOD sensors, excluding it must leave a set at
-least as consistent (``max_o q[pool - {s}, o]``) as excluding any other member of the pool.
+Blame (fault isolation across filter subsets). A biased or drifting sensor spoils every filter it
+is in, so when the others are compared with it they look faulty too (a LADAR drifting at 2 cm/s
+drags every filter with it, and the GPS disagrees with all of them). A sensor voted below its
+level is therefore lowered only if it is the best explanation: with ``pool`` the suspected and
+the GOOD sensors, excluding it must leave the most consistent set, clearly so, on both time
+scales. With ``E(s) = max_o q[pool - {s}, o]`` (the internal consistency of the filter without
+``s``) on the fast statistic ``q`` (2 s) and ``E_slow(s)`` on the slow one (the bank's
+``nis_long``, 10 s), ``s`` is lowered only if ``E(s) + blame_margin <= E(k)`` for every other
+``k`` of the pool (the fast evidence singles it out) and ``E_slow(s) <= E_slow(k) + blame_margin``
+(the long history does not contradict it). The slow statistic guards against early, ambiguous
+evidence: a LADAR drifting at 2 cm/s first disagrees with the odometry (by the drift rate, a
+fraction of a standard deviation per sample) before its offset from the GPS is clear, and the
+filter of GPS and LADAR still looks consistent; blaming the odometry then would be a guess. When
+neither explanation is clearly better the vote lowers nobody (no blame rather than a wrong one).
+
+Invalid outputs. A sensor flags outputs invalid only when faulty, so the fraction of invalid
+outputs (the bank's ``invalid_rate``, time constant 2 s) is direct evidence: at least
+``invalid_fair`` is FAIR, at least ``invalid_poor`` POOR (after ``hold_time``), which catches an
+intermittent sensor whose valid outputs keep it from being FAILED.
 
 Degradations land in FAIR or POOR by their size: noise ``k`` times the advertised one gives
 ``q`` of about ``k**2``, so with the default thresholds ``k`` about 2-3.5 reads FAIR and more
 reads POOR; a bias adds ``(b / sigma)**2`` per degree of freedom.
 
-Known limitation: with only two sensors observing position, a pure bias (without extra noise) of
-one of them is indistinguishable from the same bias of the other; the blame rule then lowers
-neither (a small bias stays GOOD). The paper's degradations add noise, which the motion model
-(the commanded speed and turn rate, odometry) exposes.
+Assumptions (what the vote can and cannot tell; see also ``docs/runtime.md``):
+
+* one sensor at a time goes bad (the isolation compares leave-one-out subsets);
+* every sensor's advertised ``R`` is calibrated (nominal NIS about 1): the thresholds are in
+  units of the advertised noise, so a sensor whose ``R`` is too small raises false alarms and one
+  whose ``R`` is too large hides faults;
+* faults show in the measurements within the averaging windows: a stuck odometer at constant
+  cruise speed is invisible until the speed changes; a bias or drift smaller than a few standard
+  deviations of the others' noise is invisible (and stays GOOD);
+* with only two sensors observing position, a pure bias of one is indistinguishable from the
+  opposite bias of the other (odometry measures speed, not position): the blame rule then lowers
+  neither. The paper's degradations add noise, which the motion model exposes; a drift shows as a
+  speed the odometry does not confirm.
 
 Derived health (:func:`derived_health`)
 ----------------------------------------
@@ -357,6 +381,11 @@ class HealthConfig:
         Seconds from the start before any vote (filters converging from the initial covariance) (s).
     min_samples : int
         Valid measurements a sensor must have produced before it votes or is voted on.
+    blame_margin : float
+        How much more consistent (slow NIS per degree of freedom) the set without the accused
+        sensor must be than the set without any other before the accused is lowered.
+    invalid_fair, invalid_poor : float
+        Fractions of invalid outputs at which a sensor is voted FAIR and POOR.
     """
 
     fair_threshold: float = 4.0
@@ -368,6 +397,9 @@ class HealthConfig:
     fail_periods: float = 3.0
     warmup: float = 2.0
     min_samples: int = 5
+    blame_margin: float = 0.25
+    invalid_fair: float = 0.05
+    invalid_poor: float = 0.2
 
     def __post_init__(self) -> None:
         if not 0.0 < self.sound_threshold <= self.fair_threshold < self.poor_threshold:
@@ -458,9 +490,10 @@ class HealthMonitor:
             self._levels[j] = level
             self.changes.append(HealthChange(t, self.names[j], old, level, reason))
 
-    def _own(self) -> np.ndarray:
+    def _own(self, stats: np.ndarray | None = None) -> np.ndarray:
         """Worst statistic of each filter's own sensors: its internal consistency, shape (rows,)."""
-        return np.maximum.reduce(np.where(self.bank.member, self.bank.nis_mean, 0.0), axis=1)
+        q = self.bank.nis_mean if stats is None else stats
+        return np.maximum.reduce(np.where(self.bank.member, q, 0.0), axis=1)
 
     def votes(self, own: np.ndarray | None = None) -> list[list[Health]]:
         """The current votes of the reference filters on each sensor (an empty list: none can vote)."""
@@ -526,11 +559,32 @@ class HealthMonitor:
         if accused:
             pool = set(accused) | {o for o, level in enumerate(self._levels) if level == Health.GOOD}
             base = sum(1 << o for o in pool)
-            spoil = {k: float(own[base & ~(1 << k)]) if base & ~(1 << k) else math.inf for k in pool}
-            best = min(spoil.values())
+            slow = self._own(bank.nis_long)
+
+            def excluded(stats: np.ndarray) -> dict[int, float]:
+                return {k: float(stats[base & ~(1 << k)]) if base & ~(1 << k) else math.inf for k in pool}
+
+            fast_e, slow_e = excluded(own), excluded(slow)
+            #: The last blame comparison ``(t, fast E, slow E, accused)`` (diagnostics).
+            self.last_spoil = (t, fast_e, slow_e, list(accused))
             for j in accused:
-                if spoil[j] > best:
+                fast_o = [v for k, v in fast_e.items() if k != j]
+                slow_o = [v for k, v in slow_e.items() if k != j]
+                clearly_best = not fast_o or fast_e[j] + cfg.blame_margin <= min(fast_o)
+                not_refuted = not slow_o or slow_e[j] <= min(slow_o) + cfg.blame_margin
+                if not (clearly_best and not_refuted):
                     candidates[j] = self._levels[j]
+        # outputs flagged invalid: direct evidence, needing no reference
+        invalid: dict[int, float] = {}
+        if all_votes is not None:
+            for j in range(bank.n_sensors):
+                if self._levels[j] == Health.FAILED or j not in candidates and bank.nis_count[j] < cfg.min_samples:
+                    continue
+                rate = bank.invalid_rate[j]
+                level = Health.POOR if rate >= cfg.invalid_poor else Health.FAIR if rate >= cfg.invalid_fair else None
+                if level is not None:
+                    candidates[j] = min(candidates.get(j, self._levels[j]), level)
+                    invalid[j] = rate
 
         for j, candidate in candidates.items():
             below = self._below_since[j]
@@ -543,6 +597,8 @@ class HealthMonitor:
             for level in (Health.POOR, Health.FAIR):
                 since = below[level]
                 if since is not None and t - since >= cfg.hold_time:
-                    self._set(j, level, t, f"voted {level.name} by {len(all_votes[j])} reference filter(s)")
+                    why = (f"{invalid[j]:.0%} of its outputs invalid" if j in invalid
+                           else f"voted {level.name} by {len(all_votes[j])} reference filter(s)")
+                    self._set(j, level, t, why)
                     break
         return self.levels

@@ -202,16 +202,27 @@ class ProcessNoise:
         Speed random walk, i.e. white acceleration noise (m^2/s^3).
     q_omega : float
         Turn-rate random walk (rad^2/s^3).
+    q_xy_dr, q_theta_dr : float
+        ``q_xy`` and ``q_theta`` of the filters without a sensor that observes the heading (no
+        pose sensor): their heading is dead-reckoned from turn rates whose errors (odometry drift,
+        slip) are correlated over seconds, not white as the filter assumes; the larger random walk
+        is what keeps those filters consistent (calibrated on nominal runs,
+        ``bench/calibrate_consistency.py``).
     """
 
     q_xy: float = 1e-5
     q_theta: float = 1e-5
     q_v: float = 1e-3
     q_omega: float = 2e-3
+    q_xy_dr: float = 2e-5
+    q_theta_dr: float = 2e-4
 
-    def diag(self) -> np.ndarray:
-        """The diagonal of ``Q`` as an array of shape ``(5,)``."""
-        return np.array([self.q_xy, self.q_xy, self.q_theta, self.q_v, self.q_omega])
+    def diag(self, heading_observed: bool = True) -> np.ndarray:
+        """The diagonal of ``Q`` as an array of shape ``(5,)`` (``heading_observed`` False: the
+        dead-reckoning values of ``q_xy`` and ``q_theta``)."""
+        if heading_observed:
+            return np.array([self.q_xy, self.q_xy, self.q_theta, self.q_v, self.q_omega])
+        return np.array([self.q_xy_dr, self.q_xy_dr, self.q_theta_dr, self.q_v, self.q_omega])
 
 
 @dataclass(frozen=True, slots=True)
@@ -287,6 +298,8 @@ class FilterBank:
     slip, slip_sd : (float, float)
         The nominal slip ratios of speed and turn rate (commanded changes are scaled by
         ``1 - slip``) and their uncertainty (variance ``(slip_sd dv)^2`` added per change ``dv``).
+    long_time_constant : float
+        Time constant (s) of the slow statistics ``nis_long`` (the health vote's blame).
     reinit_after : float
         Seconds of continuous gate rejections of a sensor after which a filter's covariance is
         reset to ``P0`` (:meth:`_watch_gate`).
@@ -327,6 +340,7 @@ class FilterBank:
         slip: tuple[float, float] = (0.02, 0.03),
         slip_sd: tuple[float, float] = (0.02, 0.03),
         reinit_after: float = 1.0,
+        long_time_constant: float = 10.0,
     ) -> None:
         sensors = [(str(name), str(kind)) for name, kind in sensors]
         n = len(sensors)
@@ -364,7 +378,9 @@ class FilterBank:
         self._subsets = tuple(frozenset(names[j] for j in range(n) if k >> j & 1) for k in range(self.n_rows))
         self._users_bool = [self.member[:, j].copy() for j in range(n)]
         self.noise = noise
-        self._qdiag = noise.diag()
+        # Q per filter: the dead-reckoning values where no sensor of the filter observes the heading
+        sees_heading = [any(self.sensor_kinds[j] == "pose" and k >> j & 1 for j in range(n)) for k in range(self.n_rows)]
+        self._qdiag = np.array([noise.diag(h) for h in sees_heading])
         self.nis_time_constant = float(nis_time_constant)
         self.nis_clip = float(nis_clip)
         if rate_limits is not None:
@@ -384,7 +400,7 @@ class FilterBank:
         self._one_vw = np.ones((1, 2))
         self._zero2 = np.zeros(2)
         self._qdt_for = math.nan
-        self._Qdt = np.zeros((_NX, _NX))
+        self._Qdt = np.zeros((self.n_rows, _NX, _NX))
 
         # Per-kind constant pieces of the update, so the hot path only indexes.
         self._kind_idx: dict[str, np.ndarray] = {}
@@ -417,6 +433,13 @@ class FilterBank:
         self._reject_since = np.full((self.n_rows, n), math.nan)
         self._any_rejecting = [False] * n
         self.nis_mean = np.ones((self.n_rows, n))
+        #: The same statistic as ``nis_mean`` with the slower ``long_time_constant`` (blame).
+        self.nis_long = np.ones((self.n_rows, n))
+        self.long_time_constant = float(long_time_constant)
+        self._long_t = [-math.inf] * n
+        #: Fraction of each sensor's outputs flagged invalid (time constant ``nis_time_constant``).
+        self.invalid_rate = [0.0] * n
+        self._inv_t = [-math.inf] * n
         # Plain lists: per-measurement scalar bookkeeping is cheaper outside numpy.
         self.nis_count = [0] * n
         self._last_meas_t = [-math.inf] * n
@@ -427,7 +450,8 @@ class FilterBank:
         self._eye = np.eye(_NX)
         self._F = np.tile(self._eye, (self.n_rows, 1, 1))
         self._F_T = self._F.transpose(0, 2, 1)  # a view: follows the in-place writes to _F
-        self._Q = np.diag(self._qdiag)
+        self._Q = np.zeros((self.n_rows, _NX, _NX))
+        self._Q[:, np.arange(_NX), np.arange(_NX)] = self._qdiag
         self._eye_stack = np.tile(self._eye, (self.n_rows, 1, 1))
 
     # ------------------------------------------------------------------ queries
@@ -593,6 +617,7 @@ class FilterBank:
         if m.kind != kind:
             raise ValueError(f"measurement of {m.sensor!r} has kind {m.kind!r}, the bank expects {kind!r}")
         self.predict(m.t)
+        self._fold_invalid(j, float(m.t), not m.valid)
         if not m.valid:
             return None
         dim = self._kind_dim[kind]
@@ -615,6 +640,7 @@ class FilterBank:
             if not ok:
                 return None
             self._record(j, t_meas, None, dim, R)
+            self._fold_long(j, t_meas, nis, dim)
             self._watch_gate(j, t_meas, accepted)
             return UpdateResult(sensor=j, nis=nis, accepted=accepted)
 
@@ -636,6 +662,7 @@ class FilterBank:
             return None
 
         self._record(j, float(m.t), nis, dim, R)
+        self._fold_long(j, float(m.t), nis, dim)
 
         accepted = self._users_bool[j] & (nis <= self._gate[kind])
         # Every row is updated with its gain zeroed where the measurement is not used: for those
@@ -649,6 +676,24 @@ class FilterBank:
         self.P = A @ P @ A.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
         self._watch_gate(j, float(m.t), accepted)
         return UpdateResult(sensor=j, nis=nis, accepted=accepted)
+
+    def _fold_long(self, j: int, t: float, nis: np.ndarray, dim: int) -> None:
+        """The slow statistic: ``nis_long[:, j]``, the NIS per degree of freedom of sensor ``j``
+        against every filter, averaged with time constant ``long_time_constant``."""
+        last = self._long_t[j]
+        a = 1.0 if last == -math.inf else -math.expm1(-max(t - last, 0.0) / self.long_time_constant)
+        self._long_t[j] = t
+        col = self.nis_long[:, j]
+        col *= 1.0 - a
+        col += (a / dim) * np.minimum(nis, self.nis_clip * dim)
+
+    def _fold_invalid(self, j: int, t: float, invalid: bool) -> None:
+        """``invalid_rate[j]``: the fraction of sensor ``j``'s outputs flagged invalid, averaged
+        with time constant ``nis_time_constant``."""
+        last = self._inv_t[j]
+        a = 1.0 if last == -math.inf else -math.expm1(-max(t - last, 0.0) / self.nis_time_constant)
+        self._inv_t[j] = t
+        self.invalid_rate[j] = (1.0 - a) * self.invalid_rate[j] + (a if invalid else 0.0)
 
     def _watch_gate(self, j: int, t: float, accepted: np.ndarray) -> None:
         """Re-initialise a filter whose gate has rejected every measurement of sensor ``j`` for
@@ -667,7 +712,13 @@ class FilterBank:
         fresh = rejected & np.isnan(since)
         since[fresh] = t
         self._any_rejecting[j] = True
-        stale = rejected & (t - since >= self.reinit_after)
+        # stale: rejected for reinit_after seconds, or this sensor and another one are both being
+        # rejected (the filter disagrees with two independent sensors: it is the odd one out)
+        others = np.zeros(self.n_rows, dtype=bool)
+        for o in range(self.n_sensors):
+            if o != j and self._any_rejecting[o]:
+                others |= ~np.isnan(self._reject_since[:, o])
+        stale = rejected & ((t - since >= self.reinit_after) | others)
         if stale.any():
             for row in np.flatnonzero(stale).tolist():
                 self.P[row] = self._P0
