@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gnc.cli import main
@@ -88,3 +89,26 @@ def test_truth_options_change_the_true_rover(tmp_path, capsys):
     assert runs["ideal"]["outcome"] == "completed"
     # 20% slip against a 2% calibration: slower over the ground, so the run takes longer
     assert runs["slippery"]["t_end"] > runs["ideal"]["t_end"] + 1.0
+
+
+@pytest.mark.parametrize("fault, sensor", [("ladar_drift(0.02)@t=10", "ladar"), ("odometry_stuck@t=12", "odometry"),
+                                           ("gps_intermittent(0.3)@t=8", "gps")])
+def test_the_vote_blames_the_right_sensor_and_the_rover_keeps_its_corridor(fault, sensor):
+    # The cases: a drifting LADAR once got the healthy GPS voted down and the estimate
+    # followed it out of the p1 corridor; a stuck odometer locked the all-sensor filter's gate.
+    from gnc.pipeline import analyse_file
+    from gnc.runtime.executive import prepare
+    from gnc.runtime.faults import parse_injections
+
+    mission = prepare(analyse_file(PAPER))
+    for seed in (0, 1):
+        result = mission.fly(parse_injections([fault], mission.sensor_names), seed=seed)
+        (record,) = result.faults
+        assert record["detected"] and record["level"] != "FAILED", (seed, record)
+        assert result.wrong_blame == (), (seed, result.wrong_blame)
+        # a lowered GPS makes the system health FAIR: the mission re-elaborates to p2, as designed
+        site = "p2" if sensor == "gps" else "p1"
+        assert result.outcome == "completed" and result.site == site and result.corridor_ok, seed
+        c = result.trace.columns
+        err = np.hypot(c["est_x"] - c["true_x"], c["est_y"] - c["true_y"])
+        assert err[c["leg"] >= 0].max() < 0.3  # inside the p1 corridor's bound

@@ -863,6 +863,9 @@ class _Flight:
                           rate_limits=(limits.accel_max, limits.alpha_max), backend=cfg.backend)
         bank.warm_up()  # a one-time kernel load is not flight time (the real-time factor below)
         m.world.map_model()  # nor is building the LADAR's map lookup (cached on the world)
+        for s in sensors:  # nor a sensor's own one-time loading (the scan matcher's KD-tree)
+            if hasattr(s, "warm_up"):
+                s.warm_up()
         monitor = HealthMonitor(bank, cfg.health, periods={s.name: 1.0 / s.rate_hz for s in sensors})
         self.sensor_levels = monitor.levels
         self.levels = self._compute_levels(self.sensor_levels)

@@ -355,6 +355,12 @@ class Ladar:
         ``severity`` (``None``: the mode's default; :mod:`gnc.runtime.faults`)."""
         self.faults.add(mode, t, severity)
 
+    def warm_up(self) -> None:
+        """Load what the first scan would load (scipy's KD-tree in scan mode), so that it does not
+        land inside a timed flight loop."""
+        if self.mode == "scan":
+            import scipy.spatial  # noqa: F401
+
     def set_prior(self, pose: np.ndarray) -> None:
         """Warm-start the next match from ``pose`` ``[x, y, theta]`` (m, m, rad) instead of the
         sensor's own constant-velocity prediction (used once)."""
