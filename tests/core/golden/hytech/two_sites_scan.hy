@@ -8,18 +8,18 @@ var
 automaton goals
 synclabs: Fair, Poor;
 initially GetToC1 & x = 0 & y = 0;
-loc GetToC1: while x <= 6 wait {dx in [1/10, 1], dy = 0}  -- examples/two_sites_scan.gn:44
+loc GetToC1: while x <= 6 wait {dx in [1/10, 1], dy = 0}  -- examples/two_sites_scan.gn:42
   when x >= 6 & system_health_level = 2 goto GetToP1;
   when x >= 6 & system_health_level = 1 goto GetToP2;
   when x >= 6 & system_health_level = 0 goto Safing;
   when True sync Fair goto GetToC1;
   when True sync Poor goto Safing;
-loc GetToP1: while y <= 4 wait {dy in [1/10, 1], dx = 0}  -- examples/two_sites_scan.gn:51
+loc GetToP1: while y <= 4 wait {dy in [1/10, 1], dx = 0}  -- examples/two_sites_scan.gn:49
   when y >= 4 & system_health_level = 2 goto Success;
   when y >= 4 & system_health_level <= 1 goto Safing;
   when True sync Fair goto Safing;
   when True sync Poor goto Safing;
-loc GetToP2: while y >= -4 wait {dy in [-1, -1/10], dx = 0}  -- examples/two_sites_scan.gn:55
+loc GetToP2: while y >= -4 wait {dy in [-1, -1/10], dx = 0}  -- examples/two_sites_scan.gn:53
   when y <= -4 & system_health_level >= 1 goto Success;
   when y <= -4 & system_health_level = 0 goto Safing;
   when True sync Fair goto GetToP2;
@@ -32,14 +32,14 @@ loc Safing: while True wait {dx = 0, dy = 0}
   when True sync Poor goto Safing;
 end
 
-automaton system_health  -- examples/two_sites_scan.gn:60
+automaton system_health  -- examples/two_sites_scan.gn:58
 synclabs: Fair, Poor;
 initially GOOD & s = 1 & system_health_level = 2;
-loc GOOD: while s <= alpha wait {ds in [0, 1]}  -- examples/two_sites_scan.gn:60
+loc GOOD: while s <= alpha wait {ds in [0, 1]}  -- examples/two_sites_scan.gn:58
   when s >= alpha sync Fair do {system_health_level' = 1} goto FAIR;
-loc FAIR: while s <= beta wait {ds in [0, 1]}  -- examples/two_sites_scan.gn:60
+loc FAIR: while s <= beta wait {ds in [0, 1]}  -- examples/two_sites_scan.gn:58
   when s >= beta sync Poor do {system_health_level' = 0} goto POOR;
-loc POOR: while s >= beta wait {ds = 0}  -- examples/two_sites_scan.gn:60
+loc POOR: while s >= beta wait {ds = 0}  -- examples/two_sites_scan.gn:58
 end
 
 var init_reg, unsafe_reg, reached: region;
