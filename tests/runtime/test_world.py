@@ -161,3 +161,18 @@ def test_generic_routes_have_clear_corridors_and_structure(sites, legs):
             assert w.clearance(p) > leg.half_width + 0.1
             r = w.cast_fan(p, leg.heading - math.pi, 2 * math.pi / 90, 90, 10.0)
             assert np.count_nonzero(np.isfinite(r)) >= 40
+
+
+def test_compiled_ray_fan_agrees_with_numpy():
+    pytest.importorskip("numba")
+    w = paper_world()
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        o = rng.uniform([-1.0, -5.0], [7.0, 5.0])
+        th = float(rng.uniform(-math.pi, math.pi))
+        for beams, fov in ((90, 2 * math.pi), (31, 2.0)):
+            full = fov == 2 * math.pi
+            inc = fov / beams if full else fov / (beams - 1)
+            amin = (-math.pi if full else -0.5 * fov) + th
+            np.testing.assert_allclose(w.cast_fan(o, amin, inc, beams, 10.0),
+                                       w._cast_fan_numpy(o, amin, inc, beams, 10.0), rtol=1e-9, atol=1e-12)

@@ -863,6 +863,7 @@ class _Flight:
                           rate_limits=(limits.accel_max, limits.alpha_max), backend=cfg.backend)
         bank.warm_up()  # a one-time kernel load is not flight time (the real-time factor below)
         m.world.map_model()  # nor is building the LADAR's map lookup (cached on the world)
+        m.world.warm_up()  # nor loading the compiled ray fan
         for s in sensors:  # nor a sensor's own one-time loading (the scan matcher's KD-tree)
             if hasattr(s, "warm_up"):
                 s.warm_up()

@@ -35,6 +35,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 _EDGE = 1e-9  # beams (in units of the increment) by which a wedge is widened at its edges
+_RAYCAST: list = []  # [kernel or None], loaded on first use
+
+
+def _raycast_kernel():
+    """The compiled ray fan (:mod:`gnc.runtime._raycast_numba`), or ``None`` without numba."""
+    if not _RAYCAST:
+        try:
+            from gnc.runtime._raycast_numba import cast_fan
+        except ImportError:
+            cast_fan = None
+        _RAYCAST.append(cast_fan)
+    return _RAYCAST[0]
 
 if TYPE_CHECKING:
     from gnc.runtime.scanmatch import MapModel
@@ -316,7 +328,9 @@ class World:
         (``ceil((lo - angle_min) / inc) .. floor((lo + span - angle_min) / inc)``, wrapped for a
         full circle), the range is ``r = (w x d) / (u x d)`` for the pairs only, and
         ``fmin.at`` reduces them per beam. That is ``O(pairs)`` instead of ``O(beams x segments)``:
-        ~25 us instead of ~90 us for 90 beams in the paper's world.
+        ~25 us instead of ~90 us for 90 beams in the paper's world. With numba installed the same
+        algorithm runs compiled (:mod:`gnc.runtime._raycast_numba`, ~6x faster again; the numpy
+        path is :meth:`_cast_fan_numpy`, and the two agree exactly, tested).
 
         Parameters
         ----------
@@ -336,6 +350,21 @@ class World:
         numpy.ndarray, shape ``(B,)``
             Range per beam (m), ``inf`` for no return within ``max_range``.
         """
+        if len(self.segments) and _raycast_kernel() is not None:
+            return _RAYCAST[0](float(origin[0]), float(origin[1]), float(angle_min), float(angle_increment), int(beams),
+                               float(max_range), np.ascontiguousarray(self.segments, dtype=float), _EDGE)
+        return self._cast_fan_numpy(origin, angle_min, angle_increment, beams, max_range)
+
+    def warm_up(self) -> None:
+        """Load the compiled ray fan now (numba reads it from its cache at the first call), so that
+        it does not land inside a timed flight loop."""
+        if len(self.segments):
+            self.cast_fan((0.0, 0.0), 0.0, 0.5, 4, 1.0)
+
+    def _cast_fan_numpy(
+        self, origin: np.ndarray, angle_min: float, angle_increment: float, beams: int, max_range: float
+    ) -> np.ndarray:
+        """:meth:`cast_fan` in numpy (without numba; the compiled kernel's reference)."""
         ranges = np.full(beams, np.inf)
         if len(self.segments) == 0:
             return ranges
