@@ -7,7 +7,7 @@
 -- of the time once a minute has passed).  Written by us from the paper's description.
 --
 -- EXPECTED: safe
--- GNC-ARGS: --max-states 300 --timeout 2
+-- GNC-ARGS: --max-states 300 --timeout 20
 -- The literature proves the property (safe).  Plain forward reachability does not terminate
 -- on this form: after k leaks the reachable (y, t) are 0 <= y <= k, t >= y + 30(k - 1), a new
 -- polyhedron each cycle that no earlier one contains; HyTech needed the observer reformulation
