@@ -522,7 +522,11 @@ class FilterBank:
         scratch.predict(scratch.t + 0.01)
         for name, kind in zip(self.sensor_names, self.sensor_kinds):
             idx = list(KIND_STATE_INDICES[kind])
-            scratch.update(Measurement(name, kind, scratch.t, scratch.x[0, idx].copy(), np.eye(len(idx)), True))
+            # numba specialises on read-only arrays (a sensor's shared, frozen R): load both variants
+            frozen = np.eye(len(idx))
+            frozen.setflags(write=False)
+            for R in (np.eye(len(idx)), frozen):
+                scratch.update(Measurement(name, kind, scratch.t, scratch.x[0, idx].copy(), R, True))
 
     # ------------------------------------------------------------------ filtering
 
