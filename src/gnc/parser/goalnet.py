@@ -39,7 +39,9 @@ def grammar_text() -> str:
 
 @lru_cache(maxsize=1)
 def _parser() -> Lark:
-    return Lark(grammar_text(), parser="lalr", lexer="basic", strict=True, propagate_positions=True,
+    from gnc.parser.tables import lalr
+
+    return lalr("goalnet", grammar_text(), lexer="basic", strict=True, propagate_positions=True,
                 maybe_placeholders=False)
 
 

@@ -57,15 +57,11 @@ MAX_NESTING = 5000
 
 @lru_cache(maxsize=1)
 def _parser():
-    from lark import Lark
+    from gnc.parser.tables import lalr
 
     grammar = resources.files("gnc.parser").joinpath("hytech.lark").read_text(encoding="utf-8")
-    options = dict(parser="lalr", propagate_positions=True, maybe_placeholders=True)
-    try:
-        # lark keys its cache on the grammar and options: building the LALR tables costs ~0.5 s
-        return Lark(grammar, cache=True, **options)
-    except OSError:  # no writable temporary folder: build the tables every time
-        return Lark(grammar, **options)
+    # building the LALR tables costs ~0.5 s: they are cached per user, keyed on grammar and versions
+    return lalr("hytech", grammar, propagate_positions=True, maybe_placeholders=True)
 
 
 # ---- expression nodes (the grammar's one expression language, before typing) -------------------
