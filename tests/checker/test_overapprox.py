@@ -131,3 +131,34 @@ if empty(reach forward from init_reg endreach & bad) then prints "ok"; endif;
     res = fixpoint.check(system, max_states=500)
     assert res.verdict == "safe" and dict(res.stats.extra)["phase"] == "over-approximation"
     assert fixpoint.check(system, max_states=500, two_phase=False).verdict == "inconclusive"
+
+
+@SETTINGS
+@given(small_systems())
+def test_backward_concretisation_finds_a_replayed_run_wherever_the_global_lp_does(system):
+    exact = fixpoint.explore(system, max_states=BOUND, timeout=5.0)
+    if exact.witness is None:
+        return
+    old = fixpoint.GLOBAL_WITNESS_STEPS
+    fixpoint.GLOBAL_WITNESS_STEPS = 0
+    try:
+        product = fixpoint._Product(system)
+        calls = []
+        real = fixpoint._concretise_backward
+
+        def spy(*args):
+            w = real(*args)
+            calls.append(w)
+            return w
+
+        fixpoint._concretise_backward = spy
+        try:
+            out = fixpoint.explore(system, max_states=BOUND, timeout=5.0)
+        finally:
+            fixpoint._concretise_backward = real
+    finally:
+        fixpoint.GLOBAL_WITNESS_STEPS = old
+    del product
+    assert calls and calls[-1] is not None  # the step-by-step run exists whenever the global one does
+    assert out.witness is not None and fixpoint.replay(system, out.witness) == []
+    assert len(out.witness.steps) == len(exact.witness.steps)

@@ -395,40 +395,38 @@ def _elapse(P, rays):
 
     if rays is None or not rays or P.is_empty():
         return NNC_Polyhedron(P)
+    # Adding the rays to P's own generators inside PPL: no round trip of P's generators through
+    # Python objects (which costs more than the elapse itself on 10-dimensional states).
+    E = NNC_Polyhedron(P)
     gs = Generator_System()
-    for g in P.minimized_generators():
-        gs.insert(g)
     for r in rays:
         gs.insert(r)
-    return _from_generators(gs, P.space_dimension())
+    E.add_generators(gs)
+    return E
 
 
 def _positive_elapse(P, rates: Sequence[Constraint], index: Mapping[str, int], dim: int):
     """``{p + t r : p in P, t > 0, r in R}`` exactly, by projecting a lifted polyhedron.
 
-    Dimensions ``y`` (0..n-1, kept), ``x`` (n..2n-1), ``delta`` (2n..3n-1), ``t`` (3n):
-    ``x in P``, ``A delta REL b t`` (the homogenised rate constraints, strictness kept, exact for
-    ``t > 0``), ``t > 0``, ``y = x + delta``; PPL's removal of the higher dimensions is the exact
-    existential projection.
+    Dimensions ``y`` (0..n-1, kept), ``delta`` (n..2n-1), ``t`` (2n): ``P`` embedded, then the
+    invertible map ``y := y + delta`` (so ``y - delta in P``), the homogenised rate constraints
+    ``A delta REL b t`` (strictness kept, exact for ``t > 0``) and ``t > 0``; PPL's removal of the
+    higher dimensions is the exact existential projection.  Every step is a PPL operation on
+    constraints (no generators through Python).
     """
-    from ppl import Linear_Expression, Variable
+    from ppl import NNC_Polyhedron, Variable
 
     n = dim
-    Z = _polyhedron(3 * n + 1, ())
-    for c in P.minimized_constraints():
-        e = Linear_Expression(c.inhomogeneous_term())
-        for i, a in enumerate(c.coefficients()):
-            if a != 0:
-                e += a * Variable(n + i)
-        Z.add_constraint(e == 0 if c.is_equality() else (e > 0 if c.is_strict_inequality() else e >= 0))
-    for c in rates:
-        coeffs = {2 * n + index[v]: q for v, q in c.expr.coeffs}
-        if c.expr.const != 0:
-            coeffs[3 * n] = c.expr.const
-        Z.add_constraint(_ppl_constraint(coeffs, Fraction(0), c.rel))
-    Z.add_constraint(Variable(3 * n) > 0)
+    Z = NNC_Polyhedron(P)
+    Z.add_space_dimensions_and_embed(n + 1)
     for i in range(n):
-        Z.add_constraint(Variable(i) - Variable(n + i) - Variable(2 * n + i) == 0)
+        Z.affine_image(Variable(i), Variable(i) + Variable(n + i))
+    for c in rates:
+        coeffs = {n + index[v]: q for v, q in c.expr.coeffs}
+        if c.expr.const != 0:
+            coeffs[2 * n] = c.expr.const
+        Z.add_constraint(_ppl_constraint(coeffs, Fraction(0), c.rel))
+    Z.add_constraint(Variable(2 * n) > 0)
     Z.remove_higher_space_dimensions(n)
     return Z
 
@@ -573,6 +571,62 @@ class _State:
     dead: bool = False
     #: the fixed values of the discrete variables (``None`` where not fixed), see :meth:`_Search.key`
     key: tuple | None = None
+    #: the entry set (before the time elapse) whose time piece ``poly`` is; never mutated
+    entry: Any = None
+    #: the bounding box of ``poly``'s closure, see :func:`_box` (computed on first use)
+    box: tuple | None = None
+
+    def bounds(self) -> tuple:
+        if self.box is None:
+            self.box = _box(self.poly)
+        return self.box
+
+
+_INF = float("inf")
+
+
+def _box(P) -> tuple:
+    """The bounding box of the closure of ``P`` in floats, as ``(lows, highs)``: a containment prefilter.
+
+    Correctly rounded division is monotone, so for rationals ``a <= b`` the floats satisfy
+    ``fl(a) <= fl(b)``: ``P <= Q`` implies ``_box_within(_box(P), _box(Q))``, and a box that is not
+    within the other proves non-containment without asking PPL.  Only a negative answer is used.
+    """
+    d = P.space_dimension()
+    lo = [_INF] * d
+    hi = [-_INF] * d
+    for g in P.generators():  # not minimised: redundant generators do not change the box
+        c = g.coefficients()
+        if g.is_point() or g.is_closure_point():
+            div = int(g.divisor())
+            for i in range(d):
+                v = int(c[i]) / div
+                if v < lo[i]:
+                    lo[i] = v
+                if v > hi[i]:
+                    hi[i] = v
+        else:
+            line = g.is_line()
+            for i in range(d):
+                a = c[i]
+                if a > 0 or (line and a != 0):
+                    hi[i] = _INF
+                if a < 0 or (line and a != 0):
+                    lo[i] = -_INF
+    return tuple(lo), tuple(hi)
+
+
+def _box_within(inner: tuple, outer: tuple) -> bool:
+    """Whether box ``inner`` lies within box ``outer`` (necessary for containment)."""
+    ilo, ihi = inner
+    olo, ohi = outer
+    for a, b in zip(olo, ilo):
+        if a > b:
+            return False
+    for a, b in zip(ihi, ohi):
+        if a > b:
+            return False
+    return True
 
 
 @dataclass
@@ -645,10 +699,15 @@ class _Search:
         buckets = self.passed.get(locs)
         if not buckets:
             return False
+        box = None
         for k in self._candidates(key, buckets):
             for j in buckets.get(k, ()):
                 Q = self.states[j]
-                if Q.mode != "zero" and Q.poly.contains(poly):
+                if Q.mode == "zero":
+                    continue
+                if box is None:
+                    box = _box(poly)
+                if _box_within(box, Q.bounds()) and Q.poly.contains(poly):
                     return True
         return False
 
@@ -682,12 +741,13 @@ class _Search:
                 Q = self.states[j]
                 if j < checked_below and Q.mode != "zero":
                     continue
-                if Q.poly.contains(st.poly):
+                if _box_within(st.bounds(), Q.bounds()) and Q.poly.contains(st.poly):
                     return False
         same = buckets.setdefault(key, [])
         keep = []
         for j in same:
-            if st.poly.contains(self.states[j].poly):
+            old = self.states[j]
+            if _box_within(old.bounds(), st.bounds()) and st.poly.contains(old.poly):
                 self.states[j].dead = True  # its successors are among st's
             else:
                 keep.append(j)
@@ -800,7 +860,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             if P.is_empty():
                 continue
             for mode, piece in _time_pieces(P, data, product.index, space.dim):
-                st = _State(tuple(locs), piece, None, None, d, 0, mode)
+                st = _State(tuple(locs), piece, None, None, d, 0, mode, entry=P)
                 if search.add(st):
                     waiting.append(len(search.states) - 1)
 
@@ -859,7 +919,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
                 continue  # every time successor is already stored
             checked = len(search.states)
             for mode, piece in _time_pieces(P, tdata, product.index, space.dim):
-                nst = _State(jump.target, piece, k, jump, None, st.depth + 1, mode, key=key)
+                nst = _State(jump.target, piece, k, jump, None, st.depth + 1, mode, key=key, entry=P)
                 # The "any" and "zero" pieces contain P, so no time-closed state checked above
                 # contains them; a "positive" piece need not contain P and is checked in full.
                 if search.add(nst, checked if mode != "positive" else 0):
@@ -935,6 +995,10 @@ def concretise(system: System, product: _Product, search: _Search, k: int, targe
     the last exit in ``target``.  Solved exactly (PPL's MIP solver over the rationals).
     """
     path = _path(search, k)
+    if len(path) > GLOBAL_WITNESS_STEPS:
+        w = _concretise_backward(system, product, path, target)
+        if w is not None:
+            return w
     names = product.space.names
     n = len(names)
     steps = len(path)
@@ -1041,6 +1105,123 @@ def concretise(system: System, product: _Product, search: _Search, k: int, targe
     w = Witness(params, tuple(out_steps), margin)
     problems = replay(system, w, target)
     if problems:
+        return None
+    return w
+
+
+GLOBAL_WITNESS_STEPS = 16
+"""Paths up to this many steps get the witness of one LP over the whole run (the largest margin
+of all strict constraints at once); longer ones are concretised step by step backwards
+(:func:`_concretise_backward`, one small LP per step), the global LP being the fallback."""
+
+
+def _concretise_backward(system: System, product: _Product, path: list[_State], target: RegionDisjunct):
+    """An exact run along ``path`` chosen backwards, one small LP per step; ``None`` if it fails.
+
+    Each state keeps its *entry set* ``E_j`` (the polyhedron before the time elapse) and its
+    polyhedron is the exact time piece of ``E_j``; the entry set of state ``j + 1`` is the exact
+    image of state ``j`` under its jump.  So, from the last step back: given the next entry
+    point ``e_{j+1}``, the LP over ``(e_j, delta_j, d_j)`` -- ``e_j in E_j``, the invariant at both
+    ends, ``A delta_j <= b d_j`` with the piece's dwell mode, the guard at the exit and the reset
+    of the exit equal to ``e_{j+1}`` (at the last step: the exit in ``target``) -- is feasible,
+    and its solution with the largest margin of the strict constraints is kept.  The run is
+    replayed exactly before it is returned.
+    """
+    names = product.space.names
+    n = len(names)
+    idx = product.index
+    E, DL, DW, EPS = 0, n, 2 * n, 2 * n + 1
+    steps = len(path)
+    chosen: list[tuple[list[Fraction], Fraction] | None] = [None] * steps
+    nxt: list[Fraction] | None = None
+    for j in range(steps - 1, -1, -1):
+        st = path[j]
+        if st.entry is None:
+            return None
+        rows: list[tuple[dict[int, Fraction], Fraction, str]] = []
+
+        def at(c: Constraint, exit_: bool) -> None:
+            coeffs: dict[int, Fraction] = {}
+            for name, q in c.expr.coeffs:
+                coeffs[E + idx[name]] = coeffs.get(E + idx[name], Fraction(0)) + q
+                if exit_:
+                    coeffs[DL + idx[name]] = coeffs.get(DL + idx[name], Fraction(0)) + q
+            rows.append((coeffs, c.expr.const, c.rel))
+
+        for c in st.entry.minimized_constraints():
+            coeffs = {E + i: Fraction(int(a)) for i, a in enumerate(c.coefficients()) if a != 0}
+            rel = "=" if c.is_equality() else (">" if c.is_strict_inequality() else ">=")
+            rows.append((coeffs, Fraction(int(c.inhomogeneous_term())), rel))
+        data = product.data(st.locs)
+        for c in data.invariant_constraints:
+            at(c, False)
+            at(c, True)
+        rows.append(({DW: Fraction(1)}, Fraction(0), ">="))
+        forced: set[int] = {0} if st.mode == "positive" else set()
+        if data.rate_rays is None or st.mode == "zero":
+            rows.append(({DW: Fraction(1)}, Fraction(0), "="))
+            for i in range(n):
+                rows.append(({DL + i: Fraction(1)}, Fraction(0), "="))
+        else:
+            for c in data.rates:
+                coeffs = {DL + idx[v]: q for v, q in c.expr.coeffs}
+                if c.expr.const != 0:
+                    coeffs[DW] = c.expr.const
+                rows.append((coeffs, Fraction(0), c.rel if st.mode == "positive" else
+                             {"<": "<=", ">": ">="}.get(c.rel, c.rel)))
+        if nxt is None:
+            for c in target.constraints:
+                at(c, True)
+        else:
+            jump = path[j + 1].jump
+            assert jump is not None
+            for c in jump.guard:
+                at(c, True)
+            assigned = dict(jump.resets)
+            for v in names:
+                i = idx[v]
+                expr = assigned.get(v)
+                if expr is None:
+                    rows.append(({E + i: Fraction(1), DL + i: Fraction(1)}, -nxt[i], "="))
+                else:
+                    coeffs = {}
+                    for name, q in expr.coeffs:
+                        for d in (E + idx[name], DL + idx[name]):
+                            coeffs[d] = coeffs.get(d, Fraction(0)) + q
+                    rows.append((coeffs, expr.const - nxt[i], "="))
+        for _attempt in range(2):
+            sol = _solve_margin(rows, forced, lambda _j: DW, EPS)
+            if sol is None:
+                return None
+            values, margin = sol
+            if values[DW] == 0 and any(values[DL + i] != 0 for i in range(n)):
+                forced = {0}  # a zero dwell with a displacement: insist on time passing
+                continue
+            break
+        else:
+            return None
+        chosen[j] = (values, margin)
+        nxt = [values[E + i] for i in range(n)]
+
+    out_steps = []
+    margin = None
+    for j, st in enumerate(path):
+        values, m = chosen[j]  # type: ignore[misc]
+        margin = m if margin is None else min(margin, m)
+        entry = tuple((v, values[E + idx[v]]) for v in names)
+        ex = tuple((v, values[E + idx[v]] + values[DL + idx[v]]) for v in names)
+        last = j + 1 == steps
+        label, movers = None, ()
+        if not last:
+            jump = path[j + 1].jump
+            label = jump.label
+            movers = tuple(product.automata[i].name for i, _ in jump.moves)
+        locs = tuple((a.name, l) for a, l in zip(product.automata, st.locs))
+        out_steps.append(WitnessStep(locs, entry, values[DW], ex, label, movers, last))
+    first = chosen[0][0]  # type: ignore[index]
+    params = tuple((p, first[E + idx[p]]) for p in system.parameters)
+    w = Witness(params, tuple(out_steps), margin if margin is not None else Fraction(0))
+    if replay(system, w, target):
         return None
     return w
 
