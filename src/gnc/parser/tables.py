@@ -55,7 +55,8 @@ def lalr(name: str, grammar: str, **options):
     path = cache_file(name, grammar, options)
     if path is not None:
         try:
-            return Lark(grammar, cache=str(path), **options)
+            # cache_grammar: a parser from the cache keeps ``.grammar`` (the fuzzers derive from it)
+            return Lark(grammar, cache=str(path), cache_grammar=True, **options)
         except OSError:
             pass
     return Lark(grammar, **options)
