@@ -51,7 +51,8 @@ def test_verdicts_and_replay(name, verdict):
 def test_fig8_is_fast_and_has_no_unsafe_parameters():
     result = paths.check(load("fig8.hy"))
     assert result.unsafe_parameters == ()
-    assert result.stats.seconds < 1.0
+    # a bound on the work, not on the wall clock (the machine's load is not the engine's)
+    assert result.stats.iterations < 200  # exact LPs (51 today)
     assert result.stats.locations_reached == 5
 
 

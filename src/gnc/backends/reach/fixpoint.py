@@ -256,6 +256,9 @@ class _Product:
                 self.label_owners.setdefault(lab, ())
                 self.label_owners[lab] += (i,)
         self._cache: dict[tuple[str, ...], _LocData] = {}
+        self._ppl_cache: dict[Constraint, Any] = {}
+        self._rate_cache: dict[tuple, tuple] = {}
+        self._moving_cache: dict[tuple, Any] = {}
 
     def data(self, locs: tuple[str, ...]) -> _LocData:
         d = self._cache.get(locs)
@@ -274,18 +277,37 @@ class _Product:
         for name, kind in zip(self.space.names, self.space.kinds):
             if kind in FIXED_RATES:
                 rates.append(Constraint(LinExpr.of({name: 1}, -FIXED_RATES[kind]), "="))
-        invariant = _polyhedron(self.space.dim, _constraints_to_ppl(inv, self.index))
-        R = _polyhedron(self.space.dim, _constraints_to_ppl(rates, self.index))
-        closed_bounded = R.is_empty() or (R.is_bounded() and R.is_topologically_closed())
-        cone = self._cone(rates)
+        invariant = _polyhedron(self.space.dim, self.ppl(inv))
+        # many tuples share one rate set (the automata that move are few): its cone once
+        key = tuple(rates)
+        got = self._rate_cache.get(key)
+        if got is None:
+            R = _polyhedron(self.space.dim, self.ppl(rates))
+            closed_bounded = R.is_empty() or (R.is_bounded() and R.is_topologically_closed())
+            got = self._rate_cache[key] = (closed_bounded, self._cone(rates))
+        closed_bounded, cone = got
+        mkey = (tuple(inv), key)
+        moving = self._moving_cache.get(mkey, False)
+        if moving is False:
+            moving = self._moving_cache[mkey] = _moving_invariant(inv, cone, self.index, self.space.dim)
         return _LocData(invariant, tuple(inv), tuple(rates), cone, tuple(self._jumps(locs)),
-                        closed_bounded, _moving_invariant(inv, cone, self.index, self.space.dim))
+                        closed_bounded, moving)
+
+    def ppl(self, constraints: Iterable[Constraint]) -> list:
+        """PPL constraints of IR constraints, each converted once per product."""
+        out = []
+        for c in constraints:
+            got = self._ppl_cache.get(c)
+            if got is None:
+                got = self._ppl_cache[c] = _constraints_to_ppl((c,), self.index)[0]
+            out.append(got)
+        return out
 
     def _cone(self, rates: Sequence[Constraint]):
         """Generators of cone(R) as rays/lines, or ``None`` when R is empty (time cannot pass)."""
         from ppl import line, ray
 
-        R = _polyhedron(self.space.dim, _constraints_to_ppl(rates, self.index))
+        R = _polyhedron(self.space.dim, self.ppl(rates))
         if R.is_empty():
             return None
         out = []
@@ -904,7 +926,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             if jump.guard:
                 guard = guards.get(id(jump))
                 if guard is None:
-                    guard = guards[id(jump)] = _constraints_to_ppl(jump.guard, product.index)
+                    guard = guards[id(jump)] = product.ppl(jump.guard)
                 for c in guard:
                     G.add_constraint(c)
                 # No emptiness test yet: the image of an empty set is empty, and the one test

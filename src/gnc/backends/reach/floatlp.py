@@ -58,6 +58,44 @@ class FloatLP:
         self.fallbacks += 1
         return exact.feasible(rows)
 
+    def maximize(self, rows: Sequence[Row], objective: dict) -> float | None:
+        """The float optimum of ``objective`` over the closed ``rows`` (``None``: not optimal).
+
+        A proposal only (the caller confirms any bound exactly); the same HiGHS that
+        ``scipy.optimize.linprog(method="highs")`` runs, without importing scipy.
+        """
+        import numpy as np
+
+        hs = self._highspy
+        keys = sorted({k for r in rows for k in r.coeffs} | set(objective), key=repr)
+        index = {k: i for i, k in enumerate(keys)}
+        n = len(keys)
+        h = self.highs
+        h.clearModel()
+        inf = hs.kHighsInf
+        cost = np.zeros(n)
+        for k, c in objective.items():
+            cost[index[k]] = -float(c)
+        h.addVars(n, np.full(n, -inf), np.full(n, inf))
+        h.changeColsCost(n, np.arange(n, dtype=np.int32), cost)
+        starts, idx, vals, lo, up = [], [], [], [], []
+        for r in rows:
+            starts.append(len(idx))
+            for k, c in r.coeffs.items():
+                idx.append(index[k])
+                vals.append(float(c))
+            rhs = float(r.rhs)
+            lo.append(rhs if r.rel == "=" else -inf)
+            up.append(rhs)
+        m = len(rows)
+        if m:
+            h.addRows(m, np.array(lo), np.array(up), len(idx), np.array(starts, dtype=np.int32),
+                      np.array(idx, dtype=np.int32), np.array(vals))
+        h.run()
+        if h.getModelStatus() != hs.HighsModelStatus.kOptimal:
+            return None
+        return -h.getInfo().objective_function_value
+
     # -- internals -----------------------------------------------------------------------------
     def _try(self, rows: Sequence[Row]) -> LPResult | None:
         import numpy as np

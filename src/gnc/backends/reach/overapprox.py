@@ -190,7 +190,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
             if jump.guard:
                 guard = guards.get(id(jump))
                 if guard is None:
-                    guard = guards[id(jump)] = _constraints_to_ppl(jump.guard, product.index)
+                    guard = guards[id(jump)] = product.ppl(jump.guard)
                 for c in guard:
                     G.add_constraint(c)
             S = _affine_image(G, jump.resets, product.index, dim, fixed)

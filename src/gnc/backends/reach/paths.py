@@ -144,16 +144,21 @@ class PathEngine:
             raise _OutOfTime
         self.lps += 1
         if len(rows) >= FLOAT_LP_ROWS:
-            if self._float is None:
-                try:
-                    from gnc.backends.reach.floatlp import FloatLP
-
-                    self._float = FloatLP()
-                except ImportError:
-                    self._float = False
-            if self._float:
-                return self._float.feasible(rows)
+            front = self._float_front()
+            if front:
+                return front.feasible(rows)
         return exact.feasible(rows)
+
+    def _float_front(self):
+        """The HiGHS front (made once), or ``False`` when highspy is not installed."""
+        if self._float is None:
+            try:
+                from gnc.backends.reach.floatlp import FloatLP
+
+                self._float = FloatLP()
+            except ImportError:
+                self._float = False
+        return self._float
 
     # -- time elapse ---------------------------------------------------------------------------
     def modes(self, locs: tuple[str, ...]) -> tuple[str, ...]:
@@ -369,31 +374,15 @@ class PathEngine:
         if len(rows) < FLOAT_LP_ROWS:
             status, _pt, value = exact.maximize(closed, objective)
             return value if status == "optimal" else None
-        try:
-            import numpy as np
-            from scipy.optimize import linprog
-        except ImportError:
-            status, _pt, value = exact.maximize(closed, objective)
-            return value if status == "optimal" else None
-        keys = sorted({k for r in closed for k in r.coeffs} | set(objective), key=repr)
-        index = {k: i for i, k in enumerate(keys)}
-        a_ub, b_ub, a_eq, b_eq = [], [], [], []
-        for r in closed:
-            vec = np.zeros(len(keys))
-            for k, c in r.coeffs.items():
-                vec[index[k]] = float(c)
-            (a_eq if r.rel == "=" else a_ub).append(vec)
-            (b_eq if r.rel == "=" else b_ub).append(float(r.rhs))
-        cost = np.zeros(len(keys))
-        for k, c in objective.items():
-            cost[index[k]] = -float(c)
-        res = linprog(cost, A_ub=np.array(a_ub) if a_ub else None, b_ub=b_ub or None,
-                      A_eq=np.array(a_eq) if a_eq else None, b_eq=b_eq or None,
-                      bounds=[(None, None)] * len(keys), method="highs")
-        if res.status != 0:
+        front = self._float_front()
+        if not front:
+            status, _pt, exact_value = exact.maximize(closed, objective)
+            return exact_value if status == "optimal" else None
+        value = front.maximize(closed, objective)
+        if value is None:
             return None
         # a little above the float optimum, as a simple rational: confirmed (or not) exactly
-        return Fraction(-res.fun + 1e-6).limit_denominator(1000)
+        return Fraction(value + 1e-6).limit_denominator(1000)
 
     # -- counterexamples -----------------------------------------------------------------------
     def counterexample(self, hit: _Hit, robust: bool = True) -> Counterexample:
