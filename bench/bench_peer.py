@@ -17,7 +17,7 @@ own figures are printed.  Models:
 Per model, both tools run as a fresh process (start-up included, as a user sees it): gnc as
 ``python -m gnc check FILE`` (its default engine choice), the peer on gnc's PHAVer translation
 (``gnc.backends.phaver.to_phaver``, exact analysis: no convex hull); the median of ``--repeat``
-runs is printed, with gnc's verdict, the phase that answered (over-approximation or exact), the
+runs is printed (CPU seconds of the process by default, ``--clock wall`` for wall time), with gnc's verdict, the phase that answered (over-approximation or exact), the
 peer's verdict, and the ratio gnc/peer.  Per family, the growth exponent ``k`` of ``t ~ N^k`` is
 the least-squares slope of ``log t`` against ``log N`` (over the sizes that took at least 0.05 s).
 A run over ``--timeout`` is reported as such and the family's larger sizes are skipped for that
@@ -30,6 +30,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -48,15 +49,23 @@ SIZES = {"chain": [8, 16, 32, 64, 128, 256], "fischer": [2, 3, 4, 5, 6], "platoo
 QUICK = {"chain": [8, 16, 32], "fischer": [2, 3, 4], "platoon": [1, 2], "ttes": [2, 3]}
 
 
+CLOCK = "cpu"  #: "cpu": the child's user + system time (robust to the machine's load); "wall"
+
+
+def _child_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def _median_run(cmd: list[str], timeout: float, repeat: int, cwd: str | None = None, env=None):
     times, out = [], None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _child_cpu()
         try:
             out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd, env=env)
         except subprocess.TimeoutExpired:
             return None, time.perf_counter() - t0
-        times.append(time.perf_counter() - t0)
+        times.append(_child_cpu() - c0 if CLOCK == "cpu" else time.perf_counter() - t0)
     return out, statistics.median(times)
 
 
@@ -133,7 +142,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-examples", action="store_true", help="skip the shipped examples")
     ap.add_argument("--safe-only", action="store_true", help="skip the unsafe variants")
     ap.add_argument("--emit", help="also write the generated .hy and .pha models into this directory")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                    help="cpu: each run's user + system time (default; stable on a loaded machine); wall")
     args = ap.parse_args(argv)
+    global CLOCK
+    CLOCK = args.clock
     peer = args.phaver if args.phaver and Path(args.phaver).is_file() else None
     if args.phaver and not peer:
         print(f"bench_peer: {args.phaver} is not a file; gnc's figures only")

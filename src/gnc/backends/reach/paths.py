@@ -483,3 +483,35 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
         frozenset(h.disjunct for h in outcome.hits),
         frozenset(outcome.reached),
     )
+
+
+#: an acyclic product with at least this many paths goes to the fixpoint engine under ``auto``
+#: (the path engine enumerates every interleaving; the fixpoint merges them)
+MANY_PATHS = 2_000
+
+
+def path_count(system: System, cap: int = MANY_PATHS) -> int:
+    """How many paths the path engine could enumerate (saturated at ``cap``), guards ignored.
+
+    Paths of an acyclic product from its initial tuples, moves that change nothing skipped (as
+    the engine does); an upper bound on the engine's symbolic states.  Counted by dynamic
+    programming over the reachable tuple graph, so the count itself stays cheap.
+    """
+    product = Product(system)
+    starts: list[tuple[str, ...]] = []
+    for d in system.initial.disjuncts:
+        starts.extend(product.initial_tuples(d.locations))
+    memo: dict[tuple[str, ...], int] = {}
+    for s in starts:
+        stack = [(s, False)]
+        while stack:
+            locs, expanded = stack.pop()
+            if locs in memo:
+                continue
+            moves = [m for m in product.moves(locs)[0] if not m.is_identity_on(locs)]
+            if not expanded:
+                stack.append((locs, True))
+                stack.extend((m.target, False) for m in moves if m.target not in memo and m.target != locs)
+                continue
+            memo[locs] = min(cap, 1 + sum(memo.get(m.target, cap) for m in moves))
+    return min(cap, sum(memo.get(s, 0) for s in starts))
