@@ -152,10 +152,31 @@ class Lowered:
     names: dict[str, str]  # state component / clock -> HA variable
     notes: list[str] = field(default_factory=list)  # approximations made, for the output's header
     unsafe_reasons: list[str] = field(default_factory=list)  # one per disjunct of system.unsafe
+    holds: dict[str, Config] = field(default_factory=dict)  # hold location -> its configuration
+    corridors: frozenset[str] = frozenset()  # locations whose legs are corridors (not the centre line)
 
 
 def lower(report: StaticReport) -> Lowered:
-    return _Lowering(report).run()
+    first = _Lowering(report)
+    lowered = first.run()
+    if not first.corridor_vars:
+        return lowered
+    # Legs become corridors where a position property is live (a region goal runs, a user unsafe
+    # set reads the position there) and in the locations that lead into those (their arrival, anywhere
+    # within the tolerance, is where the live location starts); elsewhere the centre line gives the
+    # same verdicts at a fraction of the cost.
+    live = first.position_live(lowered)
+    if not live:
+        return lowered
+    goals = lowered.system.automaton(GOALS)
+    by_name = dict(lowered.locations)
+    wanted = set(live)
+    for loc in goals.locations:
+        if loc.name in by_name and any(t.target in live for t in loc.transitions):
+            wanted.add(loc.name)
+    second = _Lowering(report)
+    second.corridor_configs = {by_name[n] for n in wanted if n in by_name}
+    return second.run()
 
 
 class _Lowering:
@@ -173,6 +194,16 @@ class _Lowering:
         self.notes: list[str] = []
         self.errors: list[Diagnostic] = []
         self.timed = [g for g in self.net.goals.values() if g.duration is not None and not g.is_implicit]
+        self.timers = self.sem.timers()
+        self.corridor_vars = self._position_read()
+        self.corridor_configs: set[Config] = set()  # configurations whose legs are corridors
+        self.corridor_locations: set[str] = set()
+        self._here = ""
+        self._config: Config | None = None  # the configuration being built
+        self.taken: set[str] = {SUCCESS, SAFING}
+        self.holds: dict[Config, list[ha.Location]] = {}  # configuration -> its hold locations
+        self.hold_of: dict[str, Config] = {}
+        self.unjustified: list[tuple[str, tuple, str]] = []  # (location, guard, why): safing no fault justifies
 
     # -------------------------------------------------------------- names and variables
     def _declare(self, preferred: str, fallback: str, kind: str, span=None) -> str:
@@ -206,9 +237,23 @@ class _Lowering:
                                                              model.span)
         for goal in self.timed:
             self.names[f"{goal.name}.clock"] = self._declare(f"t_{goal.name}", f"t_{goal.name}", "clock", goal.span)
+        for timer in self.timers:
+            self.names[f"{timer.name}.clock"] = self._declare(f"t_{timer.name}", f"t_{timer.name}", "clock",
+                                                              timer.span)
 
     def _lin(self, e: ir.LinExpr) -> ha.LinExpr:
-        return ha.LinExpr.of({self.names.get(v, v): c for v, c in e.terms}, e.const)
+        """An IR expression over the model's variables (a continuous dependent variable through its rule)."""
+        out = ha.LinExpr.constant(e.const)
+        for v, c in e.terms:
+            var = self.net.states.get(v)
+            if var is not None and var.category == "dependent" and isinstance(var.rule, ir.LinExpr):
+                out = out + self._lin(var.rule) * c
+            elif v in self.names:
+                out = out + ha.LinExpr.var(self.names[v], c)
+            else:
+                raise LoweringError(Diagnostic("GN305", f"the model has no variable for '{v}' (only controllable "
+                                               "components, their dependent combinations and parameters)"))
+        return out
 
     def _setup_degrading(self) -> None:
         several = len(self.net.verify.degradations) > 1
@@ -344,9 +389,9 @@ class _Lowering:
         except NotRepresentable as e:
             raise LoweringError(_not_lowered(e)) from None
         if crossing.outcome != NEXT:
-            return crossing.outcome
+            return crossing.outcome, crossing
         position = self.sem.position_after(dict(config.position), crossing.ending)
-        return Config(crossing.group, crossing.running, tuple(sorted(position.items())), crossing.decided)
+        return Config(crossing.group, crossing.running, tuple(sorted(position.items())), crossing.decided), crossing
 
     # -------------------------------------------------------------- geometry
     def _leg(self, var: ir.StateVar, start, goal: ir.Goal):
@@ -357,9 +402,49 @@ class _Lowering:
             return [], [], [], []  # already there
         progress = ha.LinExpr.of({n: k for n, k in zip(comps, d)})
         goal_value = sum((k * t for k, t in zip(d, target)), Fraction(0))
+        if var.name in self.corridor_vars and self._config in self.corridor_configs:
+            return self._corridor_leg(var, comps, d, start, target, progress, goal_value, goal)
         invariant = [_normalised(ha.Constraint(progress - goal_value, "<=", goal.span))]
         arrived = [_normalised(ha.Constraint(progress - goal_value, ">=", goal.span))]
         rates = self._leg_rates(var, comps, d, goal)
+        return rates, invariant, arrived, d
+
+    def _corridor_leg(self, var, comps, d, start, target, progress, goal_value, goal):
+        """A leg as a region: any path inside the corridor (``within W``; none: any lateral offset),
+        arriving anywhere within the tolerance (a square of half-side ``T`` in the leg's frame, which
+        contains the executive's tolerance disc), progressing at a speed in ``[lo, hi]``."""
+        if len(comps) != 2:
+            raise LoweringError(Diagnostic("GN305", f"a position property on '{var.name}' needs its legs as "
+                                           "corridors, which the lowering builds for planar variables only",
+                                           goal.span))
+        at: ir.AtPoint = goal.constraint
+        self.corridor_locations.add(self._here)
+        norm2 = d[0] * d[0] + d[1] * d[1]
+        norm = _exact_sqrt(norm2)
+        if norm is None:
+            low, high = _sqrt_bounds(norm2)
+            self.notes.append(f"the leg of {goal.name} has an irrational length; its corridor, tolerance and speed "
+                              "are widened to rational outer bounds (sound for safety)")
+        else:
+            low = high = norm
+        tol = Fraction(at.tolerance)
+        normal = ha.LinExpr.of({comps[0]: -d[1], comps[1]: d[0]})
+        lateral0 = -d[1] * Fraction(target[0]) + d[0] * Fraction(target[1])
+        span = goal.span
+        invariant = [_normalised(ha.Constraint(progress - goal_value - tol * high, "<=", span))]
+        if at.corridor is not None:
+            w = Fraction(at.corridor) * high
+            invariant += [_normalised(ha.Constraint(normal - lateral0 - w, "<=", span)),
+                          _normalised(ha.Constraint(normal - lateral0 + w, ">=", span))]
+        arrived = [_normalised(ha.Constraint(progress - goal_value + tol * high, ">=", span)),
+                   _normalised(ha.Constraint(normal - lateral0 - tol * high, "<=", span)),
+                   _normalised(ha.Constraint(normal - lateral0 + tol * high, ">=", span))]
+        lo, hi = var.speed or (Fraction(0), Fraction(1))
+        along = ha.LinExpr.of({c: k for c, k in zip(comps, d)})
+        rates = [_normalised(ha.Constraint(along - lo * low, ">=", span)),
+                 _normalised(ha.Constraint(along - hi * high, "<=", span)),
+                 _normalised(ha.Constraint(normal - hi * high, "<=", span)),
+                 _normalised(ha.Constraint(normal + hi * high, ">=", span))]
         return rates, invariant, arrived, d
 
     def _leg_rates(self, var, comps, d, goal) -> list[ha.Constraint]:
@@ -398,6 +483,9 @@ class _Lowering:
 
     # -------------------------------------------------------------- construction
     def run(self) -> Lowered:
+        refusals = self.sem.refusals()
+        if refusals:
+            raise LoweringError(refusals)
         self._setup_variables()
         self._setup_degrading()
         if self.errors:
@@ -408,7 +496,7 @@ class _Lowering:
             raise LoweringError(self.errors)
         locations: dict[Config, ha.Location] = {}
         names: dict[Config, str] = {}
-        taken: set[str] = {SUCCESS, SAFING}
+        taken = self.taken
         pending: list[Config] = []
         initial_disjuncts: list[tuple[Config | str, list[ha.Constraint]]] = []
 
@@ -430,12 +518,15 @@ class _Lowering:
 
         # The initial elaboration: the boundary before the first group, at the initial levels.
         initial_levels = {n: d.initial for n, d in self.degrading.items()}
-        target = self._entering(start[0][0], initial_levels) if start else SAFING
+        target = self._entering(start[0][0], initial_levels)[0] if start else SAFING
         initial_disjuncts.append((target, []))
         name_of(target)
         while pending:
             config = pending.pop(0)
             locations[config] = self._location(config, name_of, labels)
+        for config, holds in self.holds.items():
+            for hold in holds:
+                self.hold_of[hold.name] = config
         automata = [self._goals_automaton(locations, names, initial_disjuncts, labels)]
         automata += [self._degrading_automaton(d) for d in self.degrading.values()]
         initial = self._initial_region(initial_disjuncts, name_of)
@@ -444,64 +535,213 @@ class _Lowering:
         problems = [d for d in system.validate() if d.severity == "error"]
         if problems:
             raise RuntimeError("the lowering built an ill-formed system: " + "; ".join(p.message for p in problems))
+        self._check_initial(initial)
         by_name = {names[c]: c for c in locations}
-        return Lowered(system, by_name, self.degrading, self.names, self.notes, reasons)
+        by_name.update(self.hold_of)
+        return Lowered(system, by_name, self.degrading, self.names, self.notes, reasons, dict(self.hold_of),
+                       frozenset(self.corridor_locations))
 
     def _location(self, config: Config, name_of, labels) -> ha.Location:
         here = name_of(config)
+        self._config = config
+        self._here = here
+        first_unjustified = len(self.unjustified)
         running = [self.net.goals[g] for g in sorted(config.running, key=list(self.net.goals).index)]
         position = dict(config.position)
         rates: list[ha.Constraint] = []
+        forced: list[tuple[str, list, list, list]] = []  # legs whose motion is forced: goal, arrival, rates, still
         invariant: list[ha.Constraint] = []
         arrived: list[ha.Constraint] = []
+        forced_arrival: list[ha.Constraint] = []
         branches = set(self._branches(config.running))
         for var in self.csv:
             leg_goal = next((g for g in running if g.name in branches and g.var == var.name
                              and isinstance(g.constraint, ir.AtPoint)), None)
+            still = [ha.rate_equals(self.names[c], 0) for c in var.components]
             if leg_goal is None:
-                rates += [ha.rate_equals(self.names[c], 0) for c in var.components]
+                rates += still
                 continue
             r, inv, arr, _ = self._leg(var, position[var.name], leg_goal)
             if not r:
-                r = [ha.rate_equals(self.names[c], 0) for c in var.components]
+                r = still
             rates += r
             invariant += inv
             arrived += arr
-        rank_end = self.sched.groups[config.group].end
-        timeout: list[ha.Transition] = []
+            if arr and self._forced(var):
+                forced_arrival += arr
+                forced.append((leg_goal.name, arr, r, still))
+        group = self.sched.groups[config.group]
+        rank_end = group.end
+        # timed goals and timing constraints: clocks with upper bounds (invariants, timeouts) and
+        # lower bounds (part of the completion)
+        uppers: list[tuple[str, Fraction, bool, object, str]] = []  # clock, ub, ends here, span, what
         for g in running:
-            if g.duration is None or g.is_implicit:
+            bounds = self.sem.timed(g)
+            if bounds is None:
                 continue
             clock = self.names[f"{g.name}.clock"]
-            lb, ub = g.duration
+            lb, ub = bounds
             if ub is not None:
-                invariant.append(ha.Constraint(ha.LinExpr.var(clock) - ub, "<=", g.span))
-                if g.kind == "achieve":
-                    timeout.append(ha.Transition(SAFING, (ha.Constraint(ha.LinExpr.var(clock) - ub, ">=", g.span),),
-                                                 span=g.span))
+                uppers.append((clock, ub, self.sched.end(g.name) == rank_end, g.span, f"{g.name} times out"))
             if self.sched.end(g.name) == rank_end and lb:
                 arrived.append(ha.Constraint(ha.LinExpr.var(clock) - lb, ">=", g.span))
-        transitions: list[ha.Transition] = []
+        for timer in self.timers:
+            if not (timer.source <= group.start and rank_end <= timer.target):
+                continue
+            clock = self.names[f"{timer.name}.clock"]
+            if timer.hi is not None:
+                uppers.append((clock, timer.hi, rank_end == timer.target, timer.span,
+                               f"the timing constraint {_timing_text(timer.timing)} is missed"))
+            if rank_end == timer.target and timer.lo:
+                arrived.append(ha.Constraint(ha.LinExpr.var(clock) - timer.lo, ">=", timer.span))
+        timeout: list[ha.Transition] = []
+        for clock, ub, ends_here, span, what in uppers:
+            invariant.append(ha.Constraint(ha.LinExpr.var(clock) - ub, "<=", span))
+            at_ub = ha.Constraint(ha.LinExpr.var(clock) - ub, ">=", span)
+            # the bound is inclusive: completing exactly at ub is not a timeout
+            guards = [(at_ub, n) for c in arrived for n in c.negated()] if ends_here else [(at_ub,)]
+            for guard in guards:
+                timeout.append(ha.Transition(SAFING, tuple(guard), span=span))
+                self.unjustified.append((here, tuple(guard), f"{here}: {what} (safing that no fault justifies)"))
+        # holds: a leg whose motion is forced (speed >= lo > 0) has arrived and the group cannot end
+        # yet (a lower duration bound, another leg): it rests at its target instead of time-locking
+        variants: dict[frozenset[int], str] = {frozenset(): here}
+        if len(forced) > 1 or (forced and len(arrived) > len(forced_arrival)):
+            for k in range(1, len(forced) + 1):
+                for subset in itertools.combinations(range(len(forced)), k):
+                    rest = "" if k == len(forced) else "_" + "_".join(forced[i][0] for i in subset)
+                    variants[frozenset(subset)] = self._hold_name(f"{here}_Hold{rest}")
         # Transition and elaboration logic: leaving the group.
-        for target, guards in self._partition_guards(lambda a: self._entering(config, a)).items():
+        transitions: list[ha.Transition] = []
+        initial = {n: d.initial for n, d in self.degrading.items()}
+
+        def boundary(a):
+            target, crossing = self._entering(config, a)
+            if target == SAFING and a != initial and \
+                    not self.sem.justified(self.sem.failure_reads(crossing), a, initial):
+                return _UNJUSTIFIED
+            return target
+
+        for target, guards in self._partition_guards(boundary).items():
+            if target is _UNJUSTIFIED:
+                for guard in guards:
+                    self.unjustified.append((here, tuple(arrived) + tuple(guard),
+                                             f"{here}: the boundary safes while no fault its goals read has occurred"))
+                target = SAFING
             target_name = name_of(target)
             resets = self._resets_into(target) if isinstance(target, Config) else ()
             span = _span_of_entry(self.net, target)
             for guard in guards:
                 transitions.append(ha.Transition(target_name, tuple(arrived) + tuple(guard), None, resets, span=span))
         transitions += timeout
+        # A region (where, a continuous during) left is a violation: Safing (the fault response).
+        for g in running:
+            if isinstance(g.constraint, ir.Region) and self.sem.response(g) == "safe":
+                for c in self._region(g):
+                    for n in c.negated():
+                        transitions.append(ha.Transition(SAFING, (n,), span=g.span))
         # Failure logic: every degradation is offered; a violated running goal safes.
+        failure: list[tuple[object, tuple, str, object]] = []
         for d, level, label in labels:
             def outcome(a, d=d, level=level):
                 after = dict(a)
                 after[d.var.name] = level
                 broken = [g for g in running if self.sem.response(g) == "safe" and not self._goal_ok(g, after)]
-                return SAFING if broken else here
+                return SAFING if broken else None
             for target, guards in self._partition_guards(outcome).items():
                 for guard in guards:
-                    transitions.append(ha.Transition(target, tuple(guard), label, span=d.model.span))
+                    failure.append((target, tuple(guard), label, d.model.span))
         span = next((self.net.goals[b].span for b in self._branches(config.running)), None)
-        return ha.Location(here, tuple(invariant), tuple(rates), tuple(transitions), span=span)
+
+        def edges(me: str) -> list[ha.Transition]:
+            return [ha.Transition(me if target is None else target, guard, label, span=sp)
+                    for target, guard, label, sp in failure]
+
+        out = []
+        for subset, name in variants.items():
+            own = transitions + edges(name)
+            for i, (_, arr, _, _) in enumerate(forced):
+                if i not in subset and subset | {i} in variants:
+                    own.append(ha.Transition(variants[subset | {i}], tuple(arr), span=span))
+            vrates = list(rates)
+            for i in subset:
+                _, _, moving, still = forced[i]
+                vrates = [r for r in vrates if r not in moving] + list(still)
+            out.append(ha.Location(name, tuple(invariant), tuple(vrates), tuple(own), span=span))
+        if len(out) > 1:
+            self.holds[config] = out[1:]
+            mine = self.unjustified[first_unjustified:]
+            for loc in out[1:]:
+                if here in self.corridor_locations:
+                    self.corridor_locations.add(loc.name)
+                self.unjustified += [(loc.name, guard, why.replace(f"{here}:", f"{loc.name}:", 1))
+                                     for _, guard, why in mine]
+        return out[0]
+
+    def position_live(self, lowered: Lowered) -> set[str]:
+        """Locations of ``goals`` where a property reads the position of a corridor variable."""
+        comps = {self.names[c] for v in self.csv if v.name in self.corridor_vars for c in v.components}
+        live: set[str] = set()
+        for disjunct in lowered.system.unsafe.disjuncts:
+            if any(set(c.variables) & comps for c in disjunct.constraints):
+                where = dict(disjunct.locations).get(GOALS)
+                if where is None:
+                    live |= {loc.name for loc in lowered.system.automaton(GOALS).locations}
+                else:
+                    live.add(where)
+        return live
+
+    def _position_read(self) -> frozenset[str]:
+        """Vector controllable variables whose position a property reads (a region, a user unsafe set):
+        their legs are lowered as corridors, so that every path the rover may take is checked.  Where
+        nothing reads the position the centre line gives the same verdicts (the timing is the same)."""
+        vectors = {v.name for v in self.csv if isinstance(v.domain, ir.VectorDomain)}
+        read: set[str] = set()
+
+        def linear(cond) -> None:
+            match cond:
+                case ir.Linear(constraint=k):
+                    read.update(x.split(".")[0] for x in k.expr.variables)
+                case ir.AllOf(items=items) | ir.AnyOf(items=items):
+                    for i in items:
+                        linear(i)
+                case ir.Negation(item=item):
+                    linear(item)
+
+        for g in self.net.goals.values():
+            if isinstance(g.constraint, ir.Region):
+                read.update(x.split(".")[0] for k in g.constraint.constraints for x in k.expr.variables)
+                read.add(g.var)
+        for unsafe in self.net.verify.unsafe:
+            linear(unsafe.when)
+        closure = set()
+        for name in read:
+            closure |= self.sem.depends(name)
+        return frozenset(closure & vectors)
+
+    def _forced(self, var: ir.StateVar) -> bool:
+        """Is the variable's motion forced while it drives a leg (its speed bounds exclude 0)?"""
+        if isinstance(var.domain, ir.RealDomain):
+            lo, hi = var.rate or (Fraction(0), Fraction(1))
+            return lo > 0 or hi < 0
+        lo, _ = var.speed or (Fraction(0), Fraction(1))
+        return lo > 0
+
+    def _hold_name(self, base: str) -> str:
+        name, k = base, 2
+        while name in self.taken:
+            name, k = f"{base}{k}", k + 1
+        self.taken.add(name)
+        return name
+
+    def _region(self, goal: ir.Goal) -> list[ha.Constraint]:
+        rel = {"<=": "<=", "<": "<", "==": "="}
+        out = []
+        for k in goal.constraint.constraints:
+            if k.op not in rel:
+                raise LoweringError(Diagnostic("GN305", f"the region of {goal.name} uses '{k.op}'", k.span))
+            out.append(ha.Constraint(self._lin(k.expr), rel[k.op], k.span or goal.span))
+        return out
 
     def _resets_into(self, target: Config) -> tuple[ha.Reset, ...]:
         rank = self.sched.groups[target.group].start
@@ -509,6 +749,9 @@ class _Lowering:
         for g in self.timed:
             if g.name in target.running and self.sched.start(g.name) == rank:
                 out.append(ha.Reset(self.names[f"{g.name}.clock"], ha.LinExpr.constant(0), g.span))
+        for timer in self.timers:
+            if timer.source == rank:
+                out.append(ha.Reset(self.names[f"{timer.name}.clock"], ha.LinExpr.constant(0), timer.span))
         return tuple(out)
 
     def _goals_automaton(self, locations, names, initial_disjuncts, labels) -> ha.Automaton:
@@ -517,7 +760,11 @@ class _Lowering:
         for name in (SUCCESS, SAFING):
             loops = tuple(ha.Transition(name, (), label) for _, _, label in labels)
             final.append(ha.Location(name, (), still, loops))
-        locs = [locations[c] for c in sorted(locations, key=lambda c: list(names).index(c))] + final
+        locs = []
+        for c in sorted(locations, key=lambda c: list(names).index(c)):
+            locs.append(locations[c])
+            locs += self.holds.get(c, [])
+        locs += final
         first = initial_disjuncts[0][0] if initial_disjuncts else SAFING
         init_name = names[first] if isinstance(first, Config) else first
         position_cons = self._initial_position()
@@ -584,6 +831,9 @@ class _Lowering:
         for g in self.timed:
             if self.sched.start(g.name) == 0:
                 base.append(ha.Constraint(ha.LinExpr.var(self.names[f"{g.name}.clock"]), "="))
+        for timer in self.timers:
+            if timer.source == 0:
+                base.append(ha.Constraint(ha.LinExpr.var(self.names[f"{timer.name}.clock"]), "=", timer.span))
         disjuncts = []
         for target, guard in initial_disjuncts:
             disjuncts.append(ha.RegionDisjunct(((GOALS, name_of(target)),) + base_locs, tuple(base) + tuple(guard)))
@@ -615,10 +865,46 @@ class _Lowering:
             state = ", ".join(f"{d.var.name} is {d.initial}" for d in self.degrading.values())
             out.setdefault(ha.RegionDisjunct(atoms, (), span=None),
                            f"Safing while {state}: no fault justified safing")
+        else:
+            out.setdefault(ha.RegionDisjunct(((GOALS, SAFING),), (), span=None),
+                           "Safing: the verify block models no fault, so no fault justified safing")
+        all_names = dict(names)
+        for config, holds in self.holds.items():
+            for hold in holds:
+                all_names[(config, hold.name)] = hold.name
+        for key, here in all_names.items():  # regions (where, continuous during) left while their goal runs
+            config = key[0] if isinstance(key, tuple) else key
+            for g in sorted(config.running, key=list(self.net.goals).index):
+                goal = self.net.goals[g]
+                if not isinstance(goal.constraint, ir.Region):
+                    continue
+                for c in self._region(goal):
+                    for n in c.negated():
+                        out.setdefault(ha.RegionDisjunct(((GOALS, here),), (n,), span=goal.span),
+                                       f"{here} runs while {goal.var} leaves the region of {goal.owner or goal.name}")
+        for here, guard, why in self.unjustified:
+            out.setdefault(ha.RegionDisjunct(((GOALS, here),), guard, span=None), why)
         for unsafe in self.net.verify.unsafe:
             for disjunct in self._user_unsafe(unsafe, locations, names):
                 out.setdefault(disjunct, f"the unsafe set '{unsafe.name}' of the verify block")
         return ha.Region(tuple(out)), list(out.values())
+
+    def _check_initial(self, initial: ha.Region) -> None:
+        """An empty initial region makes every verdict vacuous: refuse it, with the reason."""
+        from gnc.backends.reach.exact import feasible, rows_from
+
+        for disjunct in initial.disjuncts:
+            rows = rows_from((dict(c.expr.coeffs), c.rel, -c.expr.const) for c in disjunct.constraints)
+            if not rows or feasible(rows).feasible:
+                return
+        params = [c for d in initial.disjuncts for c in d.constraints
+                  if set(c.variables) <= {self.names[p.name] for p in self.net.verify.params}
+                  or any(v in {d.clock for d in self.degrading.values()} for v in c.variables)]
+        text = " & ".join(str(c) for c in dict.fromkeys(params)) or "the initial constraints"
+        raise LoweringError(Diagnostic(
+            "GN306", f"the initial region is empty ({text} cannot all hold): every verdict would be vacuous",
+            self.net.verify.span, help="order the thresholds of each degradation model and give parameter ranges "
+            "that admit them"))
 
     def _user_unsafe(self, unsafe: ir.UnsafeSet, locations, names) -> list[ha.RegionDisjunct]:
         all_locs = [names[c] for c in locations] + [SUCCESS, SAFING]
@@ -657,6 +943,14 @@ class _Lowering:
                                                         for v, lv in zip(cube, combo))
                         out.append(ha.RegionDisjunct(atoms, tuple(cons), span=unsafe.span))
         return out
+
+
+_UNJUSTIFIED = object()  # a boundary outcome: Safing that no fault the failure reads justifies
+
+
+def _timing_text(t: ir.Timing) -> str:
+    hi = "inf" if t.hi is None else str(t.hi)
+    return f"{t.source} -> {t.target} in [{t.lo if t.lo is not None else 0}, {hi}]"
 
 
 def _not_lowered(e: NotRepresentable) -> Diagnostic:

@@ -35,6 +35,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 
+from gnc.diagnostics import Diagnostic
 from gnc.ir import goalnet as ir
 from gnc.lowering.restrictions import StaticReport
 from gnc.lowering.schedule import Choice, Schedule
@@ -101,6 +102,19 @@ class Crossing:
     running: frozenset[str] = frozenset()
     starting: tuple[str, ...] = ()
     decided: frozenset[Choice] = frozenset()  # the live choices (their goals end after the boundary)
+
+
+@dataclass(frozen=True)
+class Timer:
+    """A timing constraint ``target - source in [lo, hi]`` between two time points (ranks)."""
+
+    name: str
+    source: int
+    target: int
+    lo: Fraction
+    hi: Fraction | None
+    timing: ir.Timing
+    span: object = None
 
 
 def elaboration_text(elab: ir.Elaboration) -> str:
@@ -231,10 +245,98 @@ class Semantics:
         raise TypeError(f"not a condition: {cond!r}")
 
     def goal_holds(self, goal: ir.Goal, env: Env) -> bool:
-        """Does ``goal``'s constraint hold as a fault condition (its level set)?"""
+        """Does ``goal``'s constraint hold as a fault condition?
+
+        A level set on the levels; a region (``where``, a continuous ``during``) on ``env.values``
+        when the caller knows them (the executive: the estimate).  The lowering passes no values:
+        it represents regions in the flows' unsafe set and failure edges, not at the discrete
+        boundary.  Targets (``at``) and ``on route`` are the controllers' job, not fault conditions.
+        """
         if isinstance(goal.constraint, ir.LevelSet):
             return self.level(goal.var, env) in goal.constraint.allowed
-        return True  # continuous constraints are the controllers' job, not fault conditions
+        if isinstance(goal.constraint, ir.Region) and env.values is not None:
+            return all(c.holds(env.values) for c in goal.constraint.constraints)
+        return True
+
+    # ------------------------------------------------------------------ what a failure reads
+    def depends(self, name: str) -> frozenset[str]:
+        """``name`` and every variable its rule reads, transitively."""
+        out: set[str] = set()
+        stack = [name]
+        while stack:
+            v = stack.pop()
+            if v in out or v not in self.net.states:
+                continue
+            out.add(v)
+            rule = self.net.states[v].rule
+            if isinstance(rule, tuple):
+                for case in rule:
+                    if case.when is not None:
+                        stack.extend(ir.condition_vars(case.when))
+            elif rule is not None:
+                stack.extend(x.split(".")[0] for x in rule.variables)
+        return frozenset(out)
+
+    def reads(self, goal: ir.Goal) -> frozenset[str]:
+        """The state variables ``goal``'s constraint reads (through rules)."""
+        if isinstance(goal.constraint, ir.Region):
+            names = {c.split(".")[0] for k in goal.constraint.constraints for c in k.expr.variables}
+            return frozenset().union(*(self.depends(n) for n in names if n in self.net.states)) | {goal.var}
+        return self.depends(goal.var)
+
+    def failure_reads(self, crossing: "Crossing") -> frozenset[str]:
+        """What the failure of a boundary reads: the violated goal's constraint, or for a choice point
+        with no viable tactic its tactics' guards and the goals they check."""
+        if crossing.stage in ("end", "start"):
+            return self.reads(self.net.goals[crossing.goal])
+        if crossing.stage == "choice":
+            goal = self.net.goals[crossing.goal]
+            out: set[str] = set()
+            for tactic in goal.tactics:
+                if tactic.guard is not None:
+                    for v in ir.condition_vars(tactic.guard):
+                        out |= self.depends(v)
+                for name in self.net.subtree(ir.elaboration_goals(tactic.body)):
+                    out |= self.reads(self.net.goals[name])
+            return frozenset(out)
+        return frozenset()
+
+    @staticmethod
+    def justified(reads: Iterable[str], base: Mapping[str, str], initial: Mapping[str, str]) -> bool:
+        """Is a failure that reads ``reads`` justified by a fault: one of them has left its initial level?"""
+        return any(v in base and base[v] != initial.get(v) for v in reads)
+
+    # ------------------------------------------------------------------ timing constraints
+    def timers(self) -> list["Timer"]:
+        """The ``timing`` constraints of the temporal network as timers between two time points."""
+        out = []
+        for k, t in enumerate(self.net.timings):
+            out.append(Timer(f"timing{k + 1}", self.sched.rank[t.source], self.sched.rank[t.target],
+                             t.lo if t.lo is not None else Fraction(0), t.hi, t, t.span))
+        return out
+
+    def refusals(self) -> list[Diagnostic]:
+        """Constructs neither the model nor the executive represents faithfully (diagnostics, never dropped)."""
+        out: list[Diagnostic] = []
+        for timer in self.timers():
+            t = timer.timing
+            ctx = [g for g in (t.source.goal, t.target.goal) if self.sched.contexts.get(g)]
+            if ctx:
+                out.append(Diagnostic("GN305", f"a timing constraint on a goal inside a tactic ({ctx[0]}) is not "
+                                      "lowered yet", t.span))
+        seen: set[tuple[str, str]] = set()
+        for group in self.sched.groups:
+            targets = [self.net.goals[g] for g in group.goals if isinstance(self.net.goals[g].constraint, ir.AtPoint)]
+            for a in targets:
+                for b in targets:
+                    if a.name < b.name and a.var == b.var and a.constraint.point != b.constraint.point \
+                            and self.sched.compatible(a.name, b.name) and (a.name, b.name) not in seen:
+                        seen.add((a.name, b.name))
+                        out.append(Diagnostic(
+                            "GN305", f"{a.name} and {b.name} drive {a.var} to different points at the same time; "
+                            "concurrent targets must be the same point (the model and the executive drive to one "
+                            "point)", b.span))
+        return out
 
     def why(self, goal: ir.Goal, env: Env) -> str:
         if isinstance(goal.constraint, ir.LevelSet):

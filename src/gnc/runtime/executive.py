@@ -26,14 +26,17 @@ uncontrollable variables from the health monitor, dependent ones through the mis
 first case whose condition holds); a violated goal with ``on fail safe`` (the default) starts the
 fault response: stop, hold, result ``safed``.  ``on fail ignore`` logs the violation and carries on
 while the goal runs (as the model's failure edges do); the boundary checks 1 and 4 still apply, as
-in the model.  A timed goal (``duration [lb, ub]``) cannot complete before ``lb`` and fails at ``ub``
-(timeout: Safing).  Completion of a group: every achieve-at branch goal ending there has arrived —
+in the model.  A timed goal (``duration [lb, ub]``) cannot complete
+before ``lb`` (the rover holds at its target) and fails at ``ub`` if its group cannot end then (timeout:
+Safing; the bound is inclusive); a ``timing`` constraint between two time points is a timer started
+when its source is crossed: its lower bound holds the boundary of its target, its upper bound is a
+timeout.  Completion of a group: every achieve-at branch goal ending there has arrived —
 the waypoint controller, closing the loop on the selected filter's estimate, stopped within the
 goal's ``tolerance`` and the rover is at rest; a scalar actuator (a camera angle: a rate-limited
 integrator at the top of its ``rate in [lo, hi]``) is within ``tolerance`` of its target — and every
-timed goal ending there has run ``lb``.  Continuous constraints (``on route``, regions) are not
-fault conditions in the model, so neither are they here: a region left by the estimate is noted in
-the log, and ``on route`` is judged on the truth (below).
+timed goal ending there has run ``lb``.  A region (``where``, a continuous ``during``) is a fault
+condition on the estimate, as in the model (where leaving it goes to Safing and is in the derived
+unsafe set); ``on route`` is judged on the truth (below).
 
 Preceding goals of a tactic not yet chosen (the paper's ``GetToP1.before``) are watched from their
 start: when one fails the log says so and that the parent will re-elaborate with its next tactic;
@@ -485,6 +488,17 @@ def prepare(report: StaticReport) -> Mission:
                 raise _rt("RT011", f"the runtime cannot read '{var}' in a condition (only the components of "
                           f"'{pose.name}' and the scalar actuators are known)", getattr(cond, "span", None))
     logic = Semantics(report)
+    refusals = logic.refusals()
+    if refusals:
+        raise GncError(refusals)
+    for g in net.goals.values():
+        if isinstance(g.constraint, ir.Region):
+            for k in g.constraint.constraints:
+                for var in k.expr.variables:
+                    if var not in components:
+                        raise _rt("RT011", f"the runtime cannot fly the region of {g.owner or g.name}: it reads "
+                                  f"'{var}', which has no value in flight (a verification parameter?)",
+                                  k.span or g.span)
     start = (float(pose.initial[0]), float(pose.initial[1]))
     specs = _enumerate_legs(logic, pose.name, start)
     # Sites of the world: the declared ones that legs touch, the start, unnamed targets by goal.
@@ -630,6 +644,7 @@ class _Flight:
         self.ignored: set[str] = set()
         self.unmodelled: set[str] = set()
         self.before_failed: set[str] = set()
+        self.timer_t0: dict[str, float] = {}  # timing constraints started (source time point crossed) -> when
         self.where = mission.start  # the pose's planned point at the current group's start
         self.drive: tuple[str, WaypointController, _LegSpec] | None = None
         self.axis = {name: value for name, (value, _) in mission.axes.items()}
@@ -664,13 +679,6 @@ class _Flight:
     def _ok(self, name: str) -> bool:
         """Does goal ``name``'s constraint hold, as the model judges it (levels only)?"""
         return self.logic.goal_holds(self.net.goals[name], self._current())
-
-    def _in_region(self, name: str) -> bool:
-        g = self.net.goals[name]
-        if isinstance(g.constraint, ir.Region):
-            values = self._continuous()
-            return all(c.holds(values) for c in g.constraint.constraints)
-        return True
 
     def _why(self, name: str) -> str:
         return self.logic.why(self.net.goals[name], self._current())
@@ -721,6 +729,11 @@ class _Flight:
             raise _Safe(c.goal, f"{c.goal} does not hold at its start: {self._why(c.goal)}")
         group, running, starting = c.group, c.running, c.starting
         self.group, self.running, self.decided = group, running, c.decided
+        for timer in self.logic.timers():
+            if timer.target == c.rank:
+                self.timer_t0.pop(timer.name, None)
+            if timer.source == c.rank:
+                self.timer_t0[timer.name] = t
         for g in starting:
             self.started_at[g] = t
             goal = self.net.goals[g]
@@ -802,15 +815,24 @@ class _Flight:
                 if name not in self.ignored:
                     self.ignored.add(name)
                     self.log(t, "fail", f"{name} violated ({self._why(name)}); on fail ignore", name)
-            elif not self._in_region(name) and name not in self.ignored:
-                self.ignored.add(name)
-                self.log(t, "note", f"the estimate of {g.var} left the region of {name} (not a fault condition "
-                         "of the verified model; reported only)", name)
-            ub = self.logic.timed(g)[1] if self.logic.timed(g) is not None else None
-            if ub is not None and t - self.started_at[name] >= float(ub) - _EPS and not self._complete(name, t):
+        self._watch_before(t)
+
+    def _timeouts(self, t: float) -> None:
+        """Upper bounds of durations and timing constraints, checked while the group cannot end (inclusive)."""
+        for name in sorted(self.running, key=self.logic.order.__getitem__):
+            bounds = self.logic.timed(self.net.goals[name])
+            if bounds is None or bounds[1] is None:
+                continue
+            ub = bounds[1]
+            if t - self.started_at[name] >= float(ub) - _EPS:
                 self.log(t, "timeout", f"{name} timed out after {float(ub):g} s", name)
                 raise _Safe(name, f"{name} timed out (duration ub {float(ub):g} s)")
-        self._watch_before(t)
+        for timer in self.logic.timers():
+            if timer.name in self.timer_t0 and timer.hi is not None \
+                    and t - self.timer_t0[timer.name] >= float(timer.hi) - _EPS:
+                what = f"timing {timer.timing.source} -> {timer.timing.target} in [{timer.lo}, {timer.hi}]"
+                self.log(t, "timeout", f"{what} missed", timer.timing.target.goal)
+                raise _Safe(timer.timing.target.goal, f"{what} missed after {float(timer.hi):g} s")
 
     def _complete(self, name: str, t: float) -> bool:
         g = self.net.goals[name]
@@ -827,6 +849,10 @@ class _Flight:
 
     def _group_complete(self, t: float) -> bool:
         rank = self.sched.groups[self.group].end
+        for timer in self.logic.timers():  # a timing constraint's lower bound holds the group
+            if timer.target == rank and timer.name in self.timer_t0 and timer.lo \
+                    and t - self.timer_t0[timer.name] < float(timer.lo) - _EPS:
+                return False
         return all(self._complete(g, t) for g in self.running if self.sched.end(g) == rank)
 
     def _stop_driving(self, t: float, arrived: bool) -> None:
@@ -1036,6 +1062,7 @@ class _Flight:
                 if abs(self.axis[var] - target) <= tol:
                     self.arrived.add(name)
             if not self._group_complete(t):
+                self._timeouts(t)
                 return command, False
             if self._boundary(t):
                 return STOP, True
