@@ -92,10 +92,13 @@ def test_a_timeout_safes_without_a_fault():
 
     text = PAPER.replace("goal GetToC1 : achieve position at c1 within 0.5",
                          "goal GetToC1 : achieve position at c1 within 0.5\n    duration [0, 30]")
-    result = run_engines(lowered(text).system, Limits(), "paths")
+    low = lowered(text)
+    result = run_engines(low.system, Limits(), "paths")
     assert result.verdict == "unsafe"
     last = result.counterexample.steps[-1]
-    assert dict(last.locations) == {"goals": "Safing", "system_health": "GOOD"}
+    # a timeout is safing that no fault justifies: the state where the timeout edge fires is unsafe
+    assert dict(last.locations) == {"goals": "GetToC1", "system_health": "GOOD"}
+    assert "GetToC1 times out" in low.unsafe_reasons[result.counterexample.unsafe_disjunct]
 
 
 def test_a_missing_fault_response_is_found():

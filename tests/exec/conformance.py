@@ -151,6 +151,11 @@ def model_path(report, lowered, result) -> list[str]:
     goals = lowered.system.automaton(GOALS)
     run = Run(report, lowered, result)
     names = location_names(lowered, result)
+    if names[0] == SAFING and goals.initial_location != SAFING:
+        names.insert(0, goals.initial_location)  # a region violated at the start: the failure edge at t = 0
+        result_visits = (result.visits[0],) + tuple(result.visits)
+    else:
+        result_visits = tuple(result.visits)
     assert names[0] == goals.initial_location, f"the run starts in {names[0]}, the model in {goals.initial_location}"
     holds: dict[str, list[str]] = {}
     for h, c in lowered.holds.items():
@@ -158,41 +163,72 @@ def model_path(report, lowered, result) -> list[str]:
         holds.setdefault(main, []).append(h)
     for k in range(len(names) - 1):
         a, b = names[k], names[k + 1]
-        t = result.visits[k + 1].t if k + 1 < len(result.visits) else result.t_end
-        sources = [a] + holds.get(a, [])
+        t = result_visits[k + 1].t if k + 1 < len(result_visits) else result.t_end
         vals = run.values(t, a)
-        before = run.values(t, a, before=True)
-        changed = {n: lv for n, lv in run.levels(t).items() if run.levels(t, before=True)[n] != lv}
-        labels = {lowered.degrading[n].labels.get(lv) for n, lv in changed.items()}
-        ok = False
-        for src in sources:
-            for tr in goals.location(src).transitions:
-                if tr.label is None and tr.target == b and _guard_holds(tr.guard, vals):
-                    ok = True
-                elif tr.label is not None and tr.target == b and tr.label in labels and _guard_holds(tr.guard, before):
-                    ok = True
-                elif tr.label is None and b == SAFING and tr.target not in (SAFING, SUCCESS) \
-                        and tr.target in lowered.locations and _guard_holds(tr.guard, vals):
-                    # the boundary into a location whose starting region is violated, then its failure edge
-                    nxt = goals.location(tr.target)
-                    ok = any(u.label is None and u.target == SAFING and _guard_holds(u.guard, vals)
-                             for u in nxt.transitions)
-                if ok:
-                    break
+        # degradations first: each changed variable steps through its levels (a threshold model passes
+        # every level in between), the goals automaton taking each label from where it is
+        old, new = run.levels(t, before=True), run.levels(t)
+        here = dict(run.values(t, a, before=True))
+        current = {a}
+        for name, d in lowered.degrading.items():
+            if old[name] == new[name]:
+                continue
+            i, j = d.levels.index(old[name]), d.levels.index(new[name])
+            chain = d.levels[i + 1: j + 1] if d.clock is not None else (new[name],)
+            for level in chain:
+                nxt = set()
+                for loc in current:
+                    for src in [loc] + holds.get(loc, []):
+                        for tr in goals.location(src).transitions:
+                            if tr.label == d.labels[level] and _guard_holds(tr.guard, here):
+                                nxt.add(tr.target)
+                assert nxt, f"{a}: the model cannot take the degradation of {name} to {level} at t={t:.2f}"
+                current = {c for c in nxt}
+                here[d.level_var] = Fraction(d.rank(level))
+        ok = b in current
+        for loc in current:
             if ok:
                 break
-        levels = run.levels(t)
-        assert ok, f"{a} -> {b} at t={t:.2f} with {levels}: no enabled transition of the model ({result.reason})"
+            for src in [loc] + holds.get(loc, []):
+                for tr in goals.location(src).transitions:
+                    if tr.label is not None or not _guard_holds(tr.guard, vals):
+                        continue
+                    if tr.target == b:
+                        ok = True
+                    elif b == SAFING and tr.target in lowered.locations:
+                        # the boundary into a location whose starting region is violated, then its failure edge
+                        ok = any(u.label is None and u.target == SAFING and _guard_holds(u.guard, vals)
+                                 for u in goals.location(tr.target).transitions)
+                    if ok:
+                        break
+                if ok:
+                    break
+        assert ok, f"{a} -> {b} at t={t:.2f} with {new}: no enabled transition of the model ({result.reason})"
     return names
 
 
-def admitted(lowered, result) -> bool:
-    """The run's level changes are ones the model's degradation models can make."""
-    for name, var in lowered_levels(result).items():
-        if name not in lowered.degrading and len(set(var)) > 1:
+def admitted(report, lowered, result) -> bool:
+    """The run's level changes are ones the model's degradation models can make: every variable that
+    changed has a model or is read by a variable with one (through its rule), and a modelled variable
+    only takes levels its model reaches."""
+    from gnc.lowering.elaboration import Semantics
+
+    sem = Semantics(report)
+    modelled = set()
+    for name in lowered.degrading:
+        modelled |= sem.depends(name)
+    for name, ranks in lowered_levels(result).items():
+        if len(set(ranks)) <= 1:
+            continue
+        var = report.network.states[name]
+        if var.category == "dependent" and name not in lowered.degrading:
+            continue  # follows the variables it reads
+        if name not in modelled:
             return False
-        if name in lowered.degrading and not set(var) <= set(lowered.degrading[name].levels):
-            return False
+        if name in lowered.degrading:
+            levels = {var.domain.levels[r] for r in ranks}
+            if not levels <= set(lowered.degrading[name].levels):
+                return False
     return True
 
 

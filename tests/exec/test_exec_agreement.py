@@ -23,6 +23,8 @@ from gnc.pipeline import analyse_file
 from gnc.runtime.driver import Injection
 from gnc.runtime.executive import SAFED, prepare, result_text
 
+from .conformance import model_path
+
 ROOT = Path(__file__).resolve().parents[2]
 
 SCHEDULES = [
@@ -65,28 +67,7 @@ def _guard_holds(guard, vals) -> bool:
 
 
 def check_path(report, lowered, result) -> list[str]:
-    goals = lowered.system.automaton("goals")
-    by_config = {(c.group, c.running): name for name, c in lowered.locations.items()}
-    names = []
-    for v in result.visits:
-        names.append(SAFING if v.branches == ("Safing",) else by_config[(v.group, v.running)])
-    if result.outcome == "completed":
-        names.append(SUCCESS)
-    assert names[0] == goals.initial_location
-    for k, (a, b) in enumerate(itertools.pairwise(names)):
-        loc = goals.location(a)
-        t = result.visits[k + 1].t if k + 1 < len(result.visits) else result.t_end
-        levels = {n: _level_at(result, n, t) for n in lowered.degrading}
-        # the target of the goal driving location a: where the model's exit guard is evaluated
-        driving = [g for g in result.visits[k].branches]
-        target = report.network.goals[driving[0]].constraint.point
-        here = [tr for tr in loc.transitions if tr.target == b]
-        assert here, f"{a} -> {b} is not a transition of the model"
-        boundary = [tr for tr in here if tr.label is None and _guard_holds(tr.guard, _values(lowered, target, levels))]
-        labelled = [tr for tr in here if tr.label is not None and any(
-            tr.label == d.labels.get(levels[n]) for n, d in lowered.degrading.items())]
-        assert boundary or labelled, f"{a} -> {b} at t={t:.2f} with {levels}: no enabled transition"
-    return names
+    return model_path(report, lowered, result)
 
 
 @pytest.mark.parametrize("schedule", SCHEDULES, ids=lambda s: "+".join(f"{a}_{b}@{c:g}" for a, b, c in s) or "nominal")

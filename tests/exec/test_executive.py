@@ -208,7 +208,10 @@ def test_changes_outside_the_verified_model_are_noted(mission, timed):
     assert notes and notes[0].startswith("ladar_health changed")
 
 
-def test_a_region_left_by_the_estimate_is_reported_not_a_fault():
+def test_a_region_left_by_the_estimate_is_a_fault_and_the_model_says_unsafe():
+    """Formerly the executive only noted a region left by the estimate and the model drove the centre
+    line, so the two agreed on 'completed' and 'safe' while the rover did cross y = 0.  A region is a
+    constraint: the executive safes, and the model (a corridor leg: any path within it) is unsafe."""
     text = """use rover
 site c1 = (3, 0)
 goal Tour : maintain position on route
@@ -216,10 +219,17 @@ goal Tour : maintain position on route
 goal A : achieve position at c1 within 0.5
 goal Fence : maintain position where position.y <= 0
 """
-    r = prepare(analyse_text(text, str(ROOT / "examples" / "fence.gn"))).fly()
-    assert r.outcome == COMPLETED and r.reached == ("c1",)
-    notes = [e for e in r.events if e.goal == "Fence" and e.kind == "note"]
-    assert len(notes) == 1 and "left the region of Fence" in notes[0].message  # estimate noise crosses y = 0
+    report = analyse_text(text, str(ROOT / "examples" / "fence.gn"))
+    r = prepare(report).fly()
+    assert r.outcome == SAFED and r.safed_by == "Fence" and "left the region of Fence" in r.reason
+    from gnc.backends.reach.command import run_engines
+    from gnc.backends.reach.paths import Limits
+    from gnc.lowering.automata import lower
+
+    lowered = lower(report)
+    result = run_engines(lowered.system, Limits(), "fixpoint")
+    assert result.verdict == "unsafe"
+    assert "leaves the region of Fence" in lowered.unsafe_reasons[result.counterexample.unsafe_disjunct]
 
 
 def test_leaving_the_corridor_is_reported_on_the_truth():

@@ -168,8 +168,9 @@ class Semantics:
                 and all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[g.name])]
 
     def branches(self, running: Iterable[str]) -> tuple[str, ...]:
-        """Running goals on controllable variables that are not ancestors of other running ones."""
-        on_csv = [g for g in running if self.net.goals[g].var in self.csv]
+        """Running declared goals on controllable variables that are not ancestors of other running ones
+        (a goal's implicit ``during``/``before`` goals do not make it an ancestor: it still drives)."""
+        on_csv = [g for g in running if self.net.goals[g].var in self.csv and not self.net.goals[g].is_implicit]
         ancestors: set[str] = set()
         for g in on_csv:
             node = g

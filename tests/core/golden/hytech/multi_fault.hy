@@ -11,7 +11,7 @@ var
 automaton goals
 synclabs: gps_health_Fair, gps_health_Poor, gps_health_Failed, ladar_health_Fair, ladar_health_Poor, odometry_health_Poor, odometry_health_Failed;
 initially GetToC1 & x = 0 & y = 0;
-loc GetToC1: while x <= 4 wait {dx in [1/10, 1], dy = 0}  -- examples/multi_fault.gn:20
+loc GetToC1: while x <= 4 wait {dx in [1/10, 1], dy = 0}  -- examples/multi_fault.gn:22
   when x >= 4 & gps_health_level = 3 & ladar_health_level >= 1 goto NarrowToC2;
   when x >= 4 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level = 2 goto NarrowToC2;
   when x >= 4 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level <= 1 goto Safing;
@@ -39,7 +39,7 @@ loc GetToC1: while x <= 4 wait {dx in [1/10, 1], dy = 0}  -- examples/multi_faul
   when gps_health_level = 3 & ladar_health_level >= 1 sync odometry_health_Failed goto GetToC1;
   when gps_health_level = 3 & ladar_health_level = 0 sync odometry_health_Failed goto Safing;
   when gps_health_level <= 2 sync odometry_health_Failed goto Safing;
-loc NarrowToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, dx + 1/2*dy <= 4473/4000}  -- examples/multi_fault.gn:27
+loc NarrowToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, dx + 1/2*dy <= 4473/4000}  -- examples/multi_fault.gn:29
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level >= 1 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level = 2 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level <= 1 goto Safing;
@@ -58,7 +58,7 @@ loc NarrowToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, d
   when gps_health_level = 3 & ladar_health_level >= 1 sync odometry_health_Failed goto NarrowToC2;
   when gps_health_level = 3 & ladar_health_level = 0 sync odometry_health_Failed goto Safing;
   when gps_health_level <= 2 sync odometry_health_Failed goto Safing;
-loc WideToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, dx + 1/2*dy <= 4473/4000}  -- examples/multi_fault.gn:31
+loc WideToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, dx + 1/2*dy <= 4473/4000}  -- examples/multi_fault.gn:33
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level >= 1 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level = 3 & ladar_health_level = 0 & odometry_health_level = 2 goto GetToC3;
   when x + 1/2*y >= 9 & gps_health_level <= 2 & ladar_health_level >= 1 & odometry_health_level = 2 goto GetToC3;
@@ -86,7 +86,7 @@ loc WideToC2: while x + 1/2*y <= 9 wait {dx = 2*dy, dx + 1/2*dy >= 559/5000, dx 
   when gps_health_level = 3 & ladar_health_level >= 1 sync odometry_health_Failed goto WideToC2;
   when gps_health_level = 3 & ladar_health_level = 0 sync odometry_health_Failed goto Safing;
   when gps_health_level <= 2 sync odometry_health_Failed goto Safing;
-loc GetToC3: while x <= 1/2*y + 12 wait {dx + 2*dy = 0, dx >= 1/2*dy + 559/5000, dx <= 1/2*dy + 4473/4000}  -- examples/multi_fault.gn:34
+loc GetToC3: while x <= 1/2*y + 12 wait {dx + 2*dy = 0, dx >= 1/2*dy + 559/5000, dx <= 1/2*dy + 4473/4000}  -- examples/multi_fault.gn:36
   when x >= 1/2*y + 12 goto Success;
   when True sync gps_health_Fair goto GetToC3;
   when True sync gps_health_Poor goto GetToC3;
@@ -113,39 +113,39 @@ loc Safing: while True wait {dx = 0, dy = 0}
   when True sync odometry_health_Failed goto Safing;
 end
 
-automaton gps_health  -- examples/multi_fault.gn:40
+automaton gps_health  -- examples/multi_fault.gn:42
 synclabs: gps_health_Fair, gps_health_Poor, gps_health_Failed;
 initially GOOD & gps_health_level = 3;
-loc GOOD: while True wait {}  -- examples/multi_fault.gn:40
+loc GOOD: while True wait {}  -- examples/multi_fault.gn:42
   when gps_health_level = 3 sync gps_health_Fair do {gps_health_level' = 2} goto FAIR;
   when gps_health_level = 3 sync gps_health_Poor do {gps_health_level' = 1} goto POOR;
   when gps_health_level = 3 sync gps_health_Failed do {gps_health_level' = 0} goto FAILED;
-loc FAIR: while True wait {}  -- examples/multi_fault.gn:40
+loc FAIR: while True wait {}  -- examples/multi_fault.gn:42
   when gps_health_level = 2 sync gps_health_Poor do {gps_health_level' = 1} goto POOR;
   when gps_health_level = 2 sync gps_health_Failed do {gps_health_level' = 0} goto FAILED;
-loc POOR: while True wait {}  -- examples/multi_fault.gn:40
+loc POOR: while True wait {}  -- examples/multi_fault.gn:42
   when gps_health_level = 1 sync gps_health_Failed do {gps_health_level' = 0} goto FAILED;
-loc FAILED: while True wait {}  -- examples/multi_fault.gn:40
+loc FAILED: while True wait {}  -- examples/multi_fault.gn:42
 end
 
-automaton ladar_health  -- examples/multi_fault.gn:41
+automaton ladar_health  -- examples/multi_fault.gn:43
 synclabs: ladar_health_Fair, ladar_health_Poor;
 initially GOOD & s = 0 & ladar_health_level = 2;
-loc GOOD: while s <= alpha wait {ds in [0, 1]}  -- examples/multi_fault.gn:41
+loc GOOD: while s <= alpha wait {ds in [0, 1]}  -- examples/multi_fault.gn:43
   when s >= alpha sync ladar_health_Fair do {ladar_health_level' = 1} goto FAIR;
-loc FAIR: while s <= beta wait {ds in [0, 1]}  -- examples/multi_fault.gn:41
+loc FAIR: while s <= beta wait {ds in [0, 1]}  -- examples/multi_fault.gn:43
   when s >= beta sync ladar_health_Poor do {ladar_health_level' = 0} goto POOR;
-loc POOR: while s >= beta wait {ds = 0}  -- examples/multi_fault.gn:41
+loc POOR: while s >= beta wait {ds = 0}  -- examples/multi_fault.gn:43
 end
 
-automaton odometry_health  -- examples/multi_fault.gn:45
+automaton odometry_health  -- examples/multi_fault.gn:47
 synclabs: odometry_health_Poor, odometry_health_Failed;
 initially GOOD & r = 0 & odometry_health_level = 2;
-loc GOOD: while r <= gamma wait {dr in [1/2, 1]}  -- examples/multi_fault.gn:45
+loc GOOD: while r <= gamma wait {dr in [1/2, 1]}  -- examples/multi_fault.gn:47
   when r >= gamma sync odometry_health_Poor do {odometry_health_level' = 1} goto POOR;
-loc POOR: while r <= 2*gamma wait {dr in [1/2, 1]}  -- examples/multi_fault.gn:45
+loc POOR: while r <= 2*gamma wait {dr in [1/2, 1]}  -- examples/multi_fault.gn:47
   when r >= 2*gamma sync odometry_health_Failed do {odometry_health_level' = 0} goto FAILED;
-loc FAILED: while r >= 2*gamma wait {dr = 0}  -- examples/multi_fault.gn:45
+loc FAILED: while r >= 2*gamma wait {dr = 0}  -- examples/multi_fault.gn:47
 end
 
 var init_reg, unsafe_reg, reached: region;
@@ -191,8 +191,7 @@ unsafe_reg := loc[goals] = GetToC1 & loc[gps_health] = GOOD & loc[ladar_health] 
     | loc[goals] = WideToC2 & loc[gps_health] = POOR & loc[ladar_health] = POOR
     | loc[goals] = WideToC2 & loc[gps_health] = FAILED & loc[ladar_health] = POOR
     | loc[goals] = Safing & loc[gps_health] = GOOD & loc[ladar_health] = GOOD & loc[odometry_health] = GOOD
-    | loc[goals] = Safing & loc[gps_health] = GOOD & loc[ladar_health] = GOOD
-    | loc[goals] = GetToC3 & 2 < y;
+    | loc[goals] = Safing & loc[gps_health] = GOOD & loc[ladar_health] = GOOD;
 
 reached := reach forward from init_reg endreach;
 

@@ -20,7 +20,7 @@ end
 var init_reg, unsafe_reg, reached: region;
 
 init_reg := loc[goals] = GetToStaging & x = 0 & y = 0;
-unsafe_reg := False;
+unsafe_reg := loc[goals] = Safing;
 
 reached := reach forward from init_reg endreach;
 
