@@ -2,18 +2,15 @@
 
 For each fault schedule the configurations the executive entered are mapped to the lowering's
 locations (by group and running goals), and every step between them must be a transition of
-``lower(report).system.automaton("goals")`` that the run's levels enable: a boundary transition
-whose guard holds at the completed goal's target with the level the executive saw, or, for a
-safing in the middle of a goal, the degradation label of the level reached.
+``lower(report).system.automaton("goals")`` enabled at the run's state (``tests/exec/conformance.py``).
+The same property runs on every example and on generated missions in ``test_conformance.py``.
 """
 
 from __future__ import annotations
 
-import itertools
 from fractions import Fraction
 from pathlib import Path
 
-import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -44,26 +41,6 @@ SCHEDULES = [
 def paper():
     report = analyse_file(ROOT / "examples" / "two_sites.gn")
     return report, prepare(report), lower(report)
-
-
-def _level_at(result, var: str, t: float) -> str:
-    cols = result.trace.columns
-    i = int(np.searchsorted(cols["t"], t - 1e-9))
-    return LEVELS[int(cols[f"level_{var}"][min(i, len(cols["t"]) - 1)])]
-
-
-LEVELS = ("FAILED", "POOR", "FAIR", "GOOD")
-
-
-def _values(lowered, point, levels):
-    vals = {lowered.names["position.x"]: Fraction(point[0]), lowered.names["position.y"]: Fraction(point[1])}
-    for name, d in lowered.degrading.items():
-        vals[d.level_var] = Fraction(d.rank(levels[name]))
-    return vals
-
-
-def _guard_holds(guard, vals) -> bool:
-    return all(c.holds(vals) for c in guard if set(c.variables) <= set(vals))
 
 
 def check_path(report, lowered, result) -> list[str]:

@@ -251,3 +251,41 @@ goal Watch : maintain gps_health >= POOR
     assert verdict == "unsafe" and "Watch times out" in reason
     r = fly(text)
     assert r.outcome == SAFED and r.safed_by == "Watch" and r.t_fail == pytest.approx(10.0, abs=0.11)
+
+
+def test_a_tolerance_wider_than_the_next_corridor_is_refused():
+    text = """site c1 = (6, 0)
+site c2 = (6, 5)
+goal Tour : maintain position on route
+    elaborates A then B
+goal A : achieve position at c1 within 0.5 tolerance 1
+goal B : achieve position at c2 within 0.2
+verify
+    unsafe up : active(B) and position.y >= 6
+"""
+    with pytest.raises(LoweringError) as err:
+        lower(report_of(text))
+    assert err.value.diagnostics[0].code == "GN305" and "time-lock" in err.value.diagnostics[0].message
+
+
+def test_a_site_at_1e30_is_a_diagnostic_not_a_crash():
+    text = """site c1 = (1e30, 0)
+goal Tour : maintain position on route
+    elaborates A with Fence
+goal A : achieve position at c1 within 0.5
+goal Fence : maintain position where x <= 1e30 - 1/20
+"""
+    with pytest.raises(GncError) as err:
+        report_of(text)
+    assert err.value.diagnostics[0].code == "GN222"
+
+
+def test_a_time_lock_makes_safe_inconclusive():
+    from gnc.backends.reach.result import CheckResult
+    from gnc.diagnostics import Diagnostic
+    from gnc.lowering.automata import vacuity_guard
+
+    lock = Diagnostic("HY202", "time-lock in (goals=A)", None, severity="warning")
+    assert vacuity_guard(CheckResult("safe", warnings=(lock,))).verdict == "inconclusive"
+    assert vacuity_guard(CheckResult("unsafe", warnings=(lock,))).verdict == "unsafe"
+    assert vacuity_guard(CheckResult("safe")).verdict == "safe"

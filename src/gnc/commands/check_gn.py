@@ -46,10 +46,11 @@ def verify(report: StaticReport, args, sources, budget) -> int:
     """Lower to hybrid automata and decide the safety question (the paper's Section V.B)."""
     from gnc.backends.reach import policy
     from gnc.backends.reach.command import render_text, status
-    from gnc.lowering.automata import lower
+    from gnc.lowering.automata import lower, vacuity_guard
 
     lowered = lower(report)
-    result = policy.decide(lowered.system, args.engine or "auto", budget)
+    # a time-lock makes a safe verdict inconclusive: never a vacuous safe
+    result = vacuity_guard(policy.decide(lowered.system, args.engine or "auto", budget))
     if getattr(args, "scenario", None):
         from gnc.runtime.scenario import check_hook
 

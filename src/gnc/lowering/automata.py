@@ -156,6 +156,21 @@ class Lowered:
     corridors: frozenset[str] = frozenset()  # locations whose legs are corridors (not the centre line)
 
 
+def vacuity_guard(result):
+    """A *safe* verdict on a lowered goal network while a reachable state time-locks (``HY202``) is
+    *inconclusive*: the runs that die there would make 'safe' hold vacuously for them."""
+    import dataclasses
+
+    if result.verdict != "safe":
+        return result
+    locks = [w for w in result.warnings if w.code == "HY202"]
+    if not locks:
+        return result
+    return dataclasses.replace(result, verdict="inconclusive",
+                               reason=f"a reachable state time-locks ({locks[0].message}): the model "
+                               "cannot represent what the mission does there, so 'safe' would be vacuous")
+
+
 def lower(report: StaticReport) -> Lowered:
     first = _Lowering(report)
     lowered = first.run()
@@ -428,6 +443,17 @@ class _Lowering:
         else:
             low = high = norm
         tol = Fraction(at.tolerance)
+        if at.corridor is not None:  # the previous leg arrives anywhere in its tolerance square
+            for prev in self.net.goals.values():
+                if prev.var == var.name and isinstance(prev.constraint, ir.AtPoint) and not prev.is_implicit \
+                        and self.sched.end(prev.name) == self.sched.start(goal.name) \
+                        and prev.constraint.point == tuple(start) \
+                        and Fraction(prev.constraint.tolerance) * Fraction(3, 2) > Fraction(at.corridor):
+                    raise LoweringError(Diagnostic(
+                        "GN305", f"{prev.name} arrives within {prev.constraint.tolerance} of its target, but the "
+                        f"corridor of {goal.name} from there is only {at.corridor} wide: arrivals the executive "
+                        "accepts would start outside the model's corridor (a time-lock)", goal.span,
+                        help=f"give {goal.name} 'within' at least 3/2 of {prev.name}'s tolerance"))
         normal = ha.LinExpr.of({comps[0]: -d[1], comps[1]: d[0]})
         lateral0 = -d[1] * Fraction(target[0]) + d[0] * Fraction(target[1])
         span = goal.span

@@ -153,7 +153,13 @@ def _merge(network: ir.GoalNetwork, var: ir.StateVar, goals: list[ir.Goal], grou
             notes=(Note(f"'{_display(b)}' allows {_levels(var, b.constraint.allowed)}", b.span),),
             help="mergeable goals need a common level; change a constraint or separate the goals in time",
         )
-    verdict = continuous_merge(var, [g.constraint for g in goals])
+    try:
+        verdict = continuous_merge(var, [g.constraint for g in goals])
+    except MergeUndecided as exc:
+        return Diagnostic(
+            "GN222", f"cannot decide whether goals {_names(goals)} on '{var.name}' ({where}) have a common value: "
+            f"{exc}", goals[0].span,
+            help="the numbers are beyond what the solver handles (a site at 1e30?); use a smaller scale")
     if verdict.feasible:
         return None
     return Diagnostic(
@@ -201,6 +207,10 @@ def _lincon_text(con: ir.LinCon) -> str:
     return f"{terms} + {con.expr.const} {con.op} 0"
 
 
+class MergeUndecided(Exception):
+    """The solver failed on the merge problem (numbers out of its range): a diagnostic, not a crash."""
+
+
 @dataclass(frozen=True)
 class MergeVerdict:
     feasible: bool
@@ -231,23 +241,29 @@ def continuous_merge(var: ir.StateVar, constraints: list[ir.GoalConstraint]) -> 
     import cvxpy as cp
     import numpy as np
 
-    p = cp.Variable(len(comps))
-    t = cp.Variable()
-    cons = []
-    for h in halfplanes:
-        a = np.array([float(h.expr.coeffs().get(c, 0)) for c in comps])
-        cons.append(a @ p + float(h.expr.const) <= t)
-        if h.op == "==":
-            cons.append(-(a @ p + float(h.expr.const)) <= t)
-    for point, tol in discs:
-        cons.append(cp.norm(p - np.array([float(x) for x in point])) <= float(tol) + t)
-    problem = cp.Problem(cp.Minimize(t), cons + [t >= -1])
-    problem.solve()
-    if p.value is not None:
-        guess = tuple(Fraction(float(x)).limit_denominator(10**9) for x in p.value)
-        if _holds_exactly(comps, guess, halfplanes, discs):
-            return MergeVerdict(True, guess)
-    value = Fraction(float(problem.value)).limit_denominator(10**9) if problem.value is not None else Fraction(0)
+    try:
+        p = cp.Variable(len(comps))
+        t = cp.Variable()
+        cons = []
+        for h in halfplanes:
+            a = np.array([float(h.expr.coeffs().get(c, 0)) for c in comps])
+            cons.append(a @ p + float(h.expr.const) <= t)
+            if h.op == "==":
+                cons.append(-(a @ p + float(h.expr.const)) <= t)
+        for point, tol in discs:
+            cons.append(cp.norm(p - np.array([float(x) for x in point])) <= float(tol) + t)
+        problem = cp.Problem(cp.Minimize(t), cons + [t >= -1])
+        problem.solve()
+        if p.value is not None and not np.all(np.isfinite(p.value)):
+            raise OverflowError("the solver's point is not finite")
+        if p.value is not None:
+            guess = tuple(Fraction(float(x)).limit_denominator(10**9) for x in p.value)
+            if _holds_exactly(comps, guess, halfplanes, discs):
+                return MergeVerdict(True, guess)
+        value = Fraction(float(problem.value)).limit_denominator(10**9) if problem.value is not None \
+            and np.isfinite(problem.value) else Fraction(0)
+    except (cp.error.SolverError, OverflowError, ValueError, ArithmeticError) as exc:
+        raise MergeUndecided(f"the solver failed ({type(exc).__name__}: {exc})") from None
     if value > Fraction(1, 10**6):
         return MergeVerdict(False, None, value)
     # Touching within solver precision: accept, but only on an exact point.
@@ -256,6 +272,9 @@ def continuous_merge(var: ir.StateVar, constraints: list[ir.GoalConstraint]) -> 
             guess = tuple(Fraction(float(x)).limit_denominator(denominator) for x in p.value)
             if _holds_exactly(comps, guess, halfplanes, discs):
                 return MergeVerdict(True, guess)
+    if any(abs(x) > 10**12 for point, _ in discs for x in point) or \
+            any(abs(h.expr.const) > 10**12 for h in halfplanes):
+        raise MergeUndecided("the constraints touch within the solver's precision at a scale where it has none")
     return MergeVerdict(False, None, max(value, Fraction(0)))
 
 
