@@ -628,7 +628,7 @@ class _Lowering:
             guards = [(at_ub, n) for c in arrived for n in c.negated()] if ends_here else [(at_ub,)]
             for guard in guards:
                 timeout.append(ha.Transition(SAFING, tuple(guard), span=span))
-                self.unjustified.append((here, tuple(guard), f"{here}: {what} (safing that no fault justifies)"))
+                self.unjustified.append((here, tuple(guard), f"{here}: {what} {UNJUSTIFIED_SUFFIX}"))
         # holds: a leg whose motion is forced (speed >= lo > 0) has arrived and the group cannot end
         # yet (a lower duration bound, another leg): it rests at its target instead of time-locking
         variants: dict[frozenset[int], str] = {frozenset(): here}
@@ -971,6 +971,9 @@ class _Lowering:
         return out
 
 
+# The reason suffix of a derived region whose unsafe event is a jump to Safing no fault justifies
+# (read by gnc.runtime.scenario, which flies that jump).
+UNJUSTIFIED_SUFFIX = "(safing that no fault justifies)"
 _UNJUSTIFIED = object()  # a boundary outcome: Safing that no fault the failure reads justifies
 
 

@@ -146,7 +146,7 @@ def make_scenario(report, result_json: dict, region_index: int | None, unsafe_re
         "format": FORMAT,
         "mission": {"file": os.path.basename(file), "sha256": _sha256(file)},
         "verdict": "unsafe",
-        "region": {"index": region_index, "reason": reason, "locations": dict(last)},
+        "region": _region(region_index, reason, last),
         "parameters": dict(cex.get("parameters") or {}),
         "path": path,
         "runs": [{"location": loc, "t": str(s), "dwell": str(d)} for loc, s, d in runs],
@@ -154,6 +154,24 @@ def make_scenario(report, result_json: dict, region_index: int | None, unsafe_re
         "timed_goals": timed,
         "notes": notes,
     }
+
+
+def _region(index, reason, last) -> dict:
+    """The region a flight is compared with.
+
+    Most derived regions are location tuples the run must enter.  A region of a safing that no fault
+    justifies is the *pre-state* of the jump to Safing (a goal location with the timeout's or the
+    constraint's guard); what the flight must show is that jump, so the target is Safing with the
+    same levels.
+    """
+    locations = dict(last)
+    region = {"index": index, "reason": reason, "locations": locations}
+    from gnc.lowering.automata import UNJUSTIFIED_SUFFIX
+
+    if reason and reason.endswith(UNJUSTIFIED_SUFFIX):
+        region["from"] = locations.get(GOALS)
+        locations[GOALS] = SAFING
+    return region
 
 
 def _faults_for(var, level, net, usv_sensor, sensors, sem, Env, failed, notes) -> list[dict]:
