@@ -51,6 +51,7 @@ def verify(report: StaticReport, args, sources, budget) -> int:
     lowered = lower(report)
     # a time-lock makes a safe verdict inconclusive: never a vacuous safe
     result = vacuity_guard(policy.decide(lowered.system, args.engine or "auto", budget))
+    result = _no_goals_guard(report, result)
     if getattr(args, "scenario", None):
         from gnc.runtime.scenario import check_hook
 
@@ -134,3 +135,16 @@ def _domain_text(d: ir.Domain) -> str:
         case ir.RealDomain():
             return "real"
     raise TypeError(f"not a domain: {d!r}")
+
+
+def _no_goals_guard(report: StaticReport, result):
+    """A network without goals is safe only because nothing runs: say so (HY212), never a silent safe."""
+    import dataclasses
+
+    from gnc.diagnostics import Diagnostic
+
+    if result.verdict != "safe" or report.network.goals or any(w.code == "HY212" for w in result.warnings):
+        return result
+    warning = Diagnostic("HY212", "the goal network has no goals: 'safe' holds trivially", None,
+                         severity="warning", help="declare the goals the mission must achieve")
+    return dataclasses.replace(result, warnings=type(result.warnings)([*result.warnings, warning]))

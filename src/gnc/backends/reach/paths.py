@@ -419,6 +419,19 @@ class PathEngine:
         return Counterexample(params, tuple(steps), hit.disjunct)
 
 
+def _robust_affordable(limits: Limits, t0: float) -> bool:
+    """Whether the largest-margin witness (cvxpy) fits the time that is left.
+
+    A cold cvxpy import alone takes about 1.5 s, more than a short ``--timeout`` leaves; the exact
+    simplex vertex is then the counterexample (as exact and as replayed, only nearer a boundary).
+    """
+    import sys
+
+    if limits.timeout is None or "cvxpy" in sys.modules:
+        return True
+    return limits.timeout - (time.monotonic() - t0) > 3.0
+
+
 def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> CheckResult:
     """Decide the safety question of ``system`` with the path engine."""
     from gnc.backends.reach.params import parameter_region
@@ -433,7 +446,8 @@ def check(system: System, limits: Limits = Limits(), vacuity: bool = True) -> Ch
     parametric = bool(system.parameters)
     try:
         outcome = engine.explore(stop_at_first=not parametric, watch_blocking=vacuity)
-        cex = engine.counterexample(outcome.hits[0]) if outcome.hits else None
+        cex = engine.counterexample(outcome.hits[0], robust=_robust_affordable(limits, t0)) \
+            if outcome.hits else None
     except exact.CertificationError as exc:
         # the exact LP could not confirm an answer (e.g. its pivot limit): no verdict, not a guess
         stats = Stats(iterations=engine.lps, seconds=time.monotonic() - t0, engine="paths",
