@@ -4,7 +4,7 @@ Usage::
 
     PYTHONPATH=src python bench/bench_checker.py --quick        # N = 1..16, k = 1..3
     PYTHONPATH=src python bench/bench_checker.py                # N = 1..64, k = 1..4
-    PYTHONPATH=src python bench/bench_checker.py --emit /tmp/m  # also write the .hy models
+    PYTHONPATH=src python bench/bench_checker.py --emit models/  # also write the .hy models
 
 Families (HyTech text, read back by gnc's reader, so the reader is on the measured path too):
 

@@ -478,6 +478,27 @@ def _time_pieces(P, data: "_LocData", index: Mapping[str, int], dim: int) -> lis
     return pieces
 
 
+def jump_image(poly, jump, guards: dict, product, dim: int, fixed):
+    """The states a jump leads to from ``poly``: guard, resets, then the target's invariant.
+
+    One operator for both phases (the exact search and the over-approximation).  ``guards``
+    caches each jump's guard as PPL constraints.  No emptiness test before the image: the image of
+    an empty set is empty, and the caller's one test afterwards saves a conversion per jump.
+    """
+    from ppl import NNC_Polyhedron
+
+    G = NNC_Polyhedron(poly)
+    if jump.guard:
+        guard = guards.get(id(jump))
+        if guard is None:
+            guard = guards[id(jump)] = product.ppl(jump.guard)
+        for c in guard:
+            G.add_constraint(c)
+    P = _affine_image(G, jump.resets, product.index, dim, fixed)
+    P.intersection_assign(product.data(jump.target).invariant)
+    return P
+
+
 def _affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int,
                   fixed: Mapping[str, Fraction] | None = None):
     """The image of ``P`` under the simultaneous reset ``x_v := e_v(x)`` (others unchanged).
@@ -922,18 +943,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             if relevant is not None and jump.target not in relevant:
                 continue  # no run to the unsafe region passes there
             search.jumps_tried += 1
-            G = NNC_Polyhedron(st.poly)
-            if jump.guard:
-                guard = guards.get(id(jump))
-                if guard is None:
-                    guard = guards[id(jump)] = product.ppl(jump.guard)
-                for c in guard:
-                    G.add_constraint(c)
-                # No emptiness test yet: the image of an empty set is empty, and the one test
-                # after the target invariant saves a conversion to generators per jump.
-            P = _affine_image(G, jump.resets, product.index, space.dim, search.fixed_discrete(st.key))
+            P = jump_image(st.poly, jump, guards, product, space.dim, search.fixed_discrete(st.key))
             tdata = product.data(jump.target)
-            P.intersection_assign(tdata.invariant)
             if P.is_empty():
                 continue
             key = search.successor_key(st.key, jump.resets, P) if search.discrete_dims else ()

@@ -98,7 +98,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
     from ppl import NNC_Polyhedron
 
     from gnc.backends.reach.fixpoint import (
-        _constraints_to_ppl, _discrete_holds, _intersect, _polyhedron, _affine_image)
+        _constraints_to_ppl, _discrete_holds, _intersect, _polyhedron, jump_image)
 
     t0 = time.perf_counter()
     space = product.space
@@ -186,15 +186,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
         for jump in data.jumps:
             if not jump.consistent or not _discrete_holds(jump.guard, key, search):
                 continue
-            G = NNC_Polyhedron(P)
-            if jump.guard:
-                guard = guards.get(id(jump))
-                if guard is None:
-                    guard = guards[id(jump)] = product.ppl(jump.guard)
-                for c in guard:
-                    G.add_constraint(c)
-            S = _affine_image(G, jump.resets, product.index, dim, fixed)
-            S.intersection_assign(product.data(jump.target).invariant)
+            S = jump_image(P, jump, guards, product, dim, fixed)
             if S.is_empty():
                 continue
             out.add(jump.target)
