@@ -63,7 +63,7 @@ def timed(system):
 
 
 def main(sizes: list[int]) -> None:
-    fig8 = read_hytech_file(str(ROOT / "tests/checker/data/fig8.hy"))
+    fig8 = read_hytech_file(str(ROOT / "tests/data/fig8.hy"))
     best = min(timed(fig8)[1] for _ in range(5))
     result, _ = timed(fig8)
     print(f"fig8: {result.verdict}, {result.stats.symbolic_states} states, {result.stats.iterations} LPs, "

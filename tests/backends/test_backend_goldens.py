@@ -1,4 +1,5 @@
-"""Golden files per backend: every valid example through hytech, tables, dot and python.
+"""Golden files per backend (``tests/golden/<target>/``): every valid example through hytech, phaver,
+tables, dot and python.
 
 ``pytest --update-golden`` rewrites them; review the diff like code.
 """
@@ -12,22 +13,15 @@ from gnc.cli import main
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("*.gn"))
 TARGETS = {"hytech": "hy", "phaver": "pha", "tables": "md", "dot": "dot", "python": "py"}
-GOLDEN = Path(__file__).parent / "golden"
 
 
 @pytest.mark.parametrize("target", sorted(TARGETS))
 @pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
-def test_backend_golden(example, target, request, tmp_path, monkeypatch):
+def test_backend_golden(example, target, golden, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)  # paths in the output are relative to the project
     out = tmp_path / f"out.{TARGETS[target]}"
     assert main(["compile", str(example.relative_to(ROOT)), "--target", target, "-o", str(out)]) == 0
-    golden = GOLDEN / target / f"{example.stem}.{TARGETS[target]}"
-    text = out.read_text()
-    if request.config.getoption("--update-golden"):
-        golden.parent.mkdir(parents=True, exist_ok=True)
-        golden.write_text(text)
-    assert golden.exists(), f"no golden file {golden}; run pytest --update-golden"
-    assert text == golden.read_text()
+    golden(f"{target}/{example.stem}.{TARGETS[target]}", out.read_text(encoding="utf-8"))
 
 
 def test_hytech_output_is_checked_by_the_reader(tmp_path, monkeypatch):

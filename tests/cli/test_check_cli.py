@@ -12,7 +12,7 @@ import pytest
 
 from gnc.cli import main
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 SRC = Path(__file__).resolve().parents[2] / "src"
 
 

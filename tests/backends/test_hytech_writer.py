@@ -23,7 +23,7 @@ from gnc.ir.automaton import (
 )
 from gnc.parser.hytech import read_hytech, read_hytech_file
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def test_fig8_round_trip_and_paper_spelling():

@@ -2,7 +2,7 @@
 
 For each fault schedule the configurations the executive entered are mapped to the lowering's
 locations (by group and running goals), and every step between them must be a transition of
-``lower(report).system.automaton("goals")`` enabled at the run's state (``tests/exec/conformance.py``).
+``lower(report).system.automaton("goals")`` enabled at the run's state (``tests/executive/conformance.py``).
 The same property runs on every example and on generated missions in ``test_conformance.py``.
 """
 

@@ -2,7 +2,7 @@
 
 Valid and invalid inputs, goal networks and HyTech models, `--static` and the verification,
 several files, usage errors: each through the CLI entry point, each validated.  (The verification
-JSON of every shipped goal network is validated by tests/core/test_install_contract.py, which
+JSON of every shipped goal network is validated by tests/cli/test_install_contract.py, which
 runs them anyway.)
 """
 

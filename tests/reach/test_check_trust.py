@@ -18,7 +18,7 @@ import pytest
 from gnc.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 HY = ROOT / "examples" / "hytech"
 SRC = ROOT / "src"
 

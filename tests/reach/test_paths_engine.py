@@ -15,7 +15,7 @@ from gnc.backends.reach.result import Step
 from gnc.ir.automaton import constraint
 from gnc.parser.hytech import read_hytech, read_hytech_file
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def load(name):

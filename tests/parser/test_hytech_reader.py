@@ -13,7 +13,7 @@ from gnc.diagnostics import GncError
 from gnc.ir.automaton import Constraint, LinExpr, constraint
 from gnc.parser.hytech import read_hytech, read_hytech_file
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 FIG8 = DATA / "fig8.hy"
 
 

@@ -8,7 +8,7 @@ from gnc.backends.reach import paths
 from gnc.backends.reach.vacuity import listeners, offer_everything
 from gnc.parser.hytech import read_hytech, read_hytech_file
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def warnings_of(name):

@@ -2,11 +2,11 @@
 
 * every ``examples/invalid/*.gn``: ``gnc check --static`` exits 2, the diagnostic codes are the
   ones its ``# expect:`` lines document (in order), and the rendered text is exactly the golden
-  ``tests/lang/golden/<name>.txt``;
+  ``tests/golden/diagnostics/<name>.txt``;
 * every valid ``examples/*.gn``: ``gnc compile --target ir`` and ``gnc check --static`` print
-  exactly ``golden/ir/<name>.txt`` and ``golden/check/<name>.txt``.
+  exactly ``tests/golden/ir/<name>.txt`` and ``tests/golden/check/<name>.txt``.
 
-``pytest tests/lang --update-golden`` rewrites the golden files after an intended change.
+``pytest tests/analysis --update-golden`` rewrites the golden files after an intended change.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def test_invalid_example_is_rejected_with_its_golden_diagnostics(path, gnc, gold
     assert run.status == 2, run.err
     assert run.out == ""
     assert "Traceback" not in run.err and "internal error" not in run.err
-    golden(f"{path.stem}.txt", run.err)
+    golden(f"diagnostics/{path.stem}.txt", run.err)
 
 
 @pytest.mark.parametrize("path", INVALID, ids=_ids(INVALID))

@@ -17,7 +17,7 @@ from gnc.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 FIG8 = ROOT / "examples" / "hytech" / "fig8.hy"
-CYCLIC = ROOT / "tests" / "checker" / "data" / "cyclic_clock.hy"
+CYCLIC = ROOT / "tests" / "data" / "cyclic_clock.hy"
 
 
 def _pyproject() -> dict:
