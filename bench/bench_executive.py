@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from gnc.pipeline import analyse_file  # noqa: E402
-from gnc.runtime.driver import Injection, drive  # noqa: E402
+from gnc.runtime.driver import drive  # noqa: E402
+from gnc.runtime.faults import Injection  # noqa: E402
 from gnc.runtime.executive import prepare  # noqa: E402
 
 PAPER = ROOT / "examples" / "two_sites.gn"

@@ -9,7 +9,7 @@ from pathlib import Path
 from gnc.cli import main
 from gnc.pipeline import analyse_file
 from gnc.runtime.campaign import Row
-from gnc.runtime.driver import parse_injection
+from gnc.runtime.faults import parse_injection
 from gnc.runtime.executive import prepare
 from gnc.runtime.report import plot_run, plot_summary, representative
 

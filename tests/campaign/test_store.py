@@ -14,7 +14,7 @@ import pytest
 
 from gnc.cli import main
 from gnc.runtime.campaign import Case, Progress, Row, case_key
-from gnc.runtime.driver import Injection
+from gnc.runtime.faults import Injection
 from gnc.runtime.store import Store, read_table
 
 HERE = Path(__file__).parent

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from gnc.diagnostics import GncError
 from gnc.lowering.automata import lower
 from gnc.pipeline import analyse_file, analyse_text
-from gnc.runtime.driver import Injection
+from gnc.runtime.faults import Injection
 from gnc.runtime.executive import ExecutiveConfig, prepare
 
 from .conformance import admitted, model_path, oracle_states

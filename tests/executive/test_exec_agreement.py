@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from gnc.lowering.automata import SAFING, SUCCESS, lower
 from gnc.pipeline import analyse_file
-from gnc.runtime.driver import Injection
+from gnc.runtime.faults import Injection
 from gnc.runtime.executive import SAFED, prepare, result_text
 
 from .conformance import model_path

@@ -9,7 +9,7 @@ import pytest
 
 from gnc.diagnostics import GncError
 from gnc.pipeline import analyse_file, analyse_text
-from gnc.runtime.driver import Injection
+from gnc.runtime.faults import Injection
 from gnc.runtime.executive import (
     COMPLETED,
     SAFED,

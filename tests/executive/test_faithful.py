@@ -12,7 +12,7 @@ from gnc.backends.reach.paths import Limits
 from gnc.diagnostics import GncError
 from gnc.lowering.automata import LoweringError, lower
 from gnc.pipeline import analyse_text
-from gnc.runtime.driver import Injection
+from gnc.runtime.faults import Injection
 from gnc.runtime.executive import COMPLETED, SAFED, prepare
 
 from .conformance import model_path

@@ -15,7 +15,7 @@ def test_lowering_keeps_the_outer_tactic_when_an_inner_one_is_viable():
 
 
 def test_executive_takes_the_inner_alternative():
-    from gnc.runtime.driver import parse_injections
+    from gnc.runtime.faults import parse_injections
     from gnc.runtime.executive import prepare
 
     mission = prepare(analyse_file(EXAMPLE))

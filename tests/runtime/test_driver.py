@@ -10,7 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gnc.diagnostics import GncError
-from gnc.runtime.driver import Injection, drive, parse_injection, parse_injections, plot_health, plot_position
+from gnc.runtime.driver import drive
+from gnc.runtime.faults import Injection, parse_injection, parse_injections
+from gnc.runtime.plots import plot_health, plot_position
 from gnc.runtime.health import Health
 from gnc.runtime.sensors import default_sensors
 from gnc.runtime.world import paper_world

@@ -7,7 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from gnc.runtime.driver import DriverConfig, Injection, drive
+from gnc.runtime.driver import DriverConfig, drive
+from gnc.runtime.faults import Injection
 from gnc.runtime.health import (
     PAPER_SYSTEM_HEALTH,
     AllOf,

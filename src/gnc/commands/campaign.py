@@ -355,7 +355,7 @@ def table_text(rows) -> str:
 
 
 def _inj_field(r, k: int) -> str:
-    from gnc.runtime.driver import parse_injection
+    from gnc.runtime.faults import parse_injection
 
     parts = [parse_injection(i) for i in r.injections]
     return ",".join(p.sensor if k == 0 else p.mode for p in parts)

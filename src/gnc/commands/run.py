@@ -20,7 +20,8 @@ from gnc import exit_codes
 def run(args) -> int:
     from gnc.parser.loader import load_file
     from gnc.pipeline import analyse
-    from gnc.runtime.driver import parse_injections, plot_consistency, plot_health, plot_position
+    from gnc.runtime.faults import parse_injections
+    from gnc.runtime.plots import plot_consistency, plot_health, plot_position
     from gnc.runtime.executive import TIMEOUT, ExecutiveConfig, prepare, result_text
 
     program = load_file(args.file)

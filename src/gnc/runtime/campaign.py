@@ -37,7 +37,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 
 from gnc.lowering.restrictions import StaticReport
-from gnc.runtime.driver import Injection
+from gnc.runtime.faults import Injection
 from gnc.runtime.types import FAULT_MODES
 
 __all__ = [
@@ -94,7 +94,7 @@ class Case:
 def parse_mode(spec: str) -> tuple[str, float | None]:
     """``"drift(0.02)"`` -> ``("drift", 0.02)``, ``"fail"`` -> ``("fail", None)`` (the injection
     parser's own rules and diagnostics)."""
-    from gnc.runtime.driver import parse_injection
+    from gnc.runtime.faults import parse_injection
 
     inj = parse_injection(f"s_{spec}@t=0")
     return inj.mode, inj.severity

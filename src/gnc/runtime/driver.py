@@ -3,27 +3,16 @@
 This is the runtime library's own driver, usable before (and by) the goal executive: given a world,
 a route (a sequence of site names) and fault injections, it drives the rover leg by leg with the
 waypoint controller closing the loop on the **selected filter's estimate** (never on the truth),
-and records a trace.
+and records a trace (:mod:`gnc.runtime.trace`).
 
-Loop
-----
-The simulation is event driven on exact multiples of each period (no accumulated floating-point
-drift): sensors at their ``rate_hz``, the controller every ``control_period``, the health vote every
-``health_period``, the trace every ``record_period``. At one instant the order is: every due sensor
-measures the true state and its measurement updates the bank (in sensor order; a scan matcher is
-first warm-started from the selected filter's prediction, :func:`warm_start`); the health vote
-(which reads the bank's statistics), the derived health and the filter selection; the controller
-command on the selected filter's pose (also given to the bank for command-aware prediction); the
-trace row. Then the rover is integrated to the next instant under the held command. A leg ends when
-the controller commands STOP and the rover is at rest, or at its timeout (``LegOutcome.arrived``
-false; the drive stops there). There is no safing here: the goal executive owns fault responses.
+The loop is :class:`gnc.runtime.loop.RoverLoop`'s, the one the goal executive flies on; the
+driver's control step is the waypoint controller of the current leg. A leg ends when the
+controller commands STOP and the rover is at rest, or at its timeout (``LegOutcome.arrived``
+false; the drive stops there); the next leg starts at that instant. There is no safing here: the
+goal executive owns fault responses.
 
-Injections
-----------
-``SENSOR_MODE[(SEVERITY)]@t=T``, e.g. ``gps_fail@t=40`` or ``ladar_drift(0.02)@t=10`` (what
-``gnc run --inject`` takes): :func:`parse_injection` (defined in :mod:`gnc.runtime.faults`, with
-the fault modes, their severities and the ``RT001``-``RT004``, ``RT007``, ``RT008`` codes) turns the
-text into an :class:`Injection` or raises :class:`~gnc.diagnostics.GncError`. The driver's own codes:
+Faults are :class:`~gnc.runtime.faults.Injection`\ s (:func:`gnc.runtime.faults.parse_injection`
+reads ``gnc run --inject``'s text). The driver's own codes:
 
 =======  =====================================================
 code     meaning
@@ -35,54 +24,34 @@ RT006    the derived-health rule reads a sensor the run does not have
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
 import math
-import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from gnc.diagnostics import Diagnostic, GncError, did_you_mean
-from gnc.output import write_atomic
+from gnc.runtime.faults import Injection, validate_injections
 from gnc.runtime.health import (
     Health,
     HealthChange,
     HealthConfig,
-    HealthMonitor,
     RuleTable,
     derived_health,
     paper_system_health,
-    healthy_set,
 )
-from gnc.runtime.kalman import STATE_NAMES, FilterBank, ProcessNoise
-from gnc.runtime.rover import STOP, Rover, RoverLimits, RoverTruth, WaypointController
-from gnc.runtime.faults import Injection, parse_injection, parse_injections, validate_injections
+from gnc.runtime.kalman import ProcessNoise
+from gnc.runtime.loop import NoHooks, RoverLoop, deviation
+from gnc.runtime.rover import STOP, Command, RoverLimits, RoverTruth, WaypointController
+from gnc.runtime.trace import Recorder, Trace
 from gnc.runtime.types import RoverState, Sensor
 from gnc.runtime.world import Leg, World
 
 __all__ = [
     "DriveResult",
     "DriverConfig",
-    "Injection",
     "LegOutcome",
-    "Recorder",
-    "Trace",
-    "deviation",
     "drive",
-    "parse_injection",
-    "parse_injections",
-    "plot_consistency",
-    "plot_health",
-    "plot_position",
-    "validate_injections",
-    "warm_start",
 ]
-
-
-# ---------------------------------------------------------------------------- injections
 
 
 def _rt_error(code: str, message: str, help: str | None = None) -> GncError:
@@ -175,61 +144,6 @@ class LegOutcome:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class Trace:
-    """Columns of a drive's trace (one row per ``record_period``).
-
-    Attributes
-    ----------
-    columns : dict of str to numpy.ndarray
-        ``t``; ``true_x .. true_omega``; for every filter ``k`` (named by its sensors joined with
-        ``+``) ``f{k}_x .. f{k}_omega`` and ``f{k}_var_x .. f{k}_var_omega`` (covariance diagonal);
-        ``selected`` (filter index, 0 = dead reckoning), ``dead_reckoning``; ``est_x .. est_omega``
-        (the selected estimate); ``health_<sensor>`` and ``system_health`` (``Health`` values);
-        ``leg`` (index into ``legs``) and ``deviation`` (true deviation from the current leg, m).
-    filters : tuple of str
-        Name of filter ``k`` at position ``k - 1``.
-    sensors : tuple of str
-    legs : tuple of str
-    """
-
-    columns: dict[str, np.ndarray]
-    filters: tuple[str, ...]
-    sensors: tuple[str, ...]
-    legs: tuple[str, ...]
-
-    def __len__(self) -> int:
-        return len(self.columns["t"])
-
-    def to_csv(self, path: str | os.PathLike) -> None:
-        """Write the trace as CSV (atomically; header row, full float precision)."""
-        names = list(self.columns)
-        data = [self.columns[name] for name in names]
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(names)
-        for row in zip(*(col.tolist() for col in data)):
-            writer.writerow([repr(v) if isinstance(v, float) else v for v in row])
-        write_atomic(path, buf.getvalue())
-
-    def to_parquet(self, path: str | os.PathLike) -> None:
-        """Write the trace as Parquet (needs pyarrow, imported here)."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        table = pa.table({name: col for name, col in self.columns.items()})
-        sink = pa.BufferOutputStream()
-        pq.write_table(table, sink)
-        write_atomic(path, sink.getvalue().to_pybytes())
-
-    def write(self, path: str | os.PathLike) -> None:
-        """Write CSV or Parquet by the file's suffix (``.parquet``/``.pq`` is Parquet)."""
-        if str(path).lower().endswith((".parquet", ".pq")):
-            self.to_parquet(path)
-        else:
-            self.to_csv(path)
-
-
-@dataclass(frozen=True, slots=True, eq=False)
 class DriveResult:
     """A finished drive: per-leg outcomes, health changes and the trace."""
 
@@ -316,351 +230,82 @@ def drive(
             f"the derived-health rule reads {', '.join(map(repr, missing))}, which no sensor provides",
             help=f"sensors are {', '.join(names)}",
         )
-    for inj in injections:
-        sensors[names.index(inj.sensor)].inject(inj.mode, inj.t, severity=inj.severity)
-    children = np.random.SeedSequence(seed).spawn(len(sensors) + 1)  # the last: the true rover's
-    rngs = [np.random.default_rng(child) for child in children[:-1]]
-
     start = legs[0].start
     state0 = RoverState(t=0.0, x=start.x, y=start.y, theta=legs[0].heading, v=0.0, omega=0.0)
-    rover = Rover(state0, config.limits, truth=config.truth, rng=np.random.default_rng(children[-1]))
-    x0 = np.array([state0.x, state0.y, state0.theta, 0.0, 0.0])
-    bank = FilterBank(
-        [(s.name, s.kind) for s in sensors],
-        x0,
-        np.square(np.asarray(config.initial_sigma, dtype=float)),
-        noise=config.noise,
-        rate_limits=(config.limits.accel_max, config.limits.alpha_max),
-        backend=config.backend,
+    loop = RoverLoop(
+        world, sensors, injections, seed, state0=state0, rover_limits=config.limits,
+        model_limits=config.limits, truth=config.truth, noise=config.noise, initial_sigma=config.initial_sigma,
+        health=config.health, control_period=config.control_period, health_period=config.health_period,
+        record_period=config.record_period, backend=config.backend,
     )
-    monitor = HealthMonitor(bank, config.health, periods={s.name: 1.0 / s.rate_hz for s in sensors})
-    levels = monitor.levels
-    system = derived_health(rule, levels)
-    estimate = bank.select(healthy_set(levels))
+    route_flight = _Route(loop, legs, config, rule)
+    loop.run(route_flight)
+    return DriveResult(
+        legs=tuple(route_flight.outcomes),
+        changes=tuple(loop.monitor.changes),
+        trace=route_flight.recorder.finish(tuple(leg.name for leg in legs)),
+        final_state=loop.rover.state,
+        final_health=dict(loop.levels),
+        final_system_health=route_flight.system,
+    )
 
-    # Event times are exact multiples k * period of each period: [sensors..., control, health, record].
-    n_s = len(sensors)
-    periods = [1.0 / s.rate_hz for s in sensors] + [config.control_period, config.health_period, config.record_period]
-    ks = [0] * len(periods)
-    nxt = [0.0] * len(periods)
-    i_ctrl, i_health, i_rec = n_s, n_s + 1, n_s + 2
-    recorder = Recorder(bank, names, len(legs))
-    selected = estimate.index
-    warm = [hasattr(s, "set_prior") for s in sensors]
 
-    outcomes: list[LegOutcome] = []
-    command = STOP
-    for leg_index, leg in enumerate(legs):
-        controller = WaypointController.for_leg(leg, tolerance=config.tolerance)
-        t_start = rover.state.t
-        t_limit = t_start + config.leg_timeout
-        max_dev = 0.0
-        arrived = False
-        leg_geom = (leg.start.x, leg.start.y, leg.end.x - leg.start.x, leg.end.y - leg.start.y)
-        while True:
-            state = rover.state
-            t = state.t
-            due_t = t + 1e-9
-            for i in range(n_s):
-                if nxt[i] <= due_t:
-                    ks[i] += 1
-                    nxt[i] = ks[i] * periods[i]
-                    if warm[i]:
-                        warm_start(sensors[i], bank, selected, t)
-                    m = sensors[i].measure(state, world, rngs[i])
-                    if m is not None:
-                        bank.update(m)
-            if nxt[i_health] <= due_t:
-                ks[i_health] += 1
-                nxt[i_health] = ks[i_health] * periods[i_health]
-                levels = monitor.evaluate(t)
-                system = derived_health(rule, levels)
-                selected = bank.select(healthy_set(levels)).index
-            if nxt[i_ctrl] <= due_t:
-                ks[i_ctrl] += 1
-                nxt[i_ctrl] = ks[i_ctrl] * periods[i_ctrl]
-                bank.predict(t)
-                # The heading may be unwrapped in the bank; the controller wraps its heading error.
-                command = controller.command(bank.x[selected, :3])
-                bank.set_control(t, command.v, command.omega)
-                if command is STOP and rover.at_rest:
-                    arrived = True
-            dev = deviation(leg_geom, state.x, state.y)
-            max_dev = max(max_dev, dev)
-            if nxt[i_rec] <= due_t:
-                ks[i_rec] += 1
-                nxt[i_rec] = ks[i_rec] * periods[i_rec]
-                recorder.add(state, selected, levels, system, leg_index, dev)
-            if arrived or t >= t_limit:
-                break
-            rover.step(max(min(nxt) - t, 0.0), command)
-        end = rover.state
-        outcomes.append(
+class _Route(NoHooks):
+    """The driver's hooks of the rover loop: the current leg's waypoint controller, its outcome."""
+
+    def __init__(self, loop: RoverLoop, legs: list[Leg], config: DriverConfig, rule: RuleTable) -> None:
+        self.loop, self.legs, self.config, self.rule = loop, legs, config, rule
+        self.system = derived_health(rule, loop.levels)
+        self.recorder = Recorder(loop.bank, loop.names, len(legs))
+        self.outcomes: list[LegOutcome] = []
+        self.leg_index = -1
+        self._next_leg()
+
+    def _next_leg(self) -> None:
+        self.leg_index += 1
+        leg = self.legs[self.leg_index]
+        self.controller = WaypointController.for_leg(leg, tolerance=self.config.tolerance)
+        self.t_start = self.loop.rover.state.t
+        self.t_limit = self.t_start + self.config.leg_timeout
+        self.max_dev = 0.0
+        self.arrived = False
+        self.geom = (leg.start.x, leg.start.y, leg.end.x - leg.start.x, leg.end.y - leg.start.y)
+
+    def voted(self, t: float, levels) -> None:
+        self.system = derived_health(self.rule, levels)
+
+    def control(self, t: float) -> Command:
+        loop = self.loop
+        # The heading may be unwrapped in the bank; the controller wraps its heading error.
+        command = self.controller.command(loop.bank.x[loop.selected, :3])
+        if command is STOP and loop.rover.at_rest:
+            self.arrived = True
+        return command
+
+    def track(self, state: RoverState) -> None:
+        self.dev = deviation(self.geom, state.x, state.y)
+        self.max_dev = max(self.max_dev, self.dev)
+
+    def record(self, t: float, state: RoverState) -> None:
+        self.recorder.add(state, self.loop.selected, self.loop.levels, self.system, self.leg_index, self.dev)
+
+    def done(self, t: float) -> bool:
+        if not (self.arrived or t >= self.t_limit):
+            return False
+        leg, end = self.legs[self.leg_index], self.loop.rover.state
+        self.outcomes.append(
             LegOutcome(
                 leg=leg.name,
-                arrived=arrived,
-                t_start=t_start,
+                arrived=self.arrived,
+                t_start=self.t_start,
                 t_end=end.t,
                 final_error=math.hypot(end.x - leg.end.x, end.y - leg.end.y),
-                max_deviation=max_dev,
-                left_corridor=max_dev > leg.half_width,
+                max_deviation=self.max_dev,
+                left_corridor=self.max_dev > leg.half_width,
             )
         )
-        if not arrived:
-            break
-    return DriveResult(
-        legs=tuple(outcomes),
-        changes=tuple(monitor.changes),
-        trace=recorder.finish(tuple(leg.name for leg in legs)),
-        final_state=rover.state,
-        final_health=dict(levels),
-        final_system_health=system,
-    )
-
-
-def warm_start(sensor: Sensor, bank: FilterBank, selected: int, t: float) -> None:
-    """Warm-start a matching sensor's next output from filter ``selected`` predicted to ``t`` (s).
-
-    A scan matcher converges only from a guess inside its basin (a few cm and degrees here). Its
-    own constant-velocity extrapolation is not one when the motion changes (a turn in place from
-    rest), and after a failed match it keeps extrapolating a stale rate, so the sensor never
-    recovers. The filter's prediction uses the commanded speed and turn rate and every healthy
-    sensor (the role of a real rover's odometry prior), so it is. It is only a starting point: the match is
-    made against the map and the measurement is the matched pose, not the prior.
-
-    Parameters
-    ----------
-    sensor : Sensor
-        A sensor with ``set_prior(pose)`` (:class:`~gnc.runtime.sensors.Ladar`).
-    bank : FilterBank
-        The filter bank; it is predicted to ``t`` (what its next update would do anyway).
-    selected : int
-        Index of the filter whose estimate seeds the match (the selected one).
-    t : float
-        Time of the coming measurement (s).
-    """
-    bank.predict(t)
-    pose = bank.x[selected, :3].copy()
-    pose[2] = math.remainder(float(pose[2]), math.tau)  # the bank may carry an unwrapped heading
-    sensor.set_prior(pose)
-
-
-def deviation(geom: tuple[float, float, float, float], x: float, y: float) -> float:
-    """:meth:`Leg.deviation <gnc.runtime.world.Leg.deviation>` of one point, in plain floats.
-
-    With ``geom = (Ax, Ay, Bx - Ax, By - Ay)`` (m)::
-
-        s = clip(((x - Ax) dx + (y - Ay) dy) / (dx^2 + dy^2), 0, 1),
-        dev = |(x, y) - (A + s (dx, dy))|
-
-    It is called at every event of a drive, where the array version costs ~20 times more.
-
-    Parameters
-    ----------
-    geom : tuple of float
-        The leg's start point and direction vector (m); the direction must not be zero.
-    x, y : float
-        The point (m).
-
-    Returns
-    -------
-    float
-        Distance from the leg's segment (m).
-    """
-    ax, ay, dx, dy = geom
-    s = ((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)
-    s = 0.0 if s < 0.0 else min(s, 1.0)
-    return math.hypot(x - ax - s * dx, y - ay - s * dy)
-
-
-class Recorder:
-    """Accumulates the rows of a drive's :class:`Trace` (raw copies; columns are built once, at the end).
-
-    Each :meth:`add` keeps the true state, every filter's state and covariance diagonal and the
-    health levels of one instant; :meth:`finish` wraps headings to ``(-pi, pi]``, splits the
-    columns and returns the :class:`Trace` (row appends into arrays would dominate a fast run).
-
-    Parameters
-    ----------
-    bank : FilterBank
-        The filter bank whose rows are recorded (read at every :meth:`add`).
-    sensors : sequence of str
-        Sensor names, in the bank's order (they name the ``health_<sensor>`` columns).
-    n_legs : int
-        Number of legs of the route (the ``leg`` column indexes them; kept for the caller's checks).
-    """
-
-    def __init__(self, bank: FilterBank, sensors: Sequence[str], n_legs: int) -> None:
-        self.bank = bank
-        self.sensors = tuple(sensors)
-        self.rows: list[np.ndarray] = []
-        nf = bank.n_rows - 1
-        self.filter_names = tuple("+".join(sorted(bank.sensors_of(k), key=sensors.index)) for k in range(1, nf + 1))
-        self.names = (
-            ["t"]
-            + [f"true_{c}" for c in STATE_NAMES]
-            + [f"f{k}_{c}" for k in range(1, nf + 1) for c in STATE_NAMES]
-            + [f"f{k}_var_{c}" for k in range(1, nf + 1) for c in STATE_NAMES]
-            + ["selected", "dead_reckoning"]
-            + [f"est_{c}" for c in STATE_NAMES]
-            + [f"health_{s}" for s in sensors]
-            + ["system_health", "leg", "deviation"]
-        )
-        self._int_columns = {"selected", "dead_reckoning", "system_health", "leg"} | {
-            f"health_{s}" for s in sensors
-        }
-
-    def add(self, state: RoverState, selected: int, levels, system: Health, leg: int, dev: float) -> None:
-        """Record one row.
-
-        Parameters
-        ----------
-        state : RoverState
-            The true state.
-        selected : int
-            Index of the selected filter (0: dead reckoning).
-        levels : mapping of str to Health
-            Every sensor's health.
-        system : Health
-            The derived (system) health.
-        leg : int
-            Index of the current leg (-1: none).
-        dev : float
-            True deviation from the current leg (m).
-        """
-        bank = self.bank
-        # Raw copies only; headings are wrapped and columns split once, in finish().
-        head = [state.t, state.x, state.y, state.theta, state.v, state.omega]
-        tail = [selected, float(selected == 0)]
-        tail += [int(levels[s]) for s in self.sensors] + [int(system), leg, dev]
-        self.rows.append((head, bank.x.copy(), bank.P.diagonal(axis1=1, axis2=2).copy(), tail))
-
-    def finish(self, legs: tuple[str, ...]) -> Trace:
-        """The :class:`Trace` of the rows so far, for a route of ``legs`` (names)."""
-        n = len(self.rows)
-        rows = self.bank.n_rows
-        head = np.array([r[0] for r in self.rows], dtype=float).reshape(n, 6)
-        x = np.array([r[1] for r in self.rows], dtype=float).reshape(n, rows, 5)
-        var = np.array([r[2] for r in self.rows], dtype=float).reshape(n, rows, 5)
-        tail = np.array([r[3] for r in self.rows], dtype=float).reshape(n, -1)
-        x[:, :, 2] = np.pi - np.mod(np.pi - x[:, :, 2], 2.0 * np.pi)
-        selected = tail[:, 0].astype(np.int64)
-        est = x[np.arange(n), selected]
-        data = np.hstack(
-            [head, x[:, 1:].reshape(n, -1), var[:, 1:].reshape(n, -1), tail[:, :2], est, tail[:, 2:]]
-        )
-        columns = {}
-        for i, name in enumerate(self.names):
-            col = data[:, i]
-            columns[name] = col.astype(np.int64) if name in self._int_columns else col.copy()
-        return Trace(columns=columns, filters=self.filter_names, sensors=self.sensors, legs=legs)
-
-
-# ---------------------------------------------------------------------------- plots
-
-
-def plot_position(result: DriveResult, world: World, path: str | os.PathLike, title: str | None = None) -> None:
-    """Draw the route with its corridors, the obstacles, and the true and estimated paths (PNG).
-
-    Like the paper's Figs. 4a and 5: what the rover believed and where it really went.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Polygon
-
-    cols = result.trace.columns
-    fig, ax = plt.subplots(figsize=(6.5, 6.5))
-    try:
-        for seg in world.segments:
-            ax.plot([seg[0], seg[2]], [seg[1], seg[3]], color="0.55", lw=1.0)
-        for leg in world.legs:
-            u = leg.direction
-            nrm = np.array([-u[1], u[0]]) * leg.half_width
-            a, b = leg.start.point, leg.end.point
-            corners = [a + nrm, b + nrm, b - nrm, a - nrm]
-            ax.add_patch(Polygon(corners, closed=True, fc="tab:green", alpha=0.15, ec="tab:green", lw=0.8))
-            ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:green", lw=0.8, ls="--")
-        for site in world.sites.values():
-            ax.plot(site.x, site.y, "k^", ms=6)
-            ax.annotate(site.name, (site.x, site.y), textcoords="offset points", xytext=(6, 4))
-        ax.plot(cols["true_x"], cols["true_y"], color="tab:blue", lw=1.6, label="true")
-        ax.plot(cols["est_x"], cols["est_y"], color="tab:red", lw=1.0, alpha=0.8, label="estimate (selected filter)")
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_title(title or "Position: route corridors, true and estimated paths")
-        ax.legend(loc="best", fontsize=8)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
-
-
-def plot_health(result: DriveResult, path: str | os.PathLike, title: str | None = None) -> None:
-    """Draw sensor healths and the system health over time (PNG), like the paper's Fig. 4b."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    trace = result.trace
-    cols = trace.columns
-    names = [f"health_{s}" for s in trace.sensors] + ["system_health"]
-    fig, axes = plt.subplots(len(names), 1, figsize=(7.0, 1.3 * len(names) + 0.6), sharex=True)
-    axes = np.atleast_1d(axes)
-    try:
-        for ax, name in zip(axes, names):
-            ax.step(cols["t"], cols[name], where="post", color="tab:purple" if name == "system_health" else "tab:blue")
-            ax.set_ylim(-0.3, 3.3)
-            ax.set_yticks([int(h) for h in Health])
-            ax.set_yticklabels([h.name for h in Health], fontsize=7)
-            ax.set_ylabel(name.removeprefix("health_"), fontsize=8)
-            ax.grid(True, axis="y", alpha=0.3)
-        axes[-1].set_xlabel("t (s)")
-        axes[0].set_title(title or "Health variables")
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
-
-
-def plot_consistency(trace: Trace, path: str | os.PathLike, title: str | None = None) -> None:
-    """Draw the selected filter's pose NEES and every sensor's NIS per degree of freedom over time,
-    with their single-sample 95% chi-square intervals (PNG); needs the executive's ``nees`` and
-    ``nis_<sensor>`` trace columns."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gnc.runtime.consistency import chi2_quantile
-
-    cols = trace.columns
-    nis_cols = [f"nis_{s}" for s in trace.sensors if f"nis_{s}" in cols]
-    fig, axes = plt.subplots(1 + len(nis_cols), 1, figsize=(7.0, 1.6 * (1 + len(nis_cols)) + 0.6), sharex=True)
-    axes = np.atleast_1d(axes)
-    try:
-        t = cols["t"]
-        ax = axes[0]
-        ax.semilogy(t, np.maximum(cols["nees"], 1e-4), color="tab:blue", lw=0.8, label="NEES (pose)")
-        ax.axhline(3.0, color="k", lw=0.6, ls="--")
-        ax.axhspan(chi2_quantile(0.025, 3), chi2_quantile(0.975, 3), color="tab:green", alpha=0.15, label="95%")
-        ax.set_ylabel("NEES", fontsize=8)
-        ax.legend(loc="upper right", fontsize=7)
-        for ax, name in zip(axes[1:], nis_cols):
-            values = cols[name]
-            ok = np.isfinite(values)
-            ax.semilogy(t[ok], np.maximum(values[ok], 1e-4), ".", ms=2, color="tab:orange")
-            ax.axhline(1.0, color="k", lw=0.6, ls="--")
-            ax.set_ylabel(name.removeprefix("nis_") + "\nNIS/dof", fontsize=8)
-        axes[-1].set_xlabel("t (s)")
-        axes[0].set_title(title or "Filter consistency (selected filter)")
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
+        if not self.arrived or self.leg_index + 1 == len(self.legs):
+            return True
+        self._next_leg()  # at this instant, under the held STOP; its first control step is the next
+        self.track(end)
+        return False

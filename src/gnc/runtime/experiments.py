@@ -39,7 +39,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 from gnc.runtime.campaign import Case, Row, Runner
-from gnc.runtime.driver import Injection
+from gnc.runtime.faults import Injection
 
 __all__ = [
     "Interval",

@@ -29,8 +29,7 @@ Injection text
 --------------
 ``SENSOR_MODE[(SEVERITY)]@t=T``: ``gps_fail@t=40``, ``ladar_drift(0.02)@t=10``,
 ``odometry_stuck@t=12``, ``gps_dropout(0.5)@t=3``. :func:`parse_injection` and
-:func:`parse_injections` are the public entry points (also re-exported by
-:mod:`gnc.runtime.driver`); errors are :class:`~gnc.diagnostics.GncError` with stable codes:
+:func:`parse_injections` are the public entry points; errors are :class:`~gnc.diagnostics.GncError` with stable codes:
 
 =======  =====================================================
 code     meaning

@@ -18,12 +18,12 @@ from __future__ import annotations
 import base64
 import datetime
 import html
-import io
 import math
 import os
 from collections.abc import Sequence
 
 from gnc.output import write_atomic
+from gnc.runtime.plots import draw_world, figure
 
 __all__ = ["plot_run", "plot_summary", "write_report"]
 
@@ -33,21 +33,6 @@ _EVENT_STYLE = {  # kind -> (marker, colour, legend)
     "reelaborate": ("s", "tab:blue", "re-elaboration"),
     "safing": ("o", "black", "safing"),
 }
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight")
-    return buf.getvalue()
 
 
 def _events(result) -> list[tuple[str, float]]:
@@ -71,28 +56,15 @@ def _events(result) -> list[tuple[str, float]]:
 def plot_run(result, world, path=None, title: str | None = None) -> bytes:
     """Draw one run (PNG bytes; also written to ``path`` atomically when given)."""
     import numpy as np
-    from matplotlib.patches import Polygon
 
-    plt = _plt()
     cols = result.trace.columns
     t = cols["t"]
-    fig = plt.figure(figsize=(12.0, 5.2))
-    grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0])
-    ax = fig.add_subplot(grid[:, 0])
-    ex = fig.add_subplot(grid[0, 1])
-    ey = fig.add_subplot(grid[1, 1], sharex=ex)
-    try:
-        for seg in world.segments:
-            ax.plot([seg[0], seg[2]], [seg[1], seg[3]], color="0.6", lw=1.0)
-        for leg in world.legs:
-            u = leg.direction
-            nrm = np.array([-u[1], u[0]]) * leg.half_width
-            a, b = leg.start.point, leg.end.point
-            ax.add_patch(Polygon([a + nrm, b + nrm, b - nrm, a - nrm], closed=True, fc="tab:green", alpha=0.15,
-                                 ec="tab:green", lw=0.8))
-        for site in world.sites.values():
-            ax.plot(site.x, site.y, "k^", ms=6)
-            ax.annotate(site.name, (site.x, site.y), textcoords="offset points", xytext=(6, 4))
+    with figure(path, figsize=(12.0, 5.2)) as (fig, png):
+        grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1.0])
+        ax = fig.add_subplot(grid[:, 0])
+        ex = fig.add_subplot(grid[0, 1])
+        ey = fig.add_subplot(grid[1, 1], sharex=ex)
+        draw_world(ax, world, wall_colour="0.6", centre_lines=False)
         ax.plot(cols["true_x"], cols["true_y"], color="tab:blue", lw=1.6, label="true path")
         ax.plot(cols["est_x"], cols["est_y"], color="tab:red", lw=1.0, alpha=0.8, label="estimate")
         events = _events(result)
@@ -133,12 +105,7 @@ def plot_run(result, world, path=None, title: str | None = None) -> bytes:
             axis.legend(loc="upper left", fontsize=7)
         ex.set_title("estimation error of the selected filter", fontsize=9)
         ey.set_xlabel("t (s)")
-        data = _png(fig)
-    finally:
-        plt.close(fig)
-    if path is not None:
-        write_atomic(path, data)
-    return data
+    return png.data
 
 
 def _colours(labels: Sequence[str]) -> dict[str, str]:
@@ -150,7 +117,6 @@ def _colours(labels: Sequence[str]) -> dict[str, str]:
 
 def plot_summary(rows, sweep=None, path=None, title: str | None = None) -> bytes:
     """sensor x mode (rows) x injection time (x) -> outcome (colour), with the sweep's boundaries."""
-    plt = _plt()
     single = [r for r in rows if r.sensor is not None and len(r.injections) == 1]
     keys = []
     for r in single:
@@ -159,8 +125,8 @@ def plot_summary(rows, sweep=None, path=None, title: str | None = None) -> bytes
             keys.append(k)
     labels = [r.phase_label if sweep is not None else r.label for r in single]
     colours = _colours(labels)
-    fig, ax = plt.subplots(figsize=(10.0, 0.55 * max(len(keys), 1) + 1.8))
-    try:
+    with figure(path, figsize=(10.0, 0.55 * max(len(keys), 1) + 1.8)) as (fig, png):
+        ax = fig.subplots()
         for r, lab in zip(single, labels):
             y = keys.index((r.sensor, r.injections[0].split("@")[0].removeprefix(f"{r.sensor}_")))
             ax.plot(r.t, y, "s", color=colours[lab], ms=6 if sweep is None else 4, mec="none")
@@ -187,12 +153,7 @@ def plot_summary(rows, sweep=None, path=None, title: str | None = None) -> bytes
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, fontsize=7, frameon=False)
         ax.set_title(title or "Outcome by sensor, mode and injection time"
                      + (" (bars: sweep intervals; ticks: boundaries)" if sweep is not None else ""), fontsize=10)
-        data = _png(fig)
-    finally:
-        plt.close(fig)
-    if path is not None:
-        write_atomic(path, data)
-    return data
+    return png.data
 
 
 def _img(data: bytes, alt: str) -> str:
@@ -229,7 +190,7 @@ def write_report(path, file: str, mission, rows, summary=None, sweep=None, seed:
                  max_time: float = 600.0, runs: int = 6) -> None:
     """Write the campaign's HTML report to ``path`` (atomically)."""
     from gnc import __version__
-    from gnc.runtime.driver import parse_injection
+    from gnc.runtime.faults import parse_injection
     from gnc.runtime.executive import ExecutiveConfig
 
     counts: dict[str, int] = {}

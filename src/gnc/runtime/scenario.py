@@ -309,7 +309,7 @@ def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0, fra
     ``fraction`` places every degradation at that fraction of its location instead of the
     counterexample's; ``nominal`` and ``latencies`` (a cache, sensor -> s) save flights.
     """
-    from gnc.runtime.driver import Injection
+    from gnc.runtime.faults import Injection
     from gnc.runtime.executive import ExecutiveConfig
 
     config = ExecutiveConfig(max_time=max_time)
@@ -384,7 +384,7 @@ def _pl(d: dict) -> dict:
 
 def _latency(mission, fault: dict, t: float, d: dict, seed: int, config) -> float:
     """How long after a ``fault`` at ``t`` the executive's level of ``d['variable']`` leaves ``d['from']``."""
-    from gnc.runtime.driver import Injection
+    from gnc.runtime.faults import Injection
 
     res = mission.fly((Injection(fault["sensor"], fault["mode"], t),), seed=seed, config=config)
     var = d["variable"]

@@ -1,0 +1,522 @@
+"""The flight: the goal executive's state and its steps, on the rover loop (:mod:`gnc.runtime.loop`).
+
+:func:`fly` builds the :class:`~gnc.runtime.loop.RoverLoop` of a :class:`Mission` and flies it
+with :class:`_Flight`, the loop's hooks: goal monitoring, completion, boundaries (elaboration,
+re-elaboration, safing) and the waypoint controller at each control step; the event log, the
+corridor report and the executive's trace columns. The semantics is
+:mod:`gnc.runtime.executive`'s (the package docstring).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gnc.ir import goalnet as ir
+from gnc.lowering.elaboration import SUCCESS, Env, Semantics, elaboration_text
+from gnc.lowering.schedule import Choice
+from gnc.runtime.bindings import process_noise, rover_limits, rover_truth
+from gnc.runtime.consistency import Consistency
+from gnc.runtime.driver import DriverConfig
+from gnc.runtime.executive.results import COMPLETED, SAFED, TIMEOUT, Event, LegReport, RunResult, Visit
+from gnc.runtime.faults import Injection, detection_report, late_injection_warnings
+from gnc.runtime.health import Health
+from gnc.runtime.loop import RoverLoop, deviation
+from gnc.runtime.rover import STOP, Command, WaypointController
+from gnc.runtime.trace import Recorder, Trace
+from gnc.runtime.types import RoverState
+
+if TYPE_CHECKING:
+    from gnc.runtime.executive.mission import LegSpec, Mission
+
+__all__ = ["ExecutiveConfig", "fly"]
+
+_EPS = 1e-9
+_elab_text = elaboration_text
+
+
+@dataclass(frozen=True, slots=True)
+class ExecutiveConfig:
+    """Settings of a flight.
+
+    Attributes
+    ----------
+    driver : DriverConfig
+        Periods, estimator and health settings (its ``tolerance``, ``leg_timeout`` and ``rule``
+        are not used: goals give tolerances, timed goals give timeouts, the mission gives rules).
+    max_time : float
+        Simulation budget (s); a run still going then ends with outcome ``timeout``.
+    """
+
+    driver: DriverConfig = field(default_factory=DriverConfig)
+    max_time: float = 600.0
+
+    def __post_init__(self) -> None:
+        if not self.max_time > 0.0:
+            raise ValueError(f"ExecutiveConfig.max_time must be > 0 s, got {self.max_time!r}")
+
+
+
+class _Safe(Exception):
+    """Raised inside the flight to start the fault response (caught in the loop, never escapes)."""
+
+    def __init__(self, goal: str | None, reason: str) -> None:
+        super().__init__(reason)
+        self.goal = goal
+        self.reason = reason
+
+
+class _Flight:
+    """One run: the state of the executive, the rover, the estimators and the log."""
+
+    def __init__(self, mission: Mission, injections: tuple[Injection, ...], seed: int, config: ExecutiveConfig):
+        self.m = mission
+        self.net = mission.network
+        self.logic = Semantics(mission.report)
+        self.sched = self.logic.sched
+        self.injections = injections
+        self.seed = int(seed)
+        self.config = config
+        self.events: list[Event] = []
+        self.visits: list[Visit] = []
+        self.legs: list[LegReport] = []
+        self.achieved: list[str] = []
+        self.reached: list[str] = []
+        # executive state
+        self.group = -1
+        self.running: frozenset[str] = frozenset()
+        self.decided: frozenset[Choice] = frozenset()
+        self.started_at: dict[str, float] = {}
+        self.arrived: set[str] = set()
+        self.ignored: set[str] = set()
+        self.unmodelled: set[str] = set()
+        self.before_failed: set[str] = set()
+        self.timer_t0: dict[str, float] = {}  # timing constraints started (source time point crossed) -> when
+        self.where = mission.start  # the pose's planned point at the current group's start
+        self.drive: tuple[str, WaypointController, LegSpec] | None = None
+        self.axis = {name: value for name, (value, _) in mission.axes.items()}
+        self.axis_goal: dict[str, tuple[str, float, float]] = {}  # var -> (goal, target, tolerance)
+        self.leg_dev = 0.0
+        self.leg_t0 = 0.0
+        self.levels: dict[str, str] = {}
+        self.estimate = np.zeros(3)
+        self.failure: _Safe | None = None
+        self.t_fail: float | None = None
+
+    # ------------------------------------------------------------------ levels
+    def _env(self, sensor_levels: Mapping[str, Health], memo: dict[str, str] | None = None) -> Env:
+        """What a condition is evaluated on: the voted levels, the estimate, the running goals, safing."""
+        base = {v: Health(sensor_levels[s]).name for v, s in self.m.usv_sensor.items()}
+        return Env(base, self._continuous(), self.running, self.failure is not None, {} if memo is None else memo)
+
+    def _continuous(self) -> dict[str, float]:
+        cx, cy = self.net.states[self.m.pose].components
+        return {cx: float(self.estimate[0]), cy: float(self.estimate[1]), **self.axis}
+
+    def _compute_levels(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
+        return self.logic.levels(self._env(sensor_levels))
+
+    def _current(self) -> Env:
+        """The current levels (as last computed) with the estimate, the running goals and safing."""
+        return self._env(self.sensor_levels, dict(self.levels))
+
+    def _cond(self, cond: ir.Condition) -> bool:
+        return self.logic.holds(cond, self._current())
+
+    def _ok(self, name: str) -> bool:
+        """Does goal ``name``'s constraint hold, as the model judges it (levels only)?"""
+        return self.logic.goal_holds(self.net.goals[name], self._current())
+
+    def _why(self, name: str) -> str:
+        return self.logic.why(self.net.goals[name], self._current())
+
+    # ------------------------------------------------------------------ log
+    def log(self, t: float, kind: str, message: str, goal: str | None = None) -> None:
+        self.events.append(Event(t, kind, message, goal))
+
+    # ------------------------------------------------------------------ boundaries
+    def _boundary(self, t: float) -> bool:
+        """Cross the current group's end; ``True`` at Success.  Raises :class:`_Safe`."""
+        c = self.logic.cross(self.group, self.running, self.decided, self._current(), self.before_failed)
+        ending = c.ending
+        if c.stage == "end":
+            raise _Safe(c.goal, f"{c.goal} does not hold at its end: {self._why(c.goal)}")
+        if self.drive is not None and self.drive[0] in ending:
+            self._stop_driving(t, arrived=True)
+        for var, (goal_name, _, _) in list(self.axis_goal.items()):
+            if goal_name in ending:
+                del self.axis_goal[var]
+        for g in ending:
+            goal = self.net.goals[g]
+            if goal.kind == "achieve" and not goal.is_implicit:
+                self.achieved.append(g)
+                where = ""
+                if isinstance(goal.constraint, ir.AtPoint) and goal.var == self.m.pose:
+                    site = goal.constraint.site or g
+                    self.reached.append(site)
+                    where = f" at {site}"
+                    self.where = (float(goal.constraint.point[0]), float(goal.constraint.point[1]))
+                elif isinstance(goal.constraint, ir.AtPoint):
+                    where = f" ({goal.var} = {self.axis.get(goal.var, float('nan')):.3f})"
+                self.log(t, "achieve", f"{g} achieved{where}", g)
+        if c.outcome == SUCCESS:
+            self.running = frozenset()
+            return True
+        for d in c.decisions:
+            goal = self.net.goals[d.goal]
+            tactics = {tc.index: tc for tc in goal.tactics}
+            for index, why in d.rejected:
+                self.log(t, "tactic", f"{goal.name}: tactic {index} ({_elab_text(tactics[index].body)}) "
+                         f"is not viable: {why}", goal.name)
+            if d.picked is None:
+                raise _Safe(goal.name, f"no viable tactic of {goal.name}")
+            self.log(t, "elaborate", f"{goal.name} elaborated with tactic {d.picked} "
+                     f"({_elab_text(tactics[d.picked].body)})", goal.name)
+        if c.stage == "start":
+            raise _Safe(c.goal, f"{c.goal} does not hold at its start: {self._why(c.goal)}")
+        group, running, starting = c.group, c.running, c.starting
+        self.group, self.running, self.decided = group, running, c.decided
+        for timer in self.logic.timers():
+            if timer.target == c.rank:
+                self.timer_t0.pop(timer.name, None)
+            if timer.source == c.rank:
+                self.timer_t0[timer.name] = t
+        for g in starting:
+            self.started_at[g] = t
+            goal = self.net.goals[g]
+            if goal.tactics and len(goal.tactics) == 1:
+                self.log(t, "elaborate", f"{g} elaborated ({_elab_text(goal.tactics[0].body)})", g)
+            self.log(t, "start", f"{g} started" + (f" ({goal.owner} {goal.origin})" if goal.is_implicit else ""), g)
+        visit = Visit(t, group, running, self.logic.branches(running))
+        self.visits.append(visit)
+        self.log(t, "note", f"location {visit.name} (group {group + 1})")
+        for name in visit.branches:
+            goal = self.net.goals[name]
+            if goal.var in self.axis and isinstance(goal.constraint, ir.AtPoint):
+                self.axis_goal[goal.var] = (name, float(goal.constraint.point[0]), float(goal.constraint.tolerance))
+            elif goal.var == self.m.pose and isinstance(goal.constraint, ir.AtPoint) \
+                    and (self.drive is None or self.drive[0] != name):
+                spec = self.m.legs[(name, self.where)]
+                lo, hi = self.m.speed
+                ctrl = WaypointController(spec.start, spec.end, float(goal.constraint.tolerance),
+                                          v_cruise=min(0.5, hi), v_min=min(max(lo, 0.05), min(0.5, hi)))
+                self.drive = (name, ctrl, spec)
+                self.leg_dev, self.leg_t0 = 0.0, t
+        self._announce_pending(t)
+        return False
+
+    def _pending_before(self) -> list[str]:
+        """Preceding goals of tactics not yet chosen, whose interval covers the current group."""
+        if self.group < 0:
+            return []
+        here = self.sched.groups[self.group]
+        out = []
+        for g in self.net.goals.values():
+            if g.origin != "before" or g.name in self.running or g.name in self.before_failed:
+                continue
+            if self.sched.start(g.name) <= here.start and self.sched.end(g.name) >= here.end \
+                    and self.logic.compatible(g.name, self.decided):
+                out.append(g.name)
+        return out
+
+    def _announce_pending(self, t: float) -> None:
+        for name in self._pending_before():
+            if name not in self.started_at:
+                self.started_at[name] = t
+                ctx = [c for c in self.sched.contexts[name] if c not in self.decided]
+                which = ", ".join(f"tactic {c.tactic} of {c.goal}" for c in ctx)
+                self.log(t, "start", f"{name} watched (preceding goal of {which})", name)
+
+    def _watch_before(self, t: float) -> None:
+        for name in self._pending_before():
+            if self._ok(name):
+                continue
+            self.before_failed.add(name)
+            self.log(t, "fail", f"{name} failed: {self._why(name)}", name)
+            for c in self.sched.contexts[name]:
+                if c in self.decided:
+                    continue
+                goal = self.net.goals[c.goal]
+                left = [tc for tc in goal.tactics if tc.index > c.tactic]
+                nxt = next((tc for tc in left if self._tentative_ok(goal, tc)), None)
+                if nxt is None:
+                    self.log(t, "reelaborate", f"{c.goal}: tactic {c.tactic} is not viable and no tactic is left; "
+                             f"{c.goal} will safe when it starts", c.goal)
+                else:
+                    self.log(t, "reelaborate", f"{c.goal} re-elaborates: tactic {c.tactic} is not viable; "
+                             f"next is tactic {nxt.index} ({_elab_text(nxt.body)})", c.goal)
+                break
+
+    def _tentative_ok(self, goal: ir.Goal, tactic: ir.Tactic) -> bool:
+        trial = self.decided | {Choice(goal.name, tactic.index)}
+        return not any(n in self.before_failed for n in self.net.subtree(ir.elaboration_goals(tactic.body))
+                       if self.logic.compatible(n, trial))
+
+    # ------------------------------------------------------------------ monitoring
+    def _monitor(self, t: float) -> None:
+        for name in sorted(self.running, key=self.logic.order.__getitem__):
+            g = self.net.goals[name]
+            if not self._ok(name):
+                if self.logic.response(g) == "safe":
+                    raise _Safe(name, f"{name} violated: {self._why(name)}")
+                if name not in self.ignored:
+                    self.ignored.add(name)
+                    self.log(t, "fail", f"{name} violated ({self._why(name)}); on fail ignore", name)
+        self._watch_before(t)
+
+    def _timeouts(self, t: float) -> None:
+        """Upper bounds of durations and timing constraints, checked while the group cannot end (inclusive)."""
+        for name in sorted(self.running, key=self.logic.order.__getitem__):
+            bounds = self.logic.timed(self.net.goals[name])
+            if bounds is None or bounds[1] is None:
+                continue
+            ub = bounds[1]
+            if t - self.started_at[name] >= float(ub) - _EPS:
+                self.log(t, "timeout", f"{name} timed out after {float(ub):g} s", name)
+                raise _Safe(name, f"{name} timed out (duration ub {float(ub):g} s)")
+        for timer in self.logic.timers():
+            if timer.name in self.timer_t0 and timer.hi is not None \
+                    and t - self.timer_t0[timer.name] >= float(timer.hi) - _EPS:
+                what = f"timing {timer.timing.source} -> {timer.timing.target} in [{timer.lo}, {timer.hi}]"
+                self.log(t, "timeout", f"{what} missed", timer.timing.target.goal)
+                raise _Safe(timer.timing.target.goal, f"{what} missed after {float(timer.hi):g} s")
+
+    def _complete(self, name: str, t: float) -> bool:
+        g = self.net.goals[name]
+        lb = self.logic.timed(g)[0] if self.logic.timed(g) is not None else 0
+        if lb and t - self.started_at[name] < float(lb) - _EPS:
+            return False
+        if self.drive is not None and self.drive[0] == name:
+            return name in self.arrived
+        if any(goal == name for goal, _, _ in self.axis_goal.values()):
+            return name in self.arrived
+        if g.kind == "achieve" and isinstance(g.constraint, ir.LevelSet):
+            return self._ok(name)
+        return True
+
+    def _group_complete(self, t: float) -> bool:
+        rank = self.sched.groups[self.group].end
+        for timer in self.logic.timers():  # a timing constraint's lower bound holds the group
+            if timer.target == rank and timer.name in self.timer_t0 and timer.lo \
+                    and t - self.timer_t0[timer.name] < float(timer.lo) - _EPS:
+                return False
+        return all(self._complete(g, t) for g in self.running if self.sched.end(g) == rank)
+
+    def _stop_driving(self, t: float, arrived: bool) -> None:
+        if self.drive is None:
+            return
+        name, _, spec = self.drive
+        state = self.rover.state
+        if spec.leg is not None:
+            self.legs.append(LegReport(name, spec.leg.name, spec.leg.half_width if spec.checked else None,
+                                       self.leg_t0, t, arrived, self.leg_dev,
+                                       math.hypot(state.x - spec.end[0], state.y - spec.end[1])))
+        self.drive = None
+
+    # ------------------------------------------------------------------ the flight
+    def run(self) -> RunResult:
+        m, cfg = self.m, self.config.driver
+        heading = self._initial_heading()
+        state0 = RoverState(0.0, m.start[0], m.start[1], heading, 0.0, 0.0)
+        limits = replace(cfg.limits, v_max=max(m.speed[1], 1e-3))  # the filters' actuator model
+        true_limits = replace(rover_limits(self.net, cfg.limits), v_max=limits.v_max)  # the true rover's
+        # the loop's constructor loads the one-time kernels: not flight time (the real-time factor below)
+        self.loop = loop = RoverLoop(
+            m.world, m.sensors(), self.injections, self.seed, state0=state0, rover_limits=true_limits,
+            model_limits=limits, truth=rover_truth(self.net, cfg.truth), noise=process_noise(self.net, cfg.noise),
+            initial_sigma=cfg.initial_sigma, health=cfg.health, control_period=cfg.control_period,
+            health_period=cfg.health_period, record_period=cfg.record_period, backend=cfg.backend,
+        )
+        self.rover, self.bank, names = loop.rover, loop.bank, loop.names
+        self.sensor_levels = loop.levels
+        self.levels = self._compute_levels(self.sensor_levels)
+        self.estimate = self.bank.x[loop.selected, :3].copy()
+        self.recorder = Recorder(self.bank, names, len(m.world.legs))
+        self.discrete = [n for n, v in self.net.states.items() if v.is_discrete]
+        extra: dict[str, list] = {"location": []} | {f"level_{n}": [] for n in self.discrete}
+        self.stats = Consistency(names, self.bank.dims)
+        extra |= {"nees": []} | {f"nis_{n}": [] for n in names}
+        extra |= {f"csv_{n}": [] for n in self.axis}
+        self.extra = extra
+        self.axis_t = 0.0
+        self.system_var = next((n for n, v in self.net.states.items() if v.is_discrete and v.category == "dependent"
+                                and set(v.domain.levels) <= {h.name for h in Health}), None)
+        self.leg_index = {leg.name: i for i, leg in enumerate(m.world.legs)}
+        self.n_changes = 0
+        self.outcome: str | None = None
+        self.command: Command = STOP
+        self.dev = 0.0
+        self.spec: LegSpec | None = None
+        wall0 = time.perf_counter()
+        self.pending = sorted(self.injections, key=lambda i: i.t)
+        self.log(0.0, "note", f"mission {self.net.file}: sensors {', '.join(names)}; "
+                 + (f"injections {', '.join(map(str, self.injections))}" if self.injections else "no injection")
+                 + f"; seed {self.seed}")
+        for root in self.net.roots:
+            self.log(0.0, "elaborate", f"root {root} elaborated at t0", root)
+        try:
+            if self._boundary(0.0):
+                self.outcome = COMPLETED
+        except _Safe as safe:
+            self._start_safing(0.0, safe)
+        loop.run(self)
+        wall = time.perf_counter() - wall0
+        rover, monitor = self.rover, loop.monitor
+        self._stop_driving(rover.state.t, arrived=False)
+        trace = self.recorder.finish(tuple(leg.name for leg in m.world.legs))
+        columns = dict(trace.columns)
+        for key, values in extra.items():
+            columns[key] = np.asarray(values, dtype=float if key.startswith(("csv_", "nees", "nis_")) else np.int64)
+        trace = Trace(columns=columns, filters=trace.filters, sensors=trace.sensors, legs=trace.legs)
+        t_end = rover.state.t
+        faults, wrong = detection_report(self.injections, monitor.changes, t_end)
+        warnings = late_injection_warnings(self.injections, t_end)
+        for w in warnings:
+            self.log(t_end, "warning", w.message)
+        f = self.failure
+        return RunResult(
+            outcome=self.outcome, t_end=rover.state.t, achieved=tuple(self.achieved), reached=tuple(self.reached),
+            failed_goal=f.goal if f else None,
+            safed_by=(self.net.goals[f.goal].owner or f.goal) if f and f.goal in self.net.goals else None,
+            reason=f.reason if f else None, t_fail=self.t_fail, events=tuple(self.events),
+            visits=tuple(self.visits), legs=tuple(self.legs), injections=self.injections, seed=self.seed,
+            final_levels=dict(self.levels), trace=trace, wall_time=wall,
+            faults=tuple(faults), wrong_blame=tuple(wrong), warnings=tuple(warnings),
+            consistency=self.stats.summary(),
+        )
+
+    # the rover loop's hooks (gnc.runtime.loop.Flight)
+    def instant(self, t: float) -> None:
+        pending, due = self.pending, t + _EPS
+        while pending and pending[0].t <= due:
+            inj = pending.pop(0)
+            self.log(inj.t, "inject", f"fault {inj.label} injected into {inj.sensor}")
+
+    def measured(self, sensor: int, result) -> None:
+        selected = self.loop.selected
+        if result is not None and self.bank.member[selected, sensor]:
+            self.stats.add_nis(sensor, float(result.nis[selected]))
+
+    def voted(self, t: float, levels) -> None:
+        m, monitor = self.m, self.loop.monitor
+        self.sensor_levels = levels
+        for change in monitor.changes[self.n_changes:]:
+            var = next((v for v, s in m.usv_sensor.items() if s == change.sensor), change.sensor)
+            self.log(change.t, "health", f"{var} {change.old.name} -> {change.new.name} ({change.reason})", None)
+        self.n_changes = len(monitor.changes)
+        new_levels = self._compute_levels(self.sensor_levels)
+        for name, level in new_levels.items():
+            if level == self.levels.get(name):
+                continue
+            if name not in m.usv_sensor:
+                self.log(t, "health", f"{name} {self.levels.get(name)} -> {level} (derived)", None)
+            if name not in m.modelled and name not in self.unmodelled:
+                self.unmodelled.add(name)
+                self.log(t, "note", f"{name} changed, but the verified model keeps it at its initial "
+                         "level (no 'degrades' for it, or for a variable derived from it, in 'verify')")
+        self.levels = new_levels
+
+    def control(self, t: float) -> Command:
+        if self.failure is None:  # safing holds the actuators where they are
+            self._move_axes(t - self.axis_t)
+        self.axis_t = t
+        self.estimate = self.bank.x[self.loop.selected, :3].copy()
+        if self.outcome is None and self.failure is None:
+            try:
+                command, done = self._control(t)
+                self.command = command
+                if done:
+                    self.outcome = COMPLETED
+                    self.log(t, "success", "Success: " + (f"reached {', '.join(self.reached)}"
+                                                          if self.reached else "every goal achieved"))
+            except _Safe as safe:
+                self._start_safing(t, safe)
+        if self.failure is not None:
+            self.command = STOP
+            if self.rover.at_rest:
+                self.outcome = SAFED
+                self.log(t, "safing", "rover at rest; holding")
+        return self.command
+
+    def track(self, state: RoverState) -> None:
+        spec = self.spec = self.drive[2] if self.drive is not None else None
+        self.dev = dev = deviation(spec.geometry, state.x, state.y) if spec is not None and spec.leg is not None \
+            else 0.0
+        self.leg_dev = max(self.leg_dev, dev)
+
+    def record(self, t: float, state: RoverState) -> None:
+        spec, extra, stats, bank, selected = self.spec, self.extra, self.stats, self.bank, self.loop.selected
+        li = self.leg_index.get(spec.leg.name, -1) if spec is not None and spec.leg is not None else -1
+        system = Health[self.levels[self.system_var]] if self.system_var else min(self.sensor_levels.values())
+        self.recorder.add(state, selected, self.sensor_levels, system, li, self.dev)
+        extra["location"].append(len(self.visits) - 1)
+        extra["nees"].append(stats.add_nees((state.x, state.y, state.theta), bank.x[selected], bank.P[selected]))
+        for j, name in enumerate(self.loop.names):
+            extra[f"nis_{name}"].append(stats.last_nis[j])
+            stats.last_nis[j] = math.nan
+        for n in self.discrete:
+            extra[f"level_{n}"].append(self.net.states[n].domain.rank(self.levels[n]))
+        for n, value in self.axis.items():
+            extra[f"csv_{n}"].append(value)
+
+    def done(self, t: float) -> bool:
+        if self.outcome is not None:
+            return True
+        if t >= self.config.max_time:
+            self.outcome = TIMEOUT
+            self.log(t, "timeout", f"simulation budget of {self.config.max_time:g} s exhausted")
+            self._stop_driving(t, arrived=False)
+            return True
+        return False
+
+    def _initial_heading(self) -> float:
+        """Along the first leg the initial elaboration drives (the rover starts lined up, as in drive())."""
+        for (goal, a), spec in self.m.legs.items():
+            if a == self.m.start and spec.leg is not None and self.sched.start(goal) == 0:
+                return spec.leg.heading
+        return 0.0
+
+    def _control(self, t: float) -> tuple[Command, bool]:
+        """Monitor, complete, cross boundaries and command; ``(command, success)``."""
+        self._monitor(t)
+        for _ in range(len(self.sched.groups) + 2):  # boundaries may cascade (goals already achieved)
+            command = STOP
+            if self.drive is not None:
+                name, ctrl, _ = self.drive
+                command = ctrl.command(self.estimate)
+                if command is STOP and self.rover.at_rest and name not in self.arrived:
+                    self.arrived.add(name)
+            for var, (name, target, tol) in self.axis_goal.items():
+                if abs(self.axis[var] - target) <= tol:
+                    self.arrived.add(name)
+            if not self._group_complete(t):
+                self._timeouts(t)
+                return command, False
+            if self._boundary(t):
+                return STOP, True
+            self._monitor(t)
+        return STOP, False
+
+    def _move_axes(self, dt: float) -> None:
+        """Scalar actuators: ``x <- x + clip(target - x, -hi dt, hi dt)`` (rate-limited, exact)."""
+        for var, (_, target, _) in self.axis_goal.items():
+            step = self.m.axes[var][1] * dt
+            self.axis[var] += min(max(target - self.axis[var], -step), step)
+
+    def _start_safing(self, t: float, safe: _Safe) -> None:
+        self.failure = safe
+        self.t_fail = t
+        self._stop_driving(t, arrived=False)
+        self.log(t, "fail", safe.reason, safe.goal)
+        self.log(t, "safing", "Safing: stop and hold", safe.goal)
+        self.visits.append(Visit(t, -1, frozenset(), ("Safing",)))
+
+
+def fly(mission: Mission, injections: tuple[Injection, ...], seed: int, config: ExecutiveConfig) -> RunResult:
+    """Fly ``mission`` once (:meth:`Mission.fly <gnc.runtime.executive.mission.Mission.fly>`)."""
+    return _Flight(mission, injections, seed, config).run()
