@@ -11,7 +11,7 @@ controller commands STOP and the rover is at rest, or at its timeout (``LegOutco
 false; the drive stops there); the next leg starts at that instant. There is no safing here: the
 goal executive owns fault responses.
 
-Faults are :class:`~gnc.runtime.faults.Injection`\ s (:func:`gnc.runtime.faults.parse_injection`
+Faults are :class:`~gnc.runtime.faults.Injection` objects (:func:`gnc.runtime.faults.parse_injection`
 reads ``gnc run --inject``'s text). The driver's own codes:
 
 =======  =====================================================

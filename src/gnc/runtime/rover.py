@@ -253,49 +253,39 @@ class Rover:
         x, y, th = s.x, s.y, s.theta
         v, w = self._wv, self._ww
         tr = self.truth
-        if tr.ideal:
-            # plain floats and math: a sub-step costs ~1 us this way, numpy would cost ~20x more
-            for _ in range(n):
-                v += min(max(v_cmd - v, -dv_max), dv_max)
-                w += min(max(w_cmd - w, -dw_max), dw_max)
-                dth = w * h
-                if abs(dth) < 1e-9:
-                    x += v * h * math.cos(th)
-                    y += v * h * math.sin(th)
-                else:
-                    th_new = th + dth
-                    x += (v / w) * (math.sin(th_new) - math.sin(th))
-                    y -= (v / w) * (math.cos(th_new) - math.cos(th))
-                th += dth
-            self._wv, self._ww = v, w
-            self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=v, omega=w)
-            return self._state
-        if h != self._gm_for:
-            ps, pd = math.exp(-h / tr.slip_tau), math.exp(-h / tr.noise_tau)
-            self._gm = (ps, math.sqrt(1.0 - ps * ps), pd, math.sqrt(1.0 - pd * pd))
-            self._gm_for = h
-        ps, qs, pd, qd = self._gm
+        noisy = not tr.ideal
+        if noisy:
+            if h != self._gm_for:
+                ps, pd = math.exp(-h / tr.slip_tau), math.exp(-h / tr.noise_tau)
+                self._gm = (ps, math.sqrt(1.0 - ps * ps), pd, math.sqrt(1.0 - pd * pd))
+                self._gm_for = h
+            ps, qs, pd, qd = self._gm
+            m_s, m_w = tr.slip, tr.yaw_slip
+            q_s, q_w, q_dv, q_dw = qs * tr.slip_sd, qs * tr.yaw_slip_sd, qd * tr.v_noise, qd * tr.omega_noise
         sl, sw, d_v, d_w = self._s, self._sw, self._dv, self._dw
-        m_s, m_w = tr.slip, tr.yaw_slip
-        q_s, q_w, q_dv, q_dw = qs * tr.slip_sd, qs * tr.yaw_slip_sd, qd * tr.v_noise, qd * tr.omega_noise
         buf, bi = self._buf, self._bi
         vg = wg = 0.0
+        # plain floats and math: a sub-step costs ~1 us this way, numpy would cost ~20x more
         for _ in range(n):
-            if bi + 4 > len(buf):
-                buf = self._buf = self._rng.standard_normal(4096).tolist()
-                bi = 0
-            sl = m_s + ps * (sl - m_s) + q_s * buf[bi]
-            sw = m_w + ps * (sw - m_w) + q_w * buf[bi + 1]
-            d_v = pd * d_v + q_dv * buf[bi + 2]
-            d_w = pd * d_w + q_dw * buf[bi + 3]
-            bi += 4
+            if noisy:  # the slip ratios and disturbances: first-order Gauss-Markov processes
+                if bi + 4 > len(buf):
+                    buf = self._buf = self._rng.standard_normal(4096).tolist()
+                    bi = 0
+                sl = m_s + ps * (sl - m_s) + q_s * buf[bi]
+                sw = m_w + ps * (sw - m_w) + q_w * buf[bi + 1]
+                d_v = pd * d_v + q_dv * buf[bi + 2]
+                d_w = pd * d_w + q_dw * buf[bi + 3]
+                bi += 4
             v += min(max(v_cmd - v, -dv_max), dv_max)
             w += min(max(w_cmd - w, -dw_max), dw_max)
-            if v == 0.0 and w == 0.0:
+            if v == 0.0 and w == 0.0:  # at rest, brakes on: no slip, no disturbance
                 vg = wg = 0.0
                 continue
-            vg = (1.0 - sl) * v + d_v
-            wg = (1.0 - sw) * w + d_w
+            if noisy:
+                vg = (1.0 - sl) * v + d_v
+                wg = (1.0 - sw) * w + d_w
+            else:
+                vg, wg = v, w
             dth = wg * h
             if abs(dth) < 1e-9:
                 x += vg * h * math.cos(th)
@@ -305,9 +295,12 @@ class Rover:
                 x += (vg / wg) * (math.sin(th_new) - math.sin(th))
                 y -= (vg / wg) * (math.cos(th_new) - math.cos(th))
             th += dth
+        self._wv, self._ww = v, w
+        if not noisy:
+            self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=v, omega=w)
+            return self._state
         self._bi = bi
         self._s, self._sw, self._dv, self._dw = sl, sw, d_v, d_w
-        self._wv, self._ww = v, w
         self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=vg, omega=wg, wheel_v=v, wheel_omega=w)
         return self._state
 
