@@ -101,7 +101,7 @@ def _linear(text: str, names: list[str]) -> tuple[dict[str, Fraction], Fraction]
 
 def documented_region(text: str, names: list[str]):
     """The header's conjunction of chained relations as an NNC polyhedron over ``names``."""
-    from gnc.backends.reach.fixpoint import _polyhedron, _ppl_constraint
+    from gnc.backends.reach.polyhedra import polyhedron, ppl_constraint
 
     index = {n: i for i, n in enumerate(names)}
     cons = []
@@ -110,15 +110,15 @@ def documented_region(text: str, names: list[str]):
         for i in range(1, len(pieces) - 1, 2):
             (lc, lk), (rc, rk) = _linear(pieces[i - 1], names), _linear(pieces[i + 1], names)
             coeffs = {index[n]: lc.get(n, Fraction(0)) - rc.get(n, Fraction(0)) for n in set(lc) | set(rc)}
-            cons.append(_ppl_constraint(coeffs, lk - rk, pieces[i]))
-    return _polyhedron(len(names), cons)
+            cons.append(ppl_constraint(coeffs, lk - rk, pieces[i]))
+    return polyhedron(len(names), cons)
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_fixpoint_engine_gives_the_documented_verdict(path: Path):
     pytest.importorskip("ppl")
     from gnc.backends.reach import fixpoint
-    from gnc.backends.reach.fixpoint import _constraints_to_ppl, _polyhedron
+    from gnc.backends.reach.polyhedra import constraints_to_ppl, polyhedron
     from gnc.backends.reach.replay import replay
     from gnc.parser.hytech import read_hytech_file
 
@@ -133,7 +133,7 @@ def test_fixpoint_engine_gives_the_documented_verdict(path: Path):
         params = list(system.parameters)
         want = documented_region(h["UNSAFE-PARAMETERS"], params)
         index = {n: i for i, n in enumerate(params)}
-        pieces = [_polyhedron(len(params), _constraints_to_ppl(conj, index)) for conj in res.unsafe_parameters]
+        pieces = [polyhedron(len(params), constraints_to_ppl(conj, index)) for conj in res.unsafe_parameters]
         assert len(pieces) == 1, res.unsafe_parameters
         assert pieces[0].contains(want) and want.contains(pieces[0]), (h["UNSAFE-PARAMETERS"], res.unsafe_parameters)
     elif system.parameters and res.verdict == "safe":

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 pytest.importorskip("ppl")
 
-from gnc.backends.reach import fixpoint  # noqa: E402
+from gnc.backends.reach import polyhedra  # noqa: E402
 from gnc.ir.automaton import LinExpr  # noqa: E402
 
 NAMES = ("x", "y", "k")
@@ -26,7 +26,7 @@ def _poly(cons, k0):
     from ppl import Variable
 
     x, y, k = (Variable(i) for i in range(3))
-    P = fixpoint._polyhedron(3, ())
+    P = polyhedra.polyhedron(3, ())
     for a, b, c, rel in cons:
         e = a * x + b * y + c
         P.add_constraint(e <= 0 if rel == "<=" else (e < 0 if rel == "<" else e == 0))
@@ -44,17 +44,17 @@ def test_native_reset_image_equals_generator_image(cons, k0, knew, den, a, c, mo
         resets.append(("x", LinExpr.of({"x": 1, "y": a}, Fraction(c))))
     resets.sort()
     fixed = {"k": Fraction(k0)} if use_fixed else {}
-    fast = fixpoint._native_affine_image(P, resets, INDEX, fixed)
+    fast = polyhedra.native_affine_image(P, resets, INDEX, fixed)
     assert fast is not None
-    slow = fixpoint._generator_affine_image(P, resets, INDEX, 3)
+    slow = polyhedra.generator_affine_image(P, resets, INDEX, 3)
     assert fast == slow
 
 
 def test_native_reset_declines_chained_and_rational_maps():
     P = _poly([(1, 0, -1, "<=")], 0)
     chained = [("x", LinExpr.of({"y": 1}, Fraction(0))), ("y", LinExpr.of({"x": 1}, Fraction(0)))]
-    assert fixpoint._native_affine_image(P, chained, INDEX, {}) is None
+    assert polyhedra.native_affine_image(P, chained, INDEX, {}) is None
     rational = [("x", LinExpr.of({"y": Fraction(1, 2)}, Fraction(0)))]
-    assert fixpoint._native_affine_image(P, rational, INDEX, {}) is None
+    assert polyhedra.native_affine_image(P, rational, INDEX, {}) is None
     # ... and the general path still computes the simultaneous swap exactly
-    assert fixpoint._affine_image(P, chained, INDEX, 3) == fixpoint._generator_affine_image(P, chained, INDEX, 3)
+    assert polyhedra.affine_image(P, chained, INDEX, 3) == polyhedra.generator_affine_image(P, chained, INDEX, 3)

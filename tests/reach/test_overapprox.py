@@ -23,7 +23,7 @@ pytest.importorskip("ppl")
 sys.path.insert(0, str(Path(__file__).parent))
 from automata_gen import in_unsafe, simulate, small_systems  # noqa: E402
 
-from gnc.backends.reach import fixpoint  # noqa: E402
+from gnc.backends.reach import concretise, fixpoint, polyhedra, search  # noqa: E402
 from gnc.backends.reach.overapprox import overapproximate  # noqa: E402
 from gnc.backends.reach.replay import replay  # noqa: E402
 from gnc.parser.hytech import read_hytech, read_hytech_file  # noqa: E402
@@ -34,10 +34,10 @@ BOUND = 400
 
 
 def _phase1(system):
-    product = fixpoint._Product(system)
-    search = fixpoint._Search(product, discrete_dims=tuple(
+    product = search.Product(system)
+    passed = search.Search(product, discrete_dims=tuple(
         i for i, k in enumerate(product.space.kinds) if k == "discrete"))
-    return product, overapproximate(system, product, search, fixpoint._Targets(product, system), 2000, None)
+    return product, overapproximate(system, product, passed, search.Targets(product, system), 2000, None)
 
 
 def _point(product, values):
@@ -53,7 +53,7 @@ def _point(product, values):
         expr += int(values[n] * m) * Variable(i)
     gs = Generator_System()
     gs.insert(point(expr, m))
-    return fixpoint._from_generators(gs, product.space.dim)
+    return polyhedra.from_generators(gs, product.space.dim)
 
 
 @SETTINGS
@@ -139,25 +139,25 @@ def test_backward_concretisation_finds_a_replayed_run_wherever_the_global_lp_doe
     exact = fixpoint.explore(system, max_states=BOUND, timeout=5.0)
     if exact.witness is None:
         return
-    old = fixpoint.GLOBAL_WITNESS_STEPS
-    fixpoint.GLOBAL_WITNESS_STEPS = 0
+    old = concretise.GLOBAL_WITNESS_STEPS
+    concretise.GLOBAL_WITNESS_STEPS = 0
     try:
-        product = fixpoint._Product(system)
+        product = search.Product(system)
         calls = []
-        real = fixpoint._concretise_backward
+        real = concretise.concretise_backward
 
         def spy(*args):
             w = real(*args)
             calls.append(w)
             return w
 
-        fixpoint._concretise_backward = spy
+        concretise.concretise_backward = spy
         try:
             out = fixpoint.explore(system, max_states=BOUND, timeout=5.0)
         finally:
-            fixpoint._concretise_backward = real
+            concretise.concretise_backward = real
     finally:
-        fixpoint.GLOBAL_WITNESS_STEPS = old
+        concretise.GLOBAL_WITNESS_STEPS = old
     del product
     assert calls and calls[-1] is not None  # the step-by-step run exists whenever the global one does
     assert out.witness is not None and fixpoint.replay(system, out.witness) == []

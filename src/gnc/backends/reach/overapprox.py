@@ -73,9 +73,9 @@ class HullOutcome:
 
 def _hull_pieces(P, data, product, search):
     """``post_t(P)`` as one polyhedron (the hull of the exact engine's time pieces)."""
-    from gnc.backends.reach.fixpoint import _time_pieces
+    from gnc.backends.reach.search import time_pieces
 
-    pieces = _time_pieces(P, data, product.index, product.space.dim)
+    pieces = time_pieces(P, data, product.index, product.space.dim)
     H = pieces[0][1]
     if len(pieces) > 1:
         from ppl import NNC_Polyhedron
@@ -90,15 +90,15 @@ def overapproximate(system: System, product, search, targets, max_work: int,
                     deadline: float | None) -> HullOutcome:
     """Iterate the convex-hull abstraction to its fixpoint (see the module docstring).
 
-    ``product`` and ``search`` are the exact engine's :class:`_Product` and :class:`_Search`
+    ``product`` and ``search`` are the exact engine's :class:`~.search.Product` and :class:`~.search.Search`
     (for the location data and the discrete-value keys); ``targets`` its unsafe targets.
     ``max_work`` bounds the number of bucket processings, ``deadline`` (``time.perf_counter``)
     the time; either stops the phase with ``complete = False``.
     """
     from ppl import NNC_Polyhedron
 
-    from gnc.backends.reach.fixpoint import (
-        _constraints_to_ppl, _discrete_holds, _intersect, _polyhedron, jump_image)
+    from gnc.backends.reach.polyhedra import constraints_to_ppl, intersect, polyhedron
+    from gnc.backends.reach.search import discrete_holds, jump_image
 
     t0 = time.perf_counter()
     space = product.space
@@ -112,7 +112,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
     guards: dict[int, list] = {}
     widened = 0
 
-    def key_polyhedron(key: tuple):
+    def keypolyhedron(key: tuple):
         from ppl import Variable
 
         P = NNC_Polyhedron(dim, "universe")
@@ -146,7 +146,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
                 new.H79_widening_assign(old)
                 new.intersection_assign(data.invariant)
                 if key and any(v is not None for v in key):
-                    new.intersection_assign(key_polyhedron(key))
+                    new.intersection_assign(keypolyhedron(key))
                 widened += 1
             H[b] = _hull_pieces(new, data, product, search)
         if b not in queued:
@@ -154,11 +154,11 @@ def overapproximate(system: System, product, search, targets, max_work: int,
             waiting.append(b)
 
     for d in system.initial.disjuncts:
-        init_poly = _polyhedron(dim, _constraints_to_ppl(d.constraints, product.index))
+        init_poly = polyhedron(dim, constraints_to_ppl(d.constraints, product.index))
         for locs in product.all_tuples(d):
             locs = tuple(locs)
             data = product.data(locs)
-            P = _intersect(init_poly, data.invariant)
+            P = intersect(init_poly, data.invariant)
             if P.is_empty():
                 continue
             key = search.key(P) if search.discrete_dims else ()
@@ -179,12 +179,12 @@ def overapproximate(system: System, product, search, targets, max_work: int,
         for n, d, pattern, U in targets.at(locs):
             if locs in hit_locations:
                 break
-            if _discrete_holds(d.constraints, key, search) and not P.is_disjoint_from(U):
+            if discrete_holds(d.constraints, key, search) and not P.is_disjoint_from(U):
                 hit_locations.add(locs)
         fixed = search.fixed_discrete(key)
         out = edges.setdefault(locs, set())
         for jump in data.jumps:
-            if not jump.consistent or not _discrete_holds(jump.guard, key, search):
+            if not jump.consistent or not discrete_holds(jump.guard, key, search):
                 continue
             S = jump_image(P, jump, guards, product, dim, fixed)
             if S.is_empty():

@@ -1,0 +1,320 @@
+"""The PPL adapter of the fixpoint engine: exact conversions and the polyhedral operators.
+
+Everything here is a function of NNC polyhedra (``pplpy``) and IR constraints, independent of
+the search: conversions between :class:`~gnc.ir.automaton.Constraint` and PPL constraints
+(integer-scaled, exact), the time elapse ``P (+) cone(R)`` and its positive-dwell variant, the
+simultaneous affine reset, intersection, and a float bounding box used as a sound negative
+prefilter for containment.  The semantics these operators implement is described in
+:mod:`gnc.backends.reach.fixpoint`.  ``ppl`` is imported inside the functions, so importing this
+module costs nothing until a polyhedron is built.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from math import lcm
+from typing import Any, Iterable, Mapping, Sequence
+
+from gnc.ir.automaton import Constraint, LinExpr
+
+
+def scaled(coeffs: Mapping[int, Fraction], const: Fraction) -> tuple[dict[int, int], int]:
+    """Multiply ``sum c_i z_i + c0`` by the lcm of its denominators: integer coefficients."""
+    m = 1
+    for c in list(coeffs.values()) + [const]:
+        m = lcm(m, c.denominator)
+    return {i: int(c * m) for i, c in coeffs.items() if c != 0}, int(const * m)
+
+
+def ppl_expr(coeffs: Mapping[int, int], const: int):
+    from ppl import Linear_Expression, Variable
+
+    e = Linear_Expression(const)
+    for i, c in coeffs.items():
+        e += c * Variable(i)
+    return e
+
+
+def ppl_constraint(coeffs: Mapping[int, Fraction], const: Fraction, rel: str):
+    ic, k = scaled(coeffs, const)
+    e = ppl_expr(ic, k)
+    if rel == "<=":
+        return e <= 0
+    if rel == "<":
+        return e < 0
+    if rel == ">=":
+        return e >= 0
+    if rel == ">":
+        return e > 0
+    return e == 0
+
+
+@dataclass(frozen=True, slots=True)
+class Space:
+    """The dimensions: one per variable of the system, in declaration order."""
+
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    def index(self) -> dict[str, int]:
+        return {n: i for i, n in enumerate(self.names)}
+
+
+def constraints_to_ppl(constraints: Iterable[Constraint], index: Mapping[str, int]) -> list:
+    out = []
+    for c in constraints:
+        out.append(ppl_constraint({index[n]: q for n, q in c.expr.coeffs}, c.expr.const, c.rel))
+    return out
+
+
+def polyhedron(dim: int, ppl_constraints: Iterable[Any]):
+    from ppl import NNC_Polyhedron
+
+    p = NNC_Polyhedron(dim, "universe")
+    for c in ppl_constraints:
+        p.add_constraint(c)
+    return p
+
+
+def from_ppl_constraint(c, names: Sequence[str]) -> Constraint:
+    coeffs = {names[i]: Fraction(int(a)) for i, a in enumerate(c.coefficients()) if a != 0}
+    expr = LinExpr.of(coeffs, Fraction(int(c.inhomogeneous_term())))
+    if c.is_equality():
+        rel = "="
+    elif c.is_strict_inequality():
+        rel = ">"
+    else:
+        rel = ">="
+    return Constraint(expr, rel)  # type: ignore[arg-type]
+
+
+def moving_invariant(inv: Sequence[Constraint], rays, index: Mapping[str, int], dim: int):
+    """The invariant constraints that moving along some generator of ``cone(R)`` can violate.
+
+    With ``P <= I`` and a constraint ``a.x REL b`` whose value no ray increases (``a.r <= 0``
+    for ``<``/``<=``, ``a.r >= 0`` for ``>``/``>=``, ``a.r = 0`` for ``=`` and for every line),
+    ``p + sum lambda_i r_i`` satisfies it for every ``p in P``, so ``(P (+) cone(R)) & I`` equals
+    ``(P (+) cone(R)) & I_moving`` exactly.  ``None`` when no constraint can be violated.
+    """
+    if not rays:
+        return None
+    dirs = [([int(c) for c in g.coefficients()] + [0] * dim)[:dim] for g in rays]
+    lines = [g.is_line() for g in rays]
+    keep = []
+    for c in inv:
+        a = [Fraction(0)] * dim
+        for n, q in c.expr.coeffs:
+            a[index[n]] = q
+        for d, is_line in zip(dirs, lines):
+            v = sum(ai * di for ai, di in zip(a, d) if di)
+            if (v != 0 and (is_line or c.rel == "=")) or (v > 0 and c.rel in ("<", "<=")) \
+                    or (v < 0 and c.rel in (">", ">=")):
+                keep.append(c)
+                break
+    return polyhedron(dim, constraints_to_ppl(keep, index)) if keep else None
+
+
+def from_generators(gs, dim: int):
+    """An NNC polyhedron of exactly ``dim`` dimensions from generators.
+
+    ``NNC_Polyhedron(gs)`` would infer the dimension from the highest non-zero coefficient, and
+    embedding the missing ones would leave them unconstrained instead of at their zero value.
+    """
+    from ppl import NNC_Polyhedron
+
+    P = NNC_Polyhedron(dim, "empty")
+    P.add_generators(gs)
+    return P
+
+
+def elapse(P, rays):
+    """``P (+) cone(R)`` from generators; ``rays is None``: time cannot pass."""
+    from ppl import Generator_System, NNC_Polyhedron
+
+    if rays is None or not rays or P.is_empty():
+        return NNC_Polyhedron(P)
+    # Adding the rays to P's own generators inside PPL: no round trip of P's generators through
+    # Python objects (which costs more than the elapse itself on 10-dimensional states).
+    E = NNC_Polyhedron(P)
+    gs = Generator_System()
+    for r in rays:
+        gs.insert(r)
+    E.add_generators(gs)
+    return E
+
+
+def positive_elapse(P, rates: Sequence[Constraint], index: Mapping[str, int], dim: int):
+    """``{p + t r : p in P, t > 0, r in R}`` exactly, by projecting a lifted polyhedron.
+
+    Dimensions ``y`` (0..n-1, kept), ``delta`` (n..2n-1), ``t`` (2n): ``P`` embedded, then the
+    invertible map ``y := y + delta`` (so ``y - delta in P``), the homogenised rate constraints
+    ``A delta REL b t`` (strictness kept, exact for ``t > 0``) and ``t > 0``; PPL's removal of the
+    higher dimensions is the exact existential projection.  Every step is a PPL operation on
+    constraints (no generators through Python).
+    """
+    from ppl import NNC_Polyhedron, Variable
+
+    n = dim
+    Z = NNC_Polyhedron(P)
+    Z.add_space_dimensions_and_embed(n + 1)
+    for i in range(n):
+        Z.affine_image(Variable(i), Variable(i) + Variable(n + i))
+    for c in rates:
+        coeffs = {n + index[v]: q for v, q in c.expr.coeffs}
+        if c.expr.const != 0:
+            coeffs[2 * n] = c.expr.const
+        Z.add_constraint(ppl_constraint(coeffs, Fraction(0), c.rel))
+    Z.add_constraint(Variable(2 * n) > 0)
+    Z.remove_higher_space_dimensions(n)
+    return Z
+
+
+def affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int,
+                  fixed: Mapping[str, Fraction] | None = None):
+    """The image of ``P`` under the simultaneous reset ``x_v := e_v(x)`` (others unchanged).
+
+    ``fixed``: variables known to take one value throughout ``P`` (the discrete values of the
+    state's key), which makes a constant reset of them an invertible translation.
+    """
+    from ppl import NNC_Polyhedron
+
+    if not resets:
+        return NNC_Polyhedron(P)
+    fast = native_affine_image(P, resets, index, fixed or {})
+    if fast is not None:
+        return fast
+    return generator_affine_image(P, resets, index, dim)
+
+
+def generator_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int):
+    """The reset image of ``P`` computed generator by generator (any rational affine reset)."""
+    from ppl import Generator_System, NNC_Polyhedron, closure_point, line, point, ray
+
+    if not resets or P.is_empty():
+        return NNC_Polyhedron(P)
+    assigned = {index[v]: e for v, e in resets}
+    gs = Generator_System()
+    for g in P.minimized_generators():
+        coef = [Fraction(int(c)) for c in g.coefficients()]
+        coef += [Fraction(0)] * (dim - len(coef))
+        is_vertex = g.is_point() or g.is_closure_point()
+        div = Fraction(int(g.divisor())) if is_vertex else Fraction(0)
+        new = list(coef)
+        for i, e in assigned.items():
+            # A vertex p/div maps to (A p + c div)/div; a direction maps by the linear part only.
+            new[i] = sum((q * coef[index[n]] for n, q in e.coeffs), Fraction(0)) + e.const * div
+        m = 1
+        for q in new:
+            m = lcm(m, q.denominator)
+        ints = {i: int(q * m) for i, q in enumerate(new) if q != 0}
+        expr = ppl_expr(ints, 0)
+        if g.is_point():
+            gs.insert(point(expr, int(div * m)))
+        elif g.is_closure_point():
+            gs.insert(closure_point(expr, int(div * m)))
+        elif g.is_ray():
+            if not expr.is_zero():
+                gs.insert(ray(expr))
+        elif not expr.is_zero():
+            gs.insert(line(expr))
+    return from_generators(gs, dim)
+
+
+def native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int],
+                         fixed: Mapping[str, Fraction]):
+    """The reset image by PPL's own exact operations, or ``None`` when they cannot express it.
+
+    A simultaneous reset equals a sequence of single-variable maps when no reset expression reads
+    a variable that another (non-constant) reset assigns: the non-constant maps ``x_v := e_v(x)``
+    (integer coefficients; PPL's ``affine_image``, which may read ``x_v`` itself) go first, on
+    the old values, then every constant reset ``x_v := c`` is ``exists x_v`` followed by
+    ``q x_v = p`` for ``c = p/q`` -- or, when ``x_v = c0`` throughout ``P`` (``fixed``), the
+    invertible translation ``x_v := x_v + (c - c0)``, which PPL applies to the constraints without
+    a conversion to generators (the discrete-level resets of a lowered goal network).  Anything else (rational coefficients, chained reads) returns
+    ``None`` and is mapped generator by generator by :func:`affine_image`.
+    """
+    from ppl import NNC_Polyhedron, Variable
+
+    constant = [(v, e.const) for v, e in resets if e.is_constant()]
+    moving = [(v, e) for v, e in resets if not e.is_constant()]
+    assigned = {v for v, _ in moving}
+    for v, e in moving:
+        if any(c.denominator != 1 for _, c in e.coeffs) or e.const.denominator != 1:
+            return None
+        if any(n in assigned and n != v for n, _ in e.coeffs):
+            return None
+    Q = NNC_Polyhedron(P)
+    for v, e in moving:
+        Q.affine_image(Variable(index[v]), ppl_expr({index[n]: int(q) for n, q in e.coeffs}, int(e.const)))
+    for v, c in constant:
+        x = Variable(index[v])
+        c0 = fixed.get(v)
+        if c0 is not None and v not in assigned:
+            shift = c - c0
+            if shift.denominator == 1:
+                if shift:
+                    Q.affine_image(x, x + int(shift))
+                continue
+        Q.unconstrain(x)
+        Q.add_constraint(c.denominator * x == c.numerator)
+    return Q
+
+
+def intersect(P, Q):
+    from ppl import NNC_Polyhedron
+
+    R = NNC_Polyhedron(P)
+    R.intersection_assign(Q)
+    return R
+
+
+_INF = float("inf")
+
+
+def bounding_box(P) -> tuple:
+    """The bounding box of the closure of ``P`` in floats, as ``(lows, highs)``: a containment prefilter.
+
+    Correctly rounded division is monotone, so for rationals ``a <= b`` the floats satisfy
+    ``fl(a) <= fl(b)``: ``P <= Q`` implies ``box_within(bounding_box(P), bounding_box(Q))``, and a box that is not
+    within the other proves non-containment without asking PPL.  Only a negative answer is used.
+    """
+    d = P.space_dimension()
+    lo = [_INF] * d
+    hi = [-_INF] * d
+    for g in P.generators():  # not minimised: redundant generators do not change the box
+        c = g.coefficients()
+        if g.is_point() or g.is_closure_point():
+            div = int(g.divisor())
+            for i in range(d):
+                v = int(c[i]) / div
+                if v < lo[i]:
+                    lo[i] = v
+                if v > hi[i]:
+                    hi[i] = v
+        else:
+            line = g.is_line()
+            for i in range(d):
+                a = c[i]
+                if a > 0 or (line and a != 0):
+                    hi[i] = _INF
+                if a < 0 or (line and a != 0):
+                    lo[i] = -_INF
+    return tuple(lo), tuple(hi)
+
+
+def box_within(inner: tuple, outer: tuple) -> bool:
+    """Whether box ``inner`` lies within box ``outer`` (necessary for containment)."""
+    ilo, ihi = inner
+    olo, ohi = outer
+    for a, b in zip(olo, ilo):
+        if a > b:
+            return False
+    for a, b in zip(ihi, ohi):
+        if a > b:
+            return False
+    return True

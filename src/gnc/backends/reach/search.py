@@ -1,0 +1,620 @@
+"""The exact forward search of the fixpoint engine: the product, the passed list, :func:`explore`.
+
+* :class:`Product` -- the parallel composition built on the fly: per location tuple its
+  invariant, rate cone, moving invariant and joint jumps, computed once;
+* :func:`time_pieces` and :func:`jump_image` -- the exact time and jump successors, the latter
+  shared with the over-approximation (:mod:`.overapprox`);
+* :class:`Search` -- the passed list, indexed by location tuple and discrete valuation, with
+  subsumption against only the relevant stored states;
+* :func:`explore` -- the passed/waiting-list fixpoint, whose hits are concretised by
+  :mod:`.concretise`.
+
+The semantics is described in :mod:`gnc.backends.reach.fixpoint`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from fractions import Fraction
+from itertools import product as cartesian
+from typing import Any, Iterable, Literal, Mapping, Sequence
+
+from gnc.backends.reach.concretise import Witness, concretise
+from gnc.backends.reach.polyhedra import (
+    Space, affine_image, bounding_box, box_within, constraints_to_ppl, elapse, from_ppl_constraint,
+    intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr)
+from gnc.ir.automaton import Constraint, LinExpr, RegionDisjunct, System, Transition
+
+
+FIXED_RATES: dict[str, Fraction] = {"clock": Fraction(1), "discrete": Fraction(0), "parameter": Fraction(0)}
+"""Variable kinds whose rate HyTech fixes in every location."""
+
+
+Verdict = Literal["safe", "unsafe", "inconclusive"]
+
+
+@dataclass(frozen=True, slots=True)
+class FixpointStats:
+    symbolic_states: int
+    locations_reached: int
+    iterations: int
+    seconds: float
+    jumps_tried: int
+
+
+@dataclass(frozen=True, slots=True)
+class FixpointOutcome:
+    """The engine's answer.
+
+    ``unsafe_parameters`` is a union of conjunctions over the parameters (each a tuple of
+    :class:`Constraint`), ``None`` for a model without parameters; it is complete only when
+    ``complete`` (the search reached its fixpoint).  ``reason`` says why a search is
+    inconclusive.
+    """
+
+    verdict: Verdict
+    witness: Witness | None
+    unsafe_parameters: tuple[tuple[Constraint, ...], ...] | None
+    stats: FixpointStats
+    complete: bool
+    reason: str | None = None
+    reached_unsafe: tuple[int, ...] = ()
+    reached_locations: tuple[tuple[str, ...], ...] = ()
+    #: with ``keep_reach``: the reached set, ``(location tuple, constraints)`` per symbolic state
+    reach: tuple[tuple[tuple[str, ...], tuple[Constraint, ...]], ...] = ()
+
+    def reach_contains(self, locs: tuple[str, ...], values: Mapping[str, Fraction]) -> bool:
+        """Whether the point ``values`` in location tuple ``locs`` lies in the kept reached set."""
+        return any(l == locs and all(c.holds(values) for c in cons) for l, cons in self.reach)
+
+
+@dataclass(frozen=True, slots=True)
+class _Jump:
+    """A joint discrete step of the product: who moves, along which edges, to which tuple."""
+
+    label: str | None
+    moves: tuple[tuple[int, Transition], ...]
+    target: tuple[str, ...]
+    guard: tuple[Constraint, ...]
+    resets: tuple[tuple[str, LinExpr], ...]
+    consistent: bool
+
+
+@dataclass
+class LocData:
+    invariant: Any  # NNC_Polyhedron
+    invariant_constraints: tuple[Constraint, ...]
+    rates: tuple[Constraint, ...]  # over derivative names (variable names)
+    rate_rays: Any | None  # list of PPL generators of cone(R), None when R is empty
+    jumps: tuple[_Jump, ...]
+    #: cone(R) from R's generators is exact (R bounded and closed); otherwise time successors are
+    #: split into a zero-dwell and a positive-dwell piece (see :func:`time_pieces`)
+    closed_bounded: bool = True
+    #: the invariant constraints some direction of cone(R) can violate (``None``: none can), the
+    #: only ones the "any" time piece must be intersected with (see :func:`moving_invariant`)
+    moving_invariant: Any | None = None
+
+
+class Product:
+    """Location-tuple data of the parallel composition, computed once per tuple."""
+
+    def __init__(self, system: System) -> None:
+        self.system = system
+        self.automata = system.automata
+        self.space = Space(tuple(v.name for v in system.variables), tuple(v.kind for v in system.variables))
+        self.index = self.space.index()
+        self.label_owners: dict[str, tuple[int, ...]] = {}
+        for i, a in enumerate(self.automata):
+            for lab in a.synclabs:
+                self.label_owners.setdefault(lab, ())
+                self.label_owners[lab] += (i,)
+        self._cache: dict[tuple[str, ...], LocData] = {}
+        self._ppl_cache: dict[Constraint, Any] = {}
+        self._rate_cache: dict[tuple, tuple] = {}
+        self._moving_cache: dict[tuple, Any] = {}
+
+    def data(self, locs: tuple[str, ...]) -> LocData:
+        d = self._cache.get(locs)
+        if d is None:
+            d = self._build(locs)
+            self._cache[locs] = d
+        return d
+
+    def _build(self, locs: tuple[str, ...]) -> LocData:
+        inv: list[Constraint] = []
+        rates: list[Constraint] = []
+        for a, name in zip(self.automata, locs):
+            loc = a.location(name)
+            inv.extend(loc.invariant)
+            rates.extend(loc.rates)
+        for name, kind in zip(self.space.names, self.space.kinds):
+            if kind in FIXED_RATES:
+                rates.append(Constraint(LinExpr.of({name: 1}, -FIXED_RATES[kind]), "="))
+        invariant = polyhedron(self.space.dim, self.ppl(inv))
+        # many tuples share one rate set (the automata that move are few): its cone once
+        key = tuple(rates)
+        got = self._rate_cache.get(key)
+        if got is None:
+            R = polyhedron(self.space.dim, self.ppl(rates))
+            closed_bounded = R.is_empty() or (R.is_bounded() and R.is_topologically_closed())
+            got = self._rate_cache[key] = (closed_bounded, self._cone(rates))
+        closed_bounded, cone = got
+        mkey = (tuple(inv), key)
+        moving = self._moving_cache.get(mkey, False)
+        if moving is False:
+            moving = self._moving_cache[mkey] = moving_invariant(inv, cone, self.index, self.space.dim)
+        return LocData(invariant, tuple(inv), tuple(rates), cone, tuple(self._jumps(locs)),
+                        closed_bounded, moving)
+
+    def ppl(self, constraints: Iterable[Constraint]) -> list:
+        """PPL constraints of IR constraints, each converted once per product."""
+        out = []
+        for c in constraints:
+            got = self._ppl_cache.get(c)
+            if got is None:
+                got = self._ppl_cache[c] = constraints_to_ppl((c,), self.index)[0]
+            out.append(got)
+        return out
+
+    def _cone(self, rates: Sequence[Constraint]):
+        """Generators of cone(R) as rays/lines, or ``None`` when R is empty (time cannot pass)."""
+        from ppl import line, ray
+
+        R = polyhedron(self.space.dim, self.ppl(rates))
+        if R.is_empty():
+            return None
+        out = []
+        for g in R.minimized_generators():
+            e = ppl_expr({i: int(c) for i, c in enumerate(g.coefficients()) if c != 0}, 0)
+            if g.is_line():
+                out.append(line(e))
+            elif not e.is_zero():
+                out.append(ray(e))  # points, closure points and rays all give directions
+        return out
+
+    def _jumps(self, locs: tuple[str, ...]) -> Iterable[_Jump]:
+        for i, (a, name) in enumerate(zip(self.automata, locs)):
+            for t in a.location(name).transitions:
+                if t.label is None:
+                    yield self._joint(None, ((i, t),), locs)
+        for lab, owners in self.label_owners.items():
+            choices = []
+            for i in owners:
+                edges = [t for t in self.automata[i].location(locs[i]).transitions if t.label == lab]
+                if not edges:
+                    break  # an owner that does not offer the label blocks it (HyTech)
+                choices.append([(i, t) for t in edges])
+            else:
+                for combo in cartesian(*choices):
+                    yield self._joint(lab, tuple(combo), locs)
+
+    def _joint(self, label: str | None, moves: tuple[tuple[int, Transition], ...], locs) -> _Jump:
+        target = list(locs)
+        guard: list[Constraint] = []
+        resets: dict[str, LinExpr] = {}
+        consistent = True
+        for i, t in moves:
+            target[i] = t.target
+            guard.extend(t.guard)
+            for r in t.resets:
+                if r.var in resets:
+                    # Two automata assign the same variable on a joint jump: both hold, so the
+                    # assigned values must agree (a constraint on the pre-state).
+                    diff = resets[r.var] - r.expr
+                    if diff.is_constant():
+                        consistent = consistent and diff.const == 0
+                    else:
+                        guard.append(Constraint(LinExpr.of(diff.coeffs, diff.const), "="))
+                else:
+                    resets[r.var] = r.expr
+        return _Jump(label, moves, tuple(target), tuple(guard), tuple(sorted(resets.items())), consistent)
+
+    def all_tuples(self, disjunct: RegionDisjunct) -> Iterable[tuple[str, ...]]:
+        """Location tuples matching a region disjunct (unnamed automata: any location)."""
+        fixed = dict(disjunct.locations)
+        per = []
+        for a in self.automata:
+            if a.name in fixed:
+                per.append([fixed[a.name]])
+            else:
+                per.append(list(a.location_names))
+        return cartesian(*per)
+
+
+def time_pieces(P, data: "LocData", index: Mapping[str, int], dim: int) -> list[tuple[str, Any]]:
+    """The time successors of ``P`` (inside the invariant) as ``(dwell mode, polyhedron)`` pieces.
+
+    ``"any"``: one exact piece ``P (+) cone(R)`` (``R`` bounded and closed); ``"zero"`` and
+    ``"positive"``: ``P`` itself and the positive-time successors, when ``cone(R)`` from
+    generators would add closure points (``R`` unbounded or with strict constraints).
+    """
+    from ppl import NNC_Polyhedron
+
+    if data.rate_rays is None:
+        return [("zero", P)]
+    if not data.rate_rays:
+        return [("any", NNC_Polyhedron(P))]  # R = {0}: time passes and nothing moves; P <= I
+    if data.closed_bounded:
+        E = elapse(P, data.rate_rays)
+        if data.moving_invariant is not None:
+            E.intersection_assign(data.moving_invariant)
+        return [("any", E)]
+    pos = intersect(positive_elapse(P, data.rates, index, dim), data.invariant)
+    pieces = [("zero", P)]
+    if not pos.is_empty():
+        pieces.append(("positive", pos))
+    return pieces
+
+
+def jump_image(poly, jump, guards: dict, product, dim: int, fixed):
+    """The states a jump leads to from ``poly``: guard, resets, then the target's invariant.
+
+    One operator for both phases (the exact search and the over-approximation).  ``guards``
+    caches each jump's guard as PPL constraints.  No emptiness test before the image: the image of
+    an empty set is empty, and the caller's one test afterwards saves a conversion per jump.
+    """
+    from ppl import NNC_Polyhedron
+
+    G = NNC_Polyhedron(poly)
+    if jump.guard:
+        guard = guards.get(id(jump))
+        if guard is None:
+            guard = guards[id(jump)] = product.ppl(jump.guard)
+        for c in guard:
+            G.add_constraint(c)
+    P = affine_image(G, jump.resets, product.index, dim, fixed)
+    P.intersection_assign(product.data(jump.target).invariant)
+    return P
+
+
+@dataclass
+class State:
+    locs: tuple[str, ...]
+    poly: Any
+    parent: int | None
+    jump: _Jump | None
+    init: RegionDisjunct | None
+    depth: int
+    mode: str = "any"  #: the dwell of this state's time piece: "any", "zero" or "positive"
+    dead: bool = False
+    #: the fixed values of the discrete variables (``None`` where not fixed), see :meth:`Search.key`
+    key: tuple | None = None
+    #: the entry set (before the time elapse) whose time piece ``poly`` is; never mutated
+    entry: Any = None
+    #: the bounding box of ``poly``'s closure, see :func:`bounding_box` (computed on first use)
+    box: tuple | None = None
+
+    def bounds(self) -> tuple:
+        if self.box is None:
+            self.box = bounding_box(self.poly)
+        return self.box
+
+
+@dataclass
+class Search:
+    """The passed list: per location tuple, the stored states, indexed by their discrete values.
+
+    ``P <= Q`` requires every discrete variable that ``P`` fixes to lie in ``Q``'s range, and a
+    discrete variable that ``P`` leaves free to be free in ``Q`` too; states are filed under the
+    tuple of their fixed discrete values (``None`` where not fixed), and a new state is compared
+    only with the states filed under its key with some entries widened to ``None`` (an index,
+    not an approximation).  Counters, modes and ids kept in discrete variables then cost one
+    bucket each instead of a scan of all states of the location tuple.
+    """
+
+    product: Product
+    states: list[State] = field(default_factory=list)
+    passed: dict[tuple[str, ...], dict[tuple, list[int]]] = field(default_factory=dict)
+    jumps_tried: int = 0
+    discrete_dims: tuple[int, ...] = ()
+
+    def key(self, poly) -> tuple:
+        from ppl import Linear_Expression, Variable
+
+        out = []
+        for i in self.discrete_dims:
+            e = Linear_Expression(Variable(i))
+            lo, hi = poly.minimize(e), poly.maximize(e)
+            if lo["bounded"] and hi["bounded"] and lo["inf_n"] * hi["sup_d"] == hi["sup_n"] * lo["inf_d"]:
+                out.append(Fraction(int(lo["inf_n"]), int(lo["inf_d"])))
+            else:
+                out.append(None)
+        return tuple(out)
+
+    def fixed_discrete(self, key: tuple | None) -> dict[str, Fraction]:
+        """The discrete variables that ``key`` fixes, with their values."""
+        if not key:
+            return {}
+        names = self.product.space.names
+        return {names[i]: v for i, v in zip(self.discrete_dims, key) if v is not None}
+
+    def successor_key(self, parent: tuple, resets: Sequence[tuple[str, LinExpr]], poly) -> tuple:
+        """The key of a non-empty successor of a state with key ``parent``, without an LP where possible.
+
+        Discrete variables have rate 0 and a jump only intersects (guard, invariant) and resets, so
+        a value fixed in the parent stays fixed unless reset, and a constant reset fixes it; only
+        a variable free in the parent or reset to an expression needs :meth:`key`'s two LPs.
+        """
+        reset = dict(resets)
+        names = self.product.space.names
+        out = []
+        for i, v in zip(self.discrete_dims, parent):
+            e = reset.get(names[i])
+            if e is not None and e.is_constant():
+                out.append(e.const)
+            elif e is None and v is not None:
+                out.append(v)
+            else:
+                return self.key(poly)
+        return tuple(out)
+
+    def covered_in_time(self, locs: tuple[str, ...], poly, key: tuple) -> bool:
+        """Whether a stored time-closed state of ``locs`` contains ``poly``, hence all its time successors.
+
+        A state of mode ``"any"`` is ``Q = (S (+) cone(R)) & I`` and one of mode ``"positive"`` is
+        ``{s + t r : t > 0, r in R} & I``; both are closed under the time successors of their
+        location tuple (``R`` and ``I`` convex: ``t r + t' r' = (t + t') r''`` with ``r'' in R``), so
+        ``poly <= Q`` makes every piece of ``post_t(poly)`` a subset of ``Q`` -- the time elapse
+        need not be computed.  ``"zero"`` states (no dwell) are not time-closed and are skipped.
+        """
+        buckets = self.passed.get(locs)
+        if not buckets:
+            return False
+        box = None
+        for k in self._candidates(key, buckets):
+            for j in buckets.get(k, ()):
+                Q = self.states[j]
+                if Q.mode == "zero":
+                    continue
+                if box is None:
+                    box = bounding_box(poly)
+                if box_within(box, Q.bounds()) and Q.poly.contains(poly):
+                    return True
+        return False
+
+    @staticmethod
+    def _candidates(key: tuple, buckets: Mapping[tuple, list[int]]) -> list[tuple]:
+        """The bucket keys whose states may contain a state with discrete values ``key``."""
+        fixed = [i for i, v in enumerate(key) if v is not None]
+        if len(fixed) > 8:  # too many patterns: compare with every state of the tuple
+            return list(buckets)
+        candidates = []
+        for mask in range(1 << len(fixed)):
+            k = list(key)
+            for b, i in enumerate(fixed):
+                if mask >> b & 1:
+                    k[i] = None
+            candidates.append(tuple(k))
+        return candidates
+
+    def add(self, st: State, checked_below: int = 0) -> bool:
+        """Store ``st`` unless an earlier state of its tuple contains it; retire the ones it contains.
+
+        ``checked_below``: the time-closed states numbered below it are known not to contain
+        ``st`` (:meth:`covered_in_time` said so for a subset of ``st.poly``), and are skipped.
+        """
+        buckets = self.passed.setdefault(st.locs, {})
+        if st.key is None:
+            st.key = self.key(st.poly) if self.discrete_dims else ()
+        key = st.key
+        for k in self._candidates(key, buckets):
+            for j in buckets.get(k, ()):
+                Q = self.states[j]
+                if j < checked_below and Q.mode != "zero":
+                    continue
+                if box_within(st.bounds(), Q.bounds()) and Q.poly.contains(st.poly):
+                    return False
+        same = buckets.setdefault(key, [])
+        keep = []
+        for j in same:
+            old = self.states[j]
+            if box_within(old.bounds(), st.bounds()) and st.poly.contains(old.poly):
+                self.states[j].dead = True  # its successors are among st's
+            else:
+                keep.append(j)
+        keep.append(len(self.states))
+        buckets[key] = keep
+        self.states.append(st)
+        return True
+
+
+def discrete_holds(constraints: Iterable[Constraint], key: tuple, search: Search) -> bool:
+    """``False`` when a constraint over fixed discrete variables alone is false at ``key``.
+
+    Exact rational evaluation, a prefilter only: a ``True`` answer still goes through the
+    polyhedral intersection (a guard or an unsafe region disjoint from the state's discrete
+    values then costs no polyhedron).
+    """
+    fixed = search.fixed_discrete(key)
+    if not fixed:
+        return True
+    for c in constraints:
+        if c.expr.coeffs and all(n in fixed for n, _ in c.expr.coeffs) and not c.holds(fixed):
+            return False
+    return True
+
+
+class Targets:
+    """The unsafe disjuncts as ``(index, disjunct, location pattern, polyhedron)``, looked up by tuple."""
+
+    def __init__(self, product: Product, system: System) -> None:
+        self.all = []
+        for n, d in enumerate(system.unsafe.disjuncts):
+            pattern = {}
+            ok = True
+            for aut, loc in d.locations:
+                idx = next((i for i, a in enumerate(product.automata) if a.name == aut), None)
+                if idx is None:
+                    ok = False
+                    break
+                if idx in pattern and pattern[idx] != loc:
+                    ok = False  # two different locations of one automaton: the disjunct is empty
+                    break
+                pattern[idx] = loc
+            if ok:
+                self.all.append((n, d, pattern, polyhedron(product.space.dim,
+                                                            constraints_to_ppl(d.constraints, product.index))))
+        self._by_tuple: dict[tuple[str, ...], list] = {}
+
+    def at(self, locs: tuple[str, ...]) -> list:
+        """The targets whose location pattern matches ``locs`` (computed once per tuple)."""
+        got = self._by_tuple.get(locs)
+        if got is None:
+            got = [t for t in self.all if all(locs[i] == loc for i, loc in t[2].items())]
+            self._by_tuple[locs] = got
+        return got
+
+
+def explore(system: System, max_states: int = 100_000, timeout: float | None = None,
+            keep_reach: bool = False, relevant: frozenset | set | None = None,
+            product: "Product | None" = None, t0: float | None = None) -> FixpointOutcome:
+    """Run the fixpoint on ``system`` and return this engine's :class:`FixpointOutcome`.
+
+    Parameters
+    ----------
+    system
+        A validated system (``system.validate()`` returned no error).
+    max_states
+        Bound on the stored symbolic states; reaching it makes the answer *inconclusive*
+        unless an exact counterexample was already found.
+    timeout
+        Wall-clock seconds before giving up (then *inconclusive*, or *unsafe* with a witness).
+    keep_reach
+        Return the reached set too (as IR constraints; for tests and tools).
+    relevant
+        Explore only these location tuples (``None``: all).  Sound when every location tuple
+        from which the unsafe region is reachable is in the set and the set is closed under
+        predecessors of its members that can reach it -- the backward closure of the hit
+        locations in an over-approximation's location graph (:mod:`.overapprox`): then the
+        states computed in the set, the hits, witnesses and parameter region are exactly those
+        of the unrestricted search.
+    """
+    from ppl import NNC_Polyhedron
+
+    if t0 is None:
+        t0 = time.perf_counter()
+    if product is None:
+        product = Product(system)
+    space = product.space
+    guards: dict[int, list] = {}  # PPL constraints of each joint jump's guard (jumps are cached per tuple)
+    search = Search(product, discrete_dims=tuple(
+        i for i, k in enumerate(space.kinds) if k == "discrete"))
+    targets = Targets(product, system)
+    params = system.parameters
+    waiting: deque[int] = deque()
+    hits: list[tuple[int, Any, RegionDisjunct]] = []
+    reached_unsafe: set[int] = set()
+    reason: str | None = None
+
+    for d in system.initial.disjuncts:
+        init_poly = polyhedron(space.dim, constraints_to_ppl(d.constraints, product.index))
+        for locs in product.all_tuples(d):
+            if relevant is not None and tuple(locs) not in relevant:
+                continue
+            data = product.data(tuple(locs))
+            P = intersect(init_poly, data.invariant)
+            if P.is_empty():
+                continue
+            for mode, piece in time_pieces(P, data, product.index, space.dim):
+                st = State(tuple(locs), piece, None, None, d, 0, mode, entry=P)
+                if search.add(st):
+                    waiting.append(len(search.states) - 1)
+
+    iterations = 0
+    complete = True
+    early: Witness | None = None
+    while waiting:
+        if len(search.states) >= max_states:
+            complete, reason = False, f"the bound of {max_states} symbolic states was reached"
+            break
+        if timeout is not None and time.perf_counter() - t0 > timeout:
+            complete, reason = False, f"the time limit of {timeout} s was reached"
+            break
+        k = waiting.popleft()
+        st = search.states[k]
+        iterations = max(iterations, st.depth + 1)
+        for n, d, pattern, U in targets.at(st.locs):
+            if discrete_holds(d.constraints, st.key, search) and not st.poly.is_disjoint_from(U):
+                hits.append((k, intersect(st.poly, U), d))
+                reached_unsafe.add(n)
+                if not params and early is None:
+                    # no parameter region to complete: the first exact witness settles it
+                    early = concretise(system, product, search, k, d)
+        if early is not None:
+            complete = False
+            break
+        if st.dead:
+            continue
+        data = product.data(st.locs)
+        for jump in data.jumps:
+            if timeout is not None and time.perf_counter() - t0 > timeout:
+                # checked per jump too: one state's successors are a bounded but not small amount of work
+                complete, reason = False, f"the time limit of {timeout} s was reached"
+                break
+            if not jump.consistent or not discrete_holds(jump.guard, st.key, search):
+                continue
+            if relevant is not None and jump.target not in relevant:
+                continue  # no run to the unsafe region passes there
+            search.jumps_tried += 1
+            P = jump_image(st.poly, jump, guards, product, space.dim, search.fixed_discrete(st.key))
+            tdata = product.data(jump.target)
+            if P.is_empty():
+                continue
+            key = search.successor_key(st.key, jump.resets, P) if search.discrete_dims else ()
+            if search.covered_in_time(jump.target, P, key):
+                continue  # every time successor is already stored
+            checked = len(search.states)
+            for mode, piece in time_pieces(P, tdata, product.index, space.dim):
+                nst = State(jump.target, piece, k, jump, None, st.depth + 1, mode, key=key, entry=P)
+                # The "any" and "zero" pieces contain P, so no time-closed state checked above
+                # contains them; a "positive" piece need not contain P and is checked in full.
+                if search.add(nst, checked if mode != "positive" else 0):
+                    waiting.append(len(search.states) - 1)
+        if not complete:
+            break
+
+    stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
+        len(search.states), len(search.passed), iterations, time.perf_counter() - t0, search.jumps_tried)
+
+    unsafe_params = _parameter_region(hits, space, params) if params else None
+    witness = early
+    for k, Q, d in hits if witness is None else ():
+        witness = concretise(system, product, search, k, d)
+        if witness is not None:
+            break
+    extra: dict[str, Any] = dict(reached_unsafe=tuple(sorted(reached_unsafe)), reached_locations=tuple(search.passed))
+    if keep_reach:
+        extra["reach"] = tuple(
+            (st.locs, tuple(from_ppl_constraint(c, space.names) for c in st.poly.minimized_constraints()))
+            for st in search.states)
+    if witness is not None:
+        return FixpointOutcome("unsafe", witness, unsafe_params, stats(), complete, reason, **extra)
+    if hits:
+        return FixpointOutcome("inconclusive", None, unsafe_params, stats(), complete,
+                               "the unsafe region is reached only in the closure of the computed states; "
+                               "no exact witness exists along the symbolic paths found", **extra)
+    if not complete:
+        return FixpointOutcome("inconclusive", None, unsafe_params, stats(), False, reason, **extra)
+    return FixpointOutcome("safe", None, unsafe_params, stats(), True, None, **extra)
+
+
+def _parameter_region(hits, space: Space, params: Sequence[str]) -> tuple[tuple[Constraint, ...], ...]:
+    """Project every hit on the parameters; drop pieces contained in others."""
+    from ppl import NNC_Polyhedron, Variable
+
+    keep_dims = {i for i, n in enumerate(space.names) if n in params}
+    pieces: list[Any] = []
+    for _, Q, _ in hits:
+        R = NNC_Polyhedron(Q)
+        for i in range(space.dim):
+            if i not in keep_dims:
+                R.unconstrain(Variable(i))
+        if any(p.contains(R) for p in pieces):
+            continue
+        pieces = [p for p in pieces if not R.contains(p)] + [R]
+    out = []
+    for R in pieces:
+        out.append(tuple(from_ppl_constraint(c, space.names) for c in R.minimized_constraints()))
+    return tuple(out)
