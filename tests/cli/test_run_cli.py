@@ -85,6 +85,16 @@ def test_bad_inject_is_exit_2_with_a_diagnostic(capsys, inject, code, hint):
         assert hint in err
 
 
+@pytest.mark.parametrize("command", ["run", "campaign"])
+@pytest.mark.parametrize("option", [("--seed", "-1"), ("--max-time", "-1"), ("--max-time", "0"),
+                                    ("--max-time", "nan"), ("--max-time", "inf")])
+def test_bad_seed_or_budget_is_rt020_not_an_internal_error(capsys, command, option):
+    assert main([command, PAPER, *option]) == 2
+    err = capsys.readouterr().err
+    assert "error[RT020]" in err and option[0] in err
+    assert "internal error" not in err
+
+
 def test_campaign_json(capsys):
     assert main(["campaign", PAPER, "--times", "2", "--workers", "1", "--format", "json"]) == 0
     data = _json(capsys)

@@ -123,8 +123,9 @@ def run(args) -> int:
             raise _err(f"--{name} must be >= 1, got {getattr(args, name)}")
     if args.workers is not None and args.workers < 1:
         raise _err(f"--workers must be >= 1, got {args.workers}")
-    if not args.max_time > 0:
-        raise _err(f"--max-time must be > 0 s, got {args.max_time:g}")
+    from gnc.commands.run import check_flight_options
+
+    check_flight_options(args.seed, args.max_time)
     if args.sweep and (not args.sweep_step > 0 or not args.resolution >= 0.01):
         raise _err("--sweep-step must be > 0 s and --resolution >= 0.01 s")
     if args.sweep and args.faults > 1:

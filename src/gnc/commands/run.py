@@ -14,7 +14,24 @@ import json
 import sys
 from pathlib import Path
 
+import math
+
 from gnc import exit_codes
+
+
+def check_flight_options(seed: int, max_time: float) -> None:
+    """Refuse a seed or simulated-time budget no run can use (``RT020``, exit 2), before any work.
+
+    ``gnc run`` and ``gnc campaign`` share these options and this rule: the seed is a whole
+    number >= 0 (numpy's generators take no negative seed), the budget a finite number of
+    seconds > 0."""
+    from gnc.diagnostics import Diagnostic, GncError
+
+    if seed < 0:
+        raise GncError(Diagnostic("RT020", f"--seed must be a whole number >= 0, got {seed}"))
+    if not (max_time > 0 and math.isfinite(max_time)):
+        raise GncError(Diagnostic("RT020", f"--max-time must be a finite number of seconds > 0, got {max_time:g}",
+                                  help="the default budget is 600 s of simulated time"))
 
 
 def run(args) -> int:
@@ -24,6 +41,7 @@ def run(args) -> int:
     from gnc.runtime.plots import plot_consistency, plot_health, plot_position
     from gnc.runtime.executive import TIMEOUT, ExecutiveConfig, prepare, result_text
 
+    check_flight_options(args.seed, args.max_time)
     program = load_file(args.file)
     report = analyse(program)
     mission = prepare(report)
