@@ -52,6 +52,7 @@ def verify(report: StaticReport, args, sources, budget) -> int:
     # a time-lock makes a safe verdict inconclusive: never a vacuous safe
     result = vacuity_guard(policy.decide(lowered.system, args.engine or "auto", budget))
     result = _no_goals_guard(report, result)
+    result = _flight_envelope_guard(report, result)
     if getattr(args, "scenario", None):
         from gnc.runtime.scenario import check_hook
 
@@ -135,6 +136,19 @@ def _domain_text(d: ir.Domain) -> str:
         case ir.RealDomain():
             return "real"
     raise TypeError(f"not a domain: {d!r}")
+
+
+def _flight_envelope_guard(report: StaticReport, result):
+    """Say when the built-in rover cannot fly what was verified (RT044: a lower speed bound it
+    cannot sustain, in a network whose clocks read leg times); the verdict is the model's."""
+    import dataclasses
+
+    from gnc.runtime.envelope import speed_envelope_warnings
+
+    flight = speed_envelope_warnings(report.network)
+    if not flight:
+        return result
+    return dataclasses.replace(result, warnings=type(result.warnings)([*result.warnings, *flight]))
 
 
 def _no_goals_guard(report: StaticReport, result):

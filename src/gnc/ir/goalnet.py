@@ -481,6 +481,11 @@ class GoalNetwork:
     def state(self, name: str) -> StateVar:
         return self.states[name]
 
+    def pose(self) -> StateVar | None:
+        """The rover's pose: the network's one controllable vector variable (``None``: none, or several)."""
+        poses = [v for v in self.states.values() if v.category == "controllable" and isinstance(v.domain, VectorDomain)]
+        return poses[0] if len(poses) == 1 else None
+
     def subtree(self, names) -> list[str]:
         """``names`` and every goal they may elaborate, transitively, in declaration order."""
         seen, stack = set(), list(names)

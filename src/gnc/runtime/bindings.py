@@ -65,11 +65,6 @@ def _classes() -> dict:
     return _SENSOR_CLASSES
 
 
-def _pose_var(net: ir.GoalNetwork) -> ir.StateVar | None:
-    poses = [v for v in net.states.values() if v.category == "controllable" and isinstance(v.domain, ir.VectorDomain)]
-    return poses[0] if len(poses) == 1 else None
-
-
 def _check_options(what: str, options, allowed: dict[str, tuple[str, ...] | None], span) -> list[Diagnostic]:
     problems = []
     for key, value in options:
@@ -92,7 +87,7 @@ def binding_problems(net: ir.GoalNetwork) -> list[Diagnostic]:
     for decl in net.sensors.values():
         allowed = {k: words for k, (_, words) in SENSOR_OPTIONS[decl.kind].items()}
         problems += _check_options(f"sensor '{decl.name}' ({decl.kind})", decl.options, allowed, decl.span)
-    pose = _pose_var(net)
+    pose = net.pose()
     if pose is not None:
         if pose.controller is not None:
             allowed = {k: (("ideal", "slip") if k == "truth" else None) for k in TRUTH_OPTIONS}
@@ -167,7 +162,7 @@ def rover_truth(net: ir.GoalNetwork, default=None):
     :class:`~gnc.runtime.rover.RoverTruth` defaults), or ``None`` when the binding gives none."""
     from gnc.runtime.rover import IDEAL, RoverTruth
 
-    pose = _pose_var(net)
+    pose = net.pose()
     opts = dict(pose.controller.options) if pose is not None and pose.controller is not None else {}
     fields = {k: float(v) for k, v in opts.items() if k in RoverTruth.__dataclass_fields__}
     if not fields and "truth" not in opts:
@@ -182,7 +177,7 @@ def rover_limits(net: ir.GoalNetwork, limits=None):
     from gnc.runtime.rover import RoverLimits
 
     limits = limits if limits is not None else RoverLimits()
-    pose = _pose_var(net)
+    pose = net.pose()
     opts = dict(pose.controller.options) if pose is not None and pose.controller is not None else {}
     names = {"accel": "accel_max", "alpha": "alpha_max", "omega_max": "omega_max"}
     changes = {names[k]: float(v) for k, v in opts.items() if k in names}
@@ -191,7 +186,7 @@ def rover_limits(net: ir.GoalNetwork, limits=None):
 
 def process_noise(net: ir.GoalNetwork, noise):
     """``noise`` (a :class:`~gnc.runtime.kalman.ProcessNoise`) with the ``estimated by`` options."""
-    pose = _pose_var(net)
+    pose = net.pose()
     opts = dict(pose.estimator.options) if pose is not None and pose.estimator is not None else {}
     changes = {k: float(v) for k, v in opts.items() if k in FILTER_OPTIONS}
     return replace(noise, **changes) if changes else noise

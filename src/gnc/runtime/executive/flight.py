@@ -24,6 +24,7 @@ from gnc.runtime.bindings import process_noise, rover_limits, rover_truth
 from gnc.runtime.consistency import Consistency
 from gnc.runtime.driver import DriverConfig
 from gnc.runtime.executive.results import COMPLETED, SAFED, TIMEOUT, Event, LegReport, RunResult, Visit
+from gnc.runtime.envelope import envelope_warnings, speed_envelope_warnings
 from gnc.runtime.faults import Injection, detection_report, late_injection_warnings
 from gnc.runtime.health import Health
 from gnc.runtime.loop import RoverLoop, deviation
@@ -93,6 +94,7 @@ class _Flight:
         self.decided: frozenset[Choice] = frozenset()
         self.started_at: dict[str, float] = {}
         self.arrived: set[str] = set()
+        self.arrived_at: dict[str, float] = {}  # drive goal -> when the rover came to rest at its target
         self.ignored: set[str] = set()
         self.unmodelled: set[str] = set()
         self.before_failed: set[str] = set()
@@ -315,7 +317,8 @@ class _Flight:
         if spec.leg is not None:
             self.legs.append(LegReport(name, spec.leg.name, spec.leg.half_width if spec.checked else None,
                                        self.leg_t0, t, arrived, self.leg_dev,
-                                       math.hypot(state.x - spec.end[0], state.y - spec.end[1])))
+                                       math.hypot(state.x - spec.end[0], state.y - spec.end[1]),
+                                       self.arrived_at.get(name) if arrived else None))
         self.drive = None
 
     # ------------------------------------------------------------------ the flight
@@ -325,10 +328,11 @@ class _Flight:
         state0 = RoverState(0.0, m.start[0], m.start[1], heading, 0.0, 0.0)
         limits = replace(cfg.limits, v_max=max(m.speed[1], 1e-3))  # the filters' actuator model
         true_limits = replace(rover_limits(self.net, cfg.limits), v_max=limits.v_max)  # the true rover's
+        truth = rover_truth(self.net, cfg.truth)
         # the loop's constructor loads the one-time kernels: not flight time (the real-time factor below)
         self.loop = loop = RoverLoop(
             m.world, m.sensors(), self.injections, self.seed, state0=state0, rover_limits=true_limits,
-            model_limits=limits, truth=rover_truth(self.net, cfg.truth), noise=process_noise(self.net, cfg.noise),
+            model_limits=limits, truth=truth, noise=process_noise(self.net, cfg.noise),
             initial_sigma=cfg.initial_sigma, health=cfg.health, control_period=cfg.control_period,
             health_period=cfg.health_period, record_period=cfg.record_period, backend=cfg.backend,
         )
@@ -375,7 +379,8 @@ class _Flight:
         trace = Trace(columns=columns, filters=trace.filters, sensors=trace.sensors, legs=trace.legs)
         t_end = rover.state.t
         faults, wrong = detection_report(self.injections, monitor.changes, t_end)
-        warnings = late_injection_warnings(self.injections, t_end)
+        warnings = (speed_envelope_warnings(self.net, truth) + envelope_warnings(m, self.legs)
+                    + late_injection_warnings(self.injections, t_end))
         for w in warnings:
             self.log(t_end, "warning", w.message)
         f = self.failure
@@ -491,6 +496,7 @@ class _Flight:
                 command = ctrl.command(self.estimate)
                 if command is STOP and self.rover.at_rest and name not in self.arrived:
                     self.arrived.add(name)
+                    self.arrived_at[name] = t
             for var, (name, target, tol) in self.axis_goal.items():
                 if abs(self.axis[var] - target) <= tol:
                     self.arrived.add(name)

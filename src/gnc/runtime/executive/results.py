@@ -78,6 +78,9 @@ class LegReport:
         Largest true deviation from the leg (m).
     final_error : float
         True distance from the leg's end when the goal stopped driving (m).
+    t_arrived : float or None
+        When the rover arrived (the controller stopped within the tolerance and the rover came to
+        rest; s), before any hold; ``None``: it did not arrive.
     """
 
     goal: str
@@ -88,6 +91,7 @@ class LegReport:
     arrived: bool
     max_deviation: float
     final_error: float
+    t_arrived: float | None = None
 
     @property
     def left_corridor(self) -> bool:
@@ -97,7 +101,8 @@ class LegReport:
         return {"goal": self.goal, "leg": self.leg, "half_width": self.half_width,
                 "t_start": round(self.t_start, 6), "t_end": round(self.t_end, 6), "arrived": self.arrived,
                 "max_deviation": round(self.max_deviation, 6), "final_error": round(self.final_error, 6),
-                "left_corridor": self.left_corridor}
+                "left_corridor": self.left_corridor,
+                "t_arrived": None if self.t_arrived is None else round(self.t_arrived, 6)}
 
 
 @dataclass(frozen=True, slots=True, eq=False)
