@@ -50,10 +50,8 @@ def _assert_nominal(sites, legs, route, seed):
     assert result.completed, [(leg.leg, leg.arrived, leg.max_deviation) for leg in result.legs]
 
 
-# Derandomized: random worlds have found nominal false alarms of the new vote (odometry or LADAR
-# voted FAIR late in a long drive, a few examples in a hundred); until the vote is fixed, CI runs a
-# fixed sample. To hunt for more, drop `derandomize` and raise `max_examples` locally.
-@settings(max_examples=12, deadline=None, derandomize=True)
+# Random sampling: 12 new routes and seeds per run (bench/nominal_hunt.py flies hundreds offline).
+@settings(max_examples=12, deadline=None)
 @given(routes(), st.integers(0, 2**16))
 def test_a_nominal_drive_never_degrades_a_sensor(case, seed):
     sites, legs, route = case
@@ -76,6 +74,25 @@ def test_a_nominal_drive_never_degrades_a_sensor(case, seed):
 )
 def test_regression_routes(sites, legs):
     _assert_nominal(sites, legs, list(sites), seed=2)
+
+
+@pytest.mark.parametrize(
+    "sites, legs, seed",
+    [
+        # a turn in place at s2 (1 rad/s): the odometry's yaw slip, 2.5 standard deviations off, is
+        # correlated over seconds; weighed as white noise it made the filters with odometry so sure
+        # of the turn rate that they gated out the LADAR, and the vote lowered the odometry at 16.4 s
+        ({"s0": (0.0, 0.0), "s1": (-5.5, -0.22), "s2": (-1.24, -3.39), "s3": (-2.17, -3.39), "s4": (6.28, -4.79)},
+         [("s0", "s1", 0.38), ("s1", "s2", 0.36), ("s2", "s3", 0.99), ("s3", "s4", 0.35)], 52),
+        # a long straight drive: the odometry's speed drift (tau 60 s) grows from zero; averaged down
+        # as white noise it made the same filters over-confident in speed (odometry FAIR at 60.6 s)
+        ({"s0": (0.0, 0.0), "s1": (0.0, -7.81), "s2": (0.0, -16.65), "s3": (0.0, -19.29), "s4": (-8.61, -19.29)},
+         [("s0", "s1", 0.55), ("s1", "s2", 0.9), ("s2", "s3", 0.36), ("s3", "s4", 0.37)], 82),
+    ],
+    ids=["turn-in-place-yaw-slip", "long-drive-speed-drift"],
+)
+def test_regression_correlated_odometry_errors(sites, legs, seed):
+    _assert_nominal(sites, legs, list(sites), seed=seed)
 
 
 def test_out_and_back_legs_are_furnished_once_with_end_walls():

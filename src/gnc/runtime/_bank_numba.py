@@ -77,16 +77,48 @@ def predict(x, P, dt, dvw, qdiag):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def update(x, P, z, R, start, dim, is_pose, users, gate, nis, accepted, nis_mean, col, alpha, clip):  # pragma: no cover
+def _inverse(S, dim, Si):  # pragma: no cover - compiled
+    """``Si = S^-1`` for a symmetric positive definite ``dim x dim`` (2 or 3) block of ``S``."""
+    if dim == 2:
+        det = S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0]
+        Si[0, 0] = S[1, 1] / det
+        Si[1, 1] = S[0, 0] / det
+        Si[0, 1] = -S[1, 0] / det
+        Si[1, 0] = -S[0, 1] / det
+    else:
+        a, b, c = S[0, 0], S[0, 1], S[0, 2]
+        d, e, f = S[1, 0], S[1, 1], S[1, 2]
+        g, hh, k = S[2, 0], S[2, 1], S[2, 2]
+        c00 = e * k - f * hh
+        c01 = -(d * k - f * g)
+        c02 = d * hh - e * g
+        det = a * c00 + b * c01 + c * c02
+        Si[0, 0] = c00 / det
+        Si[1, 0] = c01 / det
+        Si[2, 0] = c02 / det
+        Si[0, 1] = -(b * k - c * hh) / det
+        Si[1, 1] = (a * k - c * g) / det
+        Si[2, 1] = -(a * hh - b * g) / det
+        Si[0, 2] = (b * f - c * e) / det
+        Si[1, 2] = -(a * f - c * d) / det
+        Si[2, 2] = (a * e - b * d) / det
+
+
+@numba.njit(cache=True, nogil=True)
+def update(x, P, z, R, Rg, split, start, dim, is_pose, users, gate, nis, accepted, nis_mean, col, alpha,
+           clip):  # pragma: no cover - compiled
     """Measurement ``z`` of components ``start .. start + dim`` against every row, in place.
 
-    Writes the NIS of every row into ``nis`` and whether it was applied into ``accepted``, and
-    folds ``min(NIS, clip) / dim`` into column ``col`` of ``nis_mean`` with weight ``alpha``; returns
-    ``False`` (changing nothing) when the NIS is not finite (a non-finite measurement).
+    Writes the NIS of every row (with the advertised ``R``) into ``nis`` and whether it was applied
+    into ``accepted``, and folds ``min(NIS, clip) / dim`` into column ``col`` of ``nis_mean`` with
+    weight ``alpha``; returns ``False`` (changing nothing) when the NIS is not finite (a non-finite
+    measurement). With ``split`` the gain and the gate use ``Rg`` (the covariance the filters weigh
+    the measurement with) instead of ``R``.
     """
     n = x.shape[0]
     nus = np.empty((n, 3))
     Sinvs = np.empty((n, 3, 3))
+    gate_nis = np.empty(n)
     S = np.empty((3, 3))
     Si = np.empty((3, 3))
     for r in range(n):
@@ -98,29 +130,7 @@ def update(x, P, z, R, start, dim, is_pose, users, gate, nis, accepted, nis_mean
         for i in range(dim):
             for j in range(dim):
                 S[i, j] = P[r, start + i, start + j] + R[i, j]
-        if dim == 2:
-            det = S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0]
-            Si[0, 0] = S[1, 1] / det
-            Si[1, 1] = S[0, 0] / det
-            Si[0, 1] = -S[1, 0] / det
-            Si[1, 0] = -S[0, 1] / det
-        else:
-            a, b, c = S[0, 0], S[0, 1], S[0, 2]
-            d, e, f = S[1, 0], S[1, 1], S[1, 2]
-            g, hh, k = S[2, 0], S[2, 1], S[2, 2]
-            c00 = e * k - f * hh
-            c01 = -(d * k - f * g)
-            c02 = d * hh - e * g
-            det = a * c00 + b * c01 + c * c02
-            Si[0, 0] = c00 / det
-            Si[1, 0] = c01 / det
-            Si[2, 0] = c02 / det
-            Si[0, 1] = -(b * k - c * hh) / det
-            Si[1, 1] = (a * k - c * g) / det
-            Si[2, 1] = -(a * hh - b * g) / det
-            Si[0, 2] = (b * f - c * e) / det
-            Si[1, 2] = -(a * f - c * d) / det
-            Si[2, 2] = (a * e - b * d) / det
+        _inverse(S, dim, Si)
         q = 0.0
         for i in range(dim):
             acc = 0.0
@@ -129,6 +139,20 @@ def update(x, P, z, R, start, dim, is_pose, users, gate, nis, accepted, nis_mean
                 Sinvs[r, i, j] = Si[i, j]
             q += nus[r, i] * acc
         nis[r] = q
+        gate_nis[r] = q
+        if split:
+            for i in range(dim):
+                for j in range(dim):
+                    S[i, j] = P[r, start + i, start + j] + Rg[i, j]
+            _inverse(S, dim, Si)
+            q = 0.0
+            for i in range(dim):
+                acc = 0.0
+                for j in range(dim):
+                    acc += Si[i, j] * nus[r, j]
+                    Sinvs[r, i, j] = Si[i, j]
+                q += nus[r, i] * acc
+            gate_nis[r] = q
     if not math.isfinite(nis[0]):
         return False
     for r in range(n):
@@ -138,7 +162,7 @@ def update(x, P, z, R, start, dim, is_pose, users, gate, nis, accepted, nis_mean
     T = np.empty((5, 5))
     KR = np.empty((5, 3))
     for r in range(n):
-        ok = users[r] and nis[r] <= gate
+        ok = users[r] and gate_nis[r] <= gate
         accepted[r] = ok
         if not ok:
             continue
@@ -162,7 +186,7 @@ def update(x, P, z, R, start, dim, is_pose, users, gate, nis, accepted, nis_mean
             for j in range(dim):
                 acc = 0.0
                 for k in range(dim):
-                    acc += K[i, k] * R[k, j]
+                    acc += K[i, k] * Rg[k, j]
                 KR[i, j] = acc
         for i in range(5):
             for j in range(5):

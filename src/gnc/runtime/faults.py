@@ -255,17 +255,18 @@ class FaultSchedule:
         return k
 
     def apply(self, sensor: str, kind: str, t: float, z: np.ndarray, R: np.ndarray, rng: np.random.Generator,
-              wrap: int | None = None):
+              wrap: int | None = None, R_gain: np.ndarray | None = None):
         """The measurement the faults make of the nominal ``z`` at time ``t``; ``None``: no output.
 
-        ``wrap``: index of a heading component to wrap to ``(-pi, pi]`` after an offset.
+        ``wrap``: index of a heading component to wrap to ``(-pi, pi]`` after an offset; ``R_gain``:
+        the nominal measurement's :attr:`~gnc.runtime.types.Measurement.R_gain`, passed on.
         """
         from gnc.runtime.types import Measurement
 
         if not self.faults:
-            return Measurement(sensor, kind, t, z, R, True)
+            return Measurement(sensor, kind, t, z, R, True, R_gain)
         if self.failed(t):
-            return Measurement(sensor, kind, t, rng.uniform(-self.garbage, self.garbage, len(z)), R, False)
+            return Measurement(sensor, kind, t, rng.uniform(-self.garbage, self.garbage, len(z)), R, False, R_gain)
         act = [f for f in self.faults if f.active(t)]
         if any(f.mode == "dropout" for f in act):
             return None
@@ -283,8 +284,8 @@ class FaultSchedule:
             self._last_out = out
         for f in act:
             if f.mode == "intermittent" and rng.random() < f.severity:
-                return Measurement(sensor, kind, t, rng.uniform(-self.garbage, self.garbage, len(z)), R, False)
-        return Measurement(sensor, kind, t, np.array(out, dtype=float), R, True)
+                return Measurement(sensor, kind, t, rng.uniform(-self.garbage, self.garbage, len(z)), R, False, R_gain)
+        return Measurement(sensor, kind, t, np.array(out, dtype=float), R, True, R_gain)
 
 
 # ---------------------------------------------------------------------------- injections

@@ -210,12 +210,12 @@ class ProcessNoise:
         ``bench/calibrate_consistency.py``).
     """
 
-    q_xy: float = 1e-5
-    q_theta: float = 1e-5
-    q_v: float = 1e-3
-    q_omega: float = 2e-3
-    q_xy_dr: float = 2e-5
-    q_theta_dr: float = 2e-4
+    q_xy: float = 1e-6
+    q_theta: float = 2e-7
+    q_v: float = 3e-4
+    q_omega: float = 3e-4
+    q_xy_dr: float = 5e-6
+    q_theta_dr: float = 3e-5
 
     def diag(self, heading_observed: bool = True) -> np.ndarray:
         """The diagonal of ``Q`` as an array of shape ``(5,)`` (``heading_observed`` False: the
@@ -631,6 +631,9 @@ class FilterBank:
             raise ValueError(
                 f"measurement of {m.sensor!r}: z has shape {z.shape}, R {R.shape}; expected ({dim},), ({dim}, {dim})"
             )
+        Rg = R if m.R_gain is None else np.asarray(m.R_gain, dtype=float)
+        if Rg.shape != (dim, dim):
+            raise ValueError(f"measurement of {m.sensor!r}: R_gain has shape {Rg.shape}; expected ({dim}, {dim})")
 
         if self._kernels is not None:
             nis = np.empty(self.n_rows)
@@ -638,7 +641,7 @@ class FilterBank:
             sl = self._kind_slice[kind]
             t_meas = float(m.t)
             ok = self._kernels.update(
-                self.x, self.P, z, R, sl.start, dim, kind == "pose", self._users_bool[j], self._gate[kind],
+                self.x, self.P, z, R, Rg, Rg is not R, sl.start, dim, kind == "pose", self._users_bool[j], self._gate[kind],
                 nis, accepted, self.nis_mean, j, self._nis_weight(j, t_meas), self.nis_clip * dim,
             )
             if not ok:
@@ -668,7 +671,13 @@ class FilterBank:
         self._record(j, float(m.t), nis, dim, R)
         self._fold_long(j, float(m.t), nis, dim)
 
-        accepted = self._users_bool[j] & (nis <= self._gate[kind])
+        if Rg is not R:  # the gain and the gate weigh the measurement with R_gain
+            S = P[:, sl, sl] + Rg
+            Sinv = _inv2(S) if dim == 2 else np.linalg.inv(S)
+            gate_nis = np.add.reduce(nu * (Sinv @ nu[:, :, None])[:, :, 0], axis=1)
+        else:
+            gate_nis = nis
+        accepted = self._users_bool[j] & (gate_nis <= self._gate[kind])
         # Every row is updated with its gain zeroed where the measurement is not used: for those
         # rows K = 0 makes the Joseph form the identity, and full-array operations are cheaper
         # than gathering and scattering the few rows that differ.
@@ -677,7 +686,7 @@ class FilterBank:
         self.x += (K @ nu[:, :, None])[:, :, 0]
         A = self._eye_stack.copy()
         A[:, :, sl] -= K
-        self.P = A @ P @ A.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
+        self.P = A @ P @ A.transpose(0, 2, 1) + K @ Rg @ K.transpose(0, 2, 1)
         self._watch_gate(j, float(m.t), accepted)
         return UpdateResult(sensor=j, nis=nis, accepted=accepted)
 

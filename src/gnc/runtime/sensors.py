@@ -135,6 +135,21 @@ class Odometry:
         z = scale * ([v_wheel, omega_wheel] + b + n)
         R = diag(sigma^2 + drift^2 + terrain^2 + (slip * z)^2)     (per component)
 
+    ``R`` is the error's marginal covariance, what the consistency statistics and the health vote
+    compare innovations with. Only ``sigma`` is white, though: the drift, the slip and the terrain
+    are correlated over ``tau``, ``slip_tau`` and ``terrain_tau``, so 20 outputs a second are not
+    20 independent ones, and a filter that weighed each with ``R`` would average the correlated
+    part down and grow over-confident in speed and turn rate (and then reject the LADAR, whose
+    0.5 mrad heading exposes a turn-rate error of a few hundredths within a scan). The filters
+    weigh the outputs with ``R_gain`` instead (:attr:`~gnc.runtime.types.Measurement.R_gain`): each
+    correlated component of variance ``s^2`` and correlation time ``c`` counts as white noise of the
+    same variance over the filter's ``memory`` ``T``, i.e. per output (``dt = 1 / rate_hz``)::
+
+        R_gain = sigma^2 + sum over components of  s^2 (2 c / dt) (1 - (c / T) (1 - exp(-T / c)))
+
+    (the variance of the mean of a Gauss-Markov process over ``T`` times the ``T / dt`` outputs
+    in it; ``2 c / dt`` for ``c << T``, ``T / dt`` for a near-constant drift ``c >> T``).
+
     The defaults match the default :class:`~gnc.runtime.rover.RoverTruth`.
 
     Parameters
@@ -157,6 +172,11 @@ class Odometry:
         Standard deviation of the slip ratio about its calibrated mean ``(v, omega)``.
     terrain : tuple of float
         Standard deviation of the terrain disturbances ``(m/s, rad/s)``.
+    slip_tau, terrain_tau : float
+        Correlation times of the slip and of the terrain disturbances (s).
+    memory : float
+        The time over which the filters average the outputs (s), for ``R_gain``: a few times the
+        interval at which the absolute sensors correct speed and turn rate.
     """
 
     kind = "velocity"
@@ -172,11 +192,24 @@ class Odometry:
         scale: tuple[float, float] = (0.98, 0.97),
         slip: tuple[float, float] = (0.01, 0.02),
         terrain: tuple[float, float] = (0.005, 0.005),
+        slip_tau: float = 3.0,
+        terrain_tau: float = 0.5,
+        memory: float = 2.0,
     ) -> None:
         if not rate_hz > 0.0 or not tau > 0.0 or min(sigma) <= 0.0 or min(drift) < 0.0:
             raise ValueError("rate_hz, tau and sigma must be > 0 and drift >= 0")
         if min(scale) <= 0.0 or min(slip) < 0.0 or min(terrain) < 0.0:
             raise ValueError("scale must be > 0, slip and terrain >= 0")
+        if not (slip_tau > 0.0 and terrain_tau > 0.0 and memory > 0.0):
+            raise ValueError("slip_tau, terrain_tau and memory must be > 0")
+        dt = 1.0 / float(rate_hz)
+
+        def white(c: float) -> float:  # per-output white-noise factor of a correlated component
+            return max(1.0, (2.0 * c / dt) * (1.0 - (c / memory) * -math.expm1(-memory / c)))
+
+        self._gain_factors = (white(float(tau)), white(float(slip_tau)), white(float(terrain_tau)))
+        fd, _, ft = self._gain_factors
+        self._Rg0 = tuple(float(sigma[i] ** 2 + fd * drift[i] ** 2 + ft * terrain[i] ** 2) for i in range(2))
         self.scale = (float(scale[0]), float(scale[1]))
         self._slip2 = (float(slip[0]) ** 2, float(slip[1]) ** 2)
         self._R0 = (float(sigma[0] ** 2 + drift[0] ** 2 + terrain[0] ** 2),
@@ -218,13 +251,13 @@ class Odometry:
         zv = self.scale[0] * (wv + self._bias[0] + k * self._s[0] * n0)
         zw = self.scale[1] * (ww + self._bias[1] + k * self._s[1] * n1)
         z = np.array([zv, zw])
-        if self._slip2[0] or self._slip2[1]:
-            R = np.array([[self._R0[0] + self._slip2[0] * zv * zv, 0.0], [0.0, self._R0[1] + self._slip2[1] * zw * zw]])
-        else:
-            R = self._R
+        sv, sw = self._slip2[0] * zv * zv, self._slip2[1] * zw * zw
+        R = np.array([[self._R0[0] + sv, 0.0], [0.0, self._R0[1] + sw]])
+        fs = self._gain_factors[1]
+        R_gain = np.array([[self._Rg0[0] + fs * sv, 0.0], [0.0, self._Rg0[1] + fs * sw]])
         if not faults.faults:
-            return Measurement(self.name, self.kind, state.t, z, R, True)
-        return faults.apply(self.name, self.kind, state.t, z, R, rng)
+            return Measurement(self.name, self.kind, state.t, z, R, True, R_gain)
+        return faults.apply(self.name, self.kind, state.t, z, R, rng, R_gain=R_gain)
 
 
 class Ladar:

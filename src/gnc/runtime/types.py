@@ -98,6 +98,13 @@ class Measurement:
         with ``n = len(z)``, in the squared units of ``z``.
     valid : bool
         ``False`` when the sensor flags its output invalid (``fail`` mode); ``z`` is then garbage.
+    R_gain : numpy.ndarray or None
+        The covariance the filters *weigh* the measurement with, when it differs from ``R``
+        (``None``: ``R``). A sensor whose errors are correlated in time advertises here their
+        effective white-noise covariance, larger than their marginal one: successive outputs are not
+        independent, and a filter that took them as such would average the correlated error down and
+        grow over-confident. ``R`` (the marginal covariance) stays what the consistency statistics
+        and the health vote compare the innovations with.
     """
 
     sensor: str
@@ -106,6 +113,7 @@ class Measurement:
     z: np.ndarray
     R: np.ndarray
     valid: bool
+    R_gain: np.ndarray | None = None
 
 
 @runtime_checkable
