@@ -1,20 +1,21 @@
-"""The front end as one call: read, parse, resolve, run the static checks (Section IV).
+"""The front end as one call: read and parse (:mod:`gnc.parser.loader`), resolve
+(:mod:`gnc.analysis.resolve`), schedule (:mod:`gnc.analysis.schedule`), check the restrictions of
+Section IV (:mod:`gnc.analysis.restrictions`); the answer is a :class:`~gnc.analysis.report.StaticReport`.
 
-Passes are named and ordered in :data:`PASSES`; each reads the previous result.  Errors of
-a pass stop the pipeline with :class:`GncError` (all of that pass's errors at once);
-warnings are kept on the report.
+Each pass reads the previous result.  Errors of a pass stop the pipeline with :class:`GncError`
+(all of that pass's errors at once); warnings are kept on the report.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from gnc.analysis.report import StaticReport
+from gnc.analysis.resolve import resolve
+from gnc.analysis.restrictions import check_restrictions
+from gnc.analysis.schedule import build_schedule
 from gnc.diagnostics import Diagnostic, GncError, Note
-from gnc.lowering.restrictions import StaticReport, check_static
-from gnc.lowering.resolve import resolve
 from gnc.parser.loader import LoadedProgram, load_file, load_text
-
-PASSES = ("parse", "resolve", "schedule+restrictions")
 
 
 #: Goal trees deeper than this (root = depth 1) are refused (GN008): every later pass (schedule,
@@ -46,7 +47,10 @@ def check_goal_depth(network, program_sources=None) -> None:
 def analyse(program: LoadedProgram) -> StaticReport:
     network = resolve(program)
     check_goal_depth(network, program.sources)
-    report = check_static(network)
+    schedule = build_schedule(network)
+    report = StaticReport(program, network, schedule, list(schedule.diagnostics))
+    if report.valid:
+        report.diagnostics += check_restrictions(network, schedule)
     if not report.valid:
         raise GncError(report.diagnostics, program.sources)
     return report

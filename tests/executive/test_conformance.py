@@ -36,10 +36,9 @@ _VERDICTS: dict[str, str] = {}
 def verdict(key: str, lowered) -> str:
     """The checker's verdict on a lowered mission (cached; a bounded run: 'inconclusive' when it stops)."""
     if key not in _VERDICTS:
-        from gnc.backends.reach.command import run_engines
-        from gnc.backends.reach.paths import Limits
+        from gnc.backends.reach.policy import Budget, decide
 
-        _VERDICTS[key] = run_engines(lowered.system, Limits(max_states=20_000, timeout=60), "fixpoint").verdict
+        _VERDICTS[key] = decide(lowered.system, "fixpoint", Budget(max_states=20_000, timeout=60)).verdict
     return _VERDICTS[key]
 
 

@@ -222,12 +222,11 @@ goal Fence : maintain position where position.y <= 0
     report = analyse_text(text, str(ROOT / "examples" / "fence.gn"))
     r = prepare(report).fly()
     assert r.outcome == SAFED and r.safed_by == "Fence" and "left the region of Fence" in r.reason
-    from gnc.backends.reach.command import run_engines
-    from gnc.backends.reach.paths import Limits
+    from gnc.backends.reach.policy import Budget, decide
     from gnc.lowering.automata import lower
 
     lowered = lower(report)
-    result = run_engines(lowered.system, Limits(), "fixpoint")
+    result = decide(lowered.system, "fixpoint", Budget())
     assert result.verdict == "unsafe"
     assert "leaves the region of Fence" in lowered.unsafe_reasons[result.counterexample.unsafe_disjunct]
 

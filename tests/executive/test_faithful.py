@@ -7,8 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from gnc.backends.reach.command import run_engines
-from gnc.backends.reach.paths import Limits
+from gnc.backends.reach.policy import Budget, decide
 from gnc.diagnostics import GncError
 from gnc.lowering.automata import LoweringError, lower
 from gnc.pipeline import analyse_text
@@ -27,7 +26,7 @@ def report_of(text: str):
 def check(text: str) -> tuple[str, str | None]:
     """The verdict and the reason of the region a counterexample reaches."""
     lowered = lower(report_of(text))
-    result = run_engines(lowered.system, Limits(timeout=60), "fixpoint")
+    result = decide(lowered.system, "fixpoint", Budget(timeout=60))
     reason = lowered.unsafe_reasons[result.counterexample.unsafe_disjunct] if result.counterexample else None
     return result.verdict, reason
 
@@ -283,7 +282,7 @@ goal Fence : maintain position where x <= 1e30 - 1/20
 def test_a_time_lock_makes_safe_inconclusive():
     from gnc.backends.reach.result import CheckResult
     from gnc.diagnostics import Diagnostic
-    from gnc.lowering.automata import vacuity_guard
+    from gnc.backends.reach.guards import vacuity_guard
 
     lock = Diagnostic("HY202", "time-lock in (goals=A)", None, severity="warning")
     assert vacuity_guard(CheckResult("safe", warnings=(lock,))).verdict == "inconclusive"

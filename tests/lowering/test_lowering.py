@@ -79,21 +79,19 @@ def test_hytech_text_reads_back_to_the_same_system(tmp_path):
 
 @pytest.mark.parametrize("engine", ["paths", "fixpoint"])
 def test_paper_mission_is_safe(engine):
-    from gnc.backends.reach.command import run_engines
-    from gnc.backends.reach.paths import Limits
+    from gnc.backends.reach.policy import Budget, decide
 
-    result = run_engines(lowered().system, Limits(), engine)
+    result = decide(lowered().system, engine, Budget())
     assert result.verdict == "safe"
 
 
 def test_a_timeout_safes_without_a_fault():
-    from gnc.backends.reach.command import run_engines
-    from gnc.backends.reach.paths import Limits
+    from gnc.backends.reach.policy import Budget, decide
 
     text = PAPER.replace("goal GetToC1 : achieve position at c1 within 0.5",
                          "goal GetToC1 : achieve position at c1 within 0.5\n    duration [0, 30]")
     low = lowered(text)
-    result = run_engines(low.system, Limits(), "paths")
+    result = decide(low.system, "paths", Budget())
     assert result.verdict == "unsafe"
     last = result.counterexample.steps[-1]
     # a timeout is safing that no fault justifies: the state where the timeout edge fires is unsafe
@@ -102,15 +100,14 @@ def test_a_timeout_safes_without_a_fault():
 
 
 def test_a_missing_fault_response_is_found():
-    from gnc.backends.reach.command import run_engines
-    from gnc.backends.reach.paths import Limits
+    from gnc.backends.reach.policy import Budget, decide
 
     # GetToP1 no longer requires GOOD while it runs, but its tactic needs GOOD to start: the
     # user's unsafe set (GetToP1 active while not GOOD) is now reachable.
     text = PAPER.replace("    before system_health == GOOD\n    during system_health == GOOD\n",
                          "    before system_health == GOOD\n")
     text += "    unsafe p1_degraded : active(GetToP1) and system_health != GOOD\n"
-    result = run_engines(lowered(text).system, Limits(), "paths")
+    result = decide(lowered(text).system, "paths", Budget())
     assert result.verdict == "unsafe"
 
 
@@ -124,7 +121,6 @@ def test_on_fail_ignore_covers_concurrent_conditions_and_boundaries():
     assert {t.target for t in p2.transitions if t.label == "Poor"} == {"GetToP2"}  # no fault response
     assert {t.target for t in p2.transitions if t.label is None} == {"Success"}  # ends whatever the level
     # ... yet the derived unsafe set still says GetToP2 runs while POOR: the checker finds it.
-    from gnc.backends.reach.command import run_engines
-    from gnc.backends.reach.paths import Limits
+    from gnc.backends.reach.policy import Budget, decide
 
-    assert run_engines(low.system, Limits(), "paths").verdict == "unsafe"
+    assert decide(low.system, "paths", Budget()).verdict == "unsafe"

@@ -100,7 +100,7 @@ def test_a_region_cut_short_is_reported_incomplete(capsys):
 
 
 def test_an_unsafe_answer_with_an_empty_region_is_never_none():
-    from gnc.backends.reach.command import render_text
+    from gnc.commands.check_output import render_text
     from gnc.backends.reach.policy import consistent
     from gnc.backends.reach.result import CheckResult
     from gnc.parser.hytech import read_hytech_file

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from gnc.backends.reach.command import run_engines
+from gnc.backends.reach.policy import Budget, decide
 from gnc.backends.reach.paths import Limits
 from gnc.cli import main
 
@@ -36,7 +36,7 @@ def test_timeout_bounds_the_whole_analysis(engine):
     # all of it must fit the limit, with the answer inconclusive, not safe.
     system = _lowered()
     t = time.monotonic()
-    result = run_engines(system, Limits(max_states=100_000, timeout=LIMIT), engine)
+    result = decide(system, engine, Budget(max_states=100_000, timeout=LIMIT))
     elapsed = time.monotonic() - t
     assert result.verdict == "inconclusive"
     assert "time" in result.reason

@@ -12,7 +12,7 @@ from gnc.backends.ir import constraint as constraint_text
 from gnc.diagnostics import printable
 from gnc.ir import automaton as ha
 from gnc.ir import goalnet as ir
-from gnc.lowering.restrictions import StaticReport
+from gnc.analysis.report import StaticReport
 
 
 def _esc(text: str) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from gnc.backends.hytech_writer import write_hytech
 from gnc.diagnostics import printable
 from gnc.lowering.automata import lower
-from gnc.lowering.restrictions import StaticReport
+from gnc.analysis.report import StaticReport
 
 
 def convert(report: StaticReport) -> str:

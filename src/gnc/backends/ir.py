@@ -12,7 +12,7 @@ from fractions import Fraction
 from gnc.diagnostics import printable
 from gnc.ir import goalnet as ir
 from gnc.ir.automaton import format_number
-from gnc.lowering.restrictions import StaticReport
+from gnc.analysis.report import StaticReport
 
 
 def q(x: Fraction | None) -> str:

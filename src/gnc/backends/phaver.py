@@ -26,7 +26,7 @@ from fractions import Fraction
 
 from gnc.backends.names import safe_system
 from gnc.diagnostics import Diagnostic, GncError, printable
-from gnc.lowering.restrictions import StaticReport
+from gnc.analysis.report import StaticReport
 
 STORE = "gnc_store"
 

@@ -1,38 +1,33 @@
 """``--target python``: a standalone Python module that flies the mission (``python mission.py``).
 
 :func:`view` gathers what the module embeds — the main file and every used module outside the
-standard library, each in canonical layout — and the jinja2 template wraps them in a ``main``
-that runs gnc's goal executive with ``gnc run``'s flags.
+standard library, each in canonical layout, taken from the program the front end read (no file is
+read again) — and the jinja2 template wraps them in a ``main`` that runs gnc's goal executive with
+``gnc run``'s flags.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from gnc.analysis.report import StaticReport
 from gnc.backends import render_template
-from gnc.lowering.restrictions import StaticReport
-from gnc.parser.goalnet import parse_text
-from gnc.parser.loader import read_source, remembered_text, stdlib_dir
+from gnc.parser.loader import stdlib_dir
 from gnc.parser.printer import format_module
-
-
-def _text(file: str) -> str:
-    """The source as this run read it (standard input included), else read again."""
-    text = remembered_text(file)
-    return text if text is not None else read_source(file)
 
 
 def view(report: StaticReport) -> dict:
     net = report.network
     main = Path(net.file)
-    sources = [(main.name, format_module(parse_text(_text(net.file), net.file)))]
+    modules = {module.file: module for module in report.program.modules}  # as read by the front end
+    sources = [(main.name, format_module(modules[net.file]))]
     stdlib = stdlib_dir().resolve()
     for file in net.modules[1:]:
         path = Path(file).resolve()
         if stdlib in path.parents:
             continue
         rel = path.relative_to(main.resolve().parent) if main.resolve().parent in path.parents else Path(path.name)
-        sources.append((rel.as_posix(), format_module(parse_text(_text(file), file))))
+        sources.append((rel.as_posix(), format_module(modules[file])))
     return {
         "title": f"Mission {main.stem}: the goal network of {main.name}, flown by gnc's goal executive.",
         "source": net.file,

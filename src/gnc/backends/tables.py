@@ -16,7 +16,7 @@ from gnc.backends.ir import cond as cond_text
 from gnc.diagnostics import printable
 from gnc.ir import goalnet as ir
 from gnc.lowering.automata import GOALS, SAFING, SUCCESS, Lowered, lower
-from gnc.lowering.restrictions import StaticReport
+from gnc.analysis.report import StaticReport
 
 
 def _cell(text: str) -> str:

@@ -19,10 +19,10 @@ from contextlib import redirect_stdout
 from pathlib import Path
 
 from gnc import exit_codes
+from gnc.commands.check_output import envelope
 from gnc.diagnostics import GncError
 
 HYTECH_SUFFIXES = {".hy", ".hytech"}
-SCHEMA_VERSION = 1
 
 
 def _hytech_on_stdin(file: str) -> bool:
@@ -35,15 +35,6 @@ def kind_of(file: str) -> str:
     if Path(file).suffix.lower() in HYTECH_SUFFIXES or _hytech_on_stdin(file):
         return "hytech"
     return "goal-network"
-
-
-def envelope(file: str, kind: str, mode: str, valid: bool, diagnostics) -> dict:
-    """The keys every ``gnc check --format json`` object has (schema version :data:`SCHEMA_VERSION`)."""
-    data = {"schema_version": SCHEMA_VERSION, "file": file, "kind": kind, "mode": mode, "valid": valid,
-            "verdict": None, "diagnostics": [d.to_json() for d in diagnostics]}
-    if kind == "goal-network":
-        data.update({"time_points": [], "groups": [], "state_variables": {}})
-    return data
 
 
 def run(args) -> int:
@@ -92,7 +83,7 @@ def _one(args, file: str, budget) -> tuple[int, str]:
     try:
         with policy.hard_deadline(budget), redirect_stdout(buffer):
             if kind == "hytech":
-                from gnc.backends.reach.command import check_hytech
+                from gnc.commands.check_hy import check_hytech
 
                 status = check_hytech(args, budget)
             else:

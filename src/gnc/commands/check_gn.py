@@ -18,7 +18,7 @@ import time
 from gnc import exit_codes
 from gnc.diagnostics import render_all
 from gnc.ir import goalnet as ir
-from gnc.lowering.restrictions import StaticReport
+from gnc.analysis.report import StaticReport
 from gnc.parser.loader import load_file
 from gnc.pipeline import analyse
 
@@ -45,13 +45,14 @@ def check_goalnet(args, budget=None) -> int:
 def verify(report: StaticReport, args, sources, budget) -> int:
     """Lower to hybrid automata and decide the safety question (the paper's Section V.B)."""
     from gnc.backends.reach import policy
-    from gnc.backends.reach.command import render_text, status
-    from gnc.lowering.automata import lower, vacuity_guard
+    from gnc.backends.reach.guards import guard_goal_network
+    from gnc.commands.check_output import render_text, status
+    from gnc.lowering.automata import lower
 
     lowered = lower(report)
-    # a time-lock makes a safe verdict inconclusive: never a vacuous safe
-    result = vacuity_guard(policy.decide(lowered.system, args.engine or "auto", budget))
-    result = _no_goals_guard(report, result)
+    # a time-lock makes a safe verdict inconclusive, no goals make it a warning: never a vacuous safe
+    result = guard_goal_network(policy.decide(lowered.system, args.engine or "auto", budget),
+                                len(report.network.goals))
     result = _flight_envelope_guard(report, result)
     if getattr(args, "scenario", None):
         from gnc.runtime.scenario import check_hook
@@ -89,7 +90,7 @@ def _goal_label(report: StaticReport, name: str) -> str:
 
 def static_json(report: StaticReport, file: str | None = None, mode: str = "static") -> dict:
     """The ``check --format json`` object of a valid goal network (``docs/check-output.schema.json``)."""
-    from gnc.commands.check import envelope
+    from gnc.commands.check_output import envelope
 
     sched = report.schedule
     data = envelope(file or report.network.file, "goal-network", mode, report.valid, [])
@@ -150,15 +151,3 @@ def _flight_envelope_guard(report: StaticReport, result):
         return result
     return dataclasses.replace(result, warnings=type(result.warnings)([*result.warnings, *flight]))
 
-
-def _no_goals_guard(report: StaticReport, result):
-    """A network without goals is safe only because nothing runs: say so (HY212), never a silent safe."""
-    import dataclasses
-
-    from gnc.diagnostics import Diagnostic
-
-    if result.verdict != "safe" or report.network.goals or any(w.code == "HY212" for w in result.warnings):
-        return result
-    warning = Diagnostic("HY212", "the goal network has no goals: 'safe' holds trivially", None,
-                         severity="warning", help="declare the goals the mission must achieve")
-    return dataclasses.replace(result, warnings=type(result.warnings)([*result.warnings, warning]))

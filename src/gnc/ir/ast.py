@@ -1,7 +1,7 @@
 """The surface syntax tree of a ``.gn`` file: what the user wrote, with a span on every node.
 
 The parser builds these frozen dataclasses straight from the grammar; ``gnc fmt`` prints
-them back (:mod:`gnc.parser.printer`), and name resolution (:mod:`gnc.lowering.resolve`)
+them back (:mod:`gnc.parser.printer`), and name resolution (:mod:`gnc.analysis.resolve`)
 turns them into the goal-network IR (:mod:`gnc.ir.goalnet`).  Spans are excluded from
 equality, so ``parse(fmt(x)) == parse(x)`` compares meaning, not layout.
 

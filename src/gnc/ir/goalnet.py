@@ -1,6 +1,6 @@
 """The goal-network IR: what a ``.gn`` program means, resolved and typed.
 
-Built from the surface AST by :func:`gnc.lowering.resolve.resolve`; every later pass (the
+Built from the surface AST by :func:`gnc.analysis.resolve.resolve`; every later pass (the
 static checks of the paper's Section IV, the lowering to hybrid automata, the runtime
 executive) reads this and never the syntax.  All numbers are exact ``Fraction``s; names are
 resolved (a site is its point, a level comparison is the set of allowed levels); every node

@@ -1,1 +1,2 @@
-"""Passes from the goal-network IR towards the targets (elaboration, scheduling, groups, automata)."""
+"""From the analysed goal network towards the targets: the goal semantics (:mod:`.elaboration`) and the
+lowering to linear hybrid automata (:mod:`.automata`)."""

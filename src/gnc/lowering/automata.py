@@ -1,6 +1,6 @@
 """Goal network -> linear hybrid automata (the paper's Section IV, steps 1-5).
 
-Input: the prepared network (:class:`gnc.lowering.restrictions.StaticReport`).  Output: a
+Input: the prepared network (:class:`gnc.analysis.report.StaticReport`).  Output: a
 :class:`gnc.ir.automaton.System` — one automaton ``goals`` for the controllable variables
 and one automaton per degrading discrete variable — with the initial region and the unsafe
 set derived from the goals.  The construction, in the paper's terms:
@@ -65,8 +65,8 @@ from gnc.diagnostics import Diagnostic, GncError, Span
 from gnc.ir import automaton as ha
 from gnc.ir import goalnet as ir
 from gnc.lowering.elaboration import NEXT, SAFING, SUCCESS, Env, NotRepresentable, Semantics
-from gnc.lowering.restrictions import StaticReport
-from gnc.lowering.schedule import Choice, Schedule
+from gnc.analysis.report import StaticReport
+from gnc.analysis.schedule import Choice, Schedule
 
 GOALS = "goals"
 MAX_CONFIGURATIONS = 10_000
@@ -154,21 +154,6 @@ class Lowered:
     unsafe_reasons: list[str] = field(default_factory=list)  # one per disjunct of system.unsafe
     holds: dict[str, Config] = field(default_factory=dict)  # hold location -> its configuration
     corridors: frozenset[str] = frozenset()  # locations whose legs are corridors (not the centre line)
-
-
-def vacuity_guard(result):
-    """A *safe* verdict on a lowered goal network while a reachable state time-locks (``HY202``) is
-    *inconclusive*: the runs that die there would make 'safe' hold vacuously for them."""
-    import dataclasses
-
-    if result.verdict != "safe":
-        return result
-    locks = [w for w in result.warnings if w.code == "HY202"]
-    if not locks:
-        return result
-    return dataclasses.replace(result, verdict="inconclusive",
-                               reason=f"a reachable state time-locks ({locks[0].message}): the model "
-                               "cannot represent what the mission does there, so 'safe' would be vacuous")
 
 
 def lower(report: StaticReport) -> Lowered:

@@ -37,8 +37,8 @@ from fractions import Fraction
 
 from gnc.diagnostics import Diagnostic
 from gnc.ir import goalnet as ir
-from gnc.lowering.restrictions import StaticReport
-from gnc.lowering.schedule import Choice, Schedule
+from gnc.analysis.report import StaticReport
+from gnc.analysis.schedule import Choice, Schedule
 
 SUCCESS = "Success"
 SAFING = "Safing"

@@ -35,7 +35,7 @@ def stdlib_dir() -> Path:
 
 #: The name diagnostics give the source read from standard input (the command-line file ``-``).
 STDIN_NAME = "<stdin>"
-_read_texts: dict[str, str] = {}  # display name -> raw text, for the files this process read
+_read_texts: dict[str, str] = {}  # STDIN_NAME -> the raw text of standard input, once read
 
 
 def is_stdin(path: str | os.PathLike) -> bool:
@@ -71,9 +71,7 @@ def read_raw(path: str | os.PathLike) -> str:
             data = handle.read()
     except OSError as exc:
         raise GncError(Diagnostic("GN901", f"cannot read '{printable(name)}': {exc.strerror or exc}")) from None
-    text = _decode(data, name)
-    _read_texts[name] = text
-    return text
+    return _decode(data, name)
 
 
 def _decode(data: bytes, name: str) -> str:
@@ -114,12 +112,6 @@ def looks_like_hytech(path: str | os.PathLike) -> bool:
 
 def forget_read_texts() -> None:
     _read_texts.clear()
-
-
-def remembered_text(file: str) -> str | None:
-    """The normalised text of a source this process already read, by its displayed name."""
-    text = _read_texts.get(file)
-    return None if text is None else normalise(text)
 
 
 def load_text(text: str, file: str) -> LoadedProgram:

@@ -36,7 +36,7 @@ import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 
-from gnc.lowering.restrictions import StaticReport
+from gnc.analysis.report import StaticReport
 from gnc.runtime.faults import Injection
 from gnc.runtime.types import FAULT_MODES
 

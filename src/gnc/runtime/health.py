@@ -320,7 +320,7 @@ def paper_system_health() -> RuleTable:
     or odometry >= FAIR); FAIR if ladar >= FAIR and odometry >= FAIR; POOR otherwise)."""
     global _PAPER
     if _PAPER is None:
-        from gnc.lowering.resolve import resolve
+        from gnc.analysis.resolve import resolve
         from gnc.parser.loader import load_text
 
         _PAPER = compile_rule(resolve(load_text(PAPER_RULE_SOURCE, "<paper rule>")), "system_health")

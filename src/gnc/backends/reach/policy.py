@@ -23,8 +23,8 @@ chooses an engine.  The policy only uses the engines' public entry points
     the symbolic-state bound of each engine run (path prefixes or polyhedra), then *inconclusive*.
 
 A *safe* answer is never returned for a model whose initial region is empty or violates its
-invariant (:func:`initial_problems`: an error, nothing was verified); a model without an unsafe
-region gets a warning.
+invariant (:func:`gnc.backends.reach.guards.initial_problems`: an error, nothing was verified); a
+model without an unsafe region gets a warning.
 """
 
 from __future__ import annotations
@@ -193,66 +193,6 @@ def out_of_time_result(budget: Budget, what: str):
 
 
 # ---------------------------------------------------------------------------------------------
-# Vacuity of the question itself: no initial state, or no unsafe state to reach.
-
-
-def initial_problems(system) -> list[Diagnostic]:
-    """Errors when no run starts: the initial region is empty, or its states violate the invariant."""
-    from gnc.backends.reach import exact
-    from gnc.backends.reach.product import Product
-
-    if not system.initial.disjuncts:
-        return [Diagnostic("HY210", "the initial region is empty: no run starts, so nothing is verified",
-                           system.initial.span or system.span,
-                           help="check the initial region of the analysis (`init := ...`) and the "
-                                "automata's `initially` clauses")]
-    product = Product(system)
-    some_region, some_invariant = False, False
-    budget = 2000  # location tuples looked at before giving up the check (then: no claim)
-    for d in system.initial.disjuncts:
-        region_rows = _rows(d.constraints)
-        if not exact.feasible(region_rows).feasible:
-            continue
-        some_region = True
-        tuples = product.initial_tuples(d.locations)
-        if len(tuples) > budget:
-            return []
-        budget -= len(tuples)
-        for locs in tuples:
-            inv = [c for a, name in zip(system.automata, locs) for c in a.location(name).invariant]
-            if exact.feasible(region_rows + _rows(inv)).feasible:
-                some_invariant = True
-                break
-        if some_invariant:
-            break
-    if not some_region:
-        return [Diagnostic("HY210", "the initial region is empty (its constraints contradict each other): "
-                           "no run starts, so nothing is verified", system.initial.span or system.span,
-                           help="check the initial region of the analysis (`init := ...`)")]
-    if not some_invariant:
-        return [Diagnostic("HY211", "every initial state violates the invariant of its location: no run "
-                           "starts, so nothing is verified", system.initial.span or system.span,
-                           help="make the initial region satisfy the initial locations' invariants")]
-    return []
-
-
-def _rows(constraints):
-    from gnc.backends.reach.exact import rows_from
-
-    return rows_from((dict(c.expr.coeffs), c.rel, -c.expr.const) for c in constraints)
-
-
-def question_warnings(system) -> list[Diagnostic]:
-    """Warnings about the safety question: no unsafe region means *safe* says nothing."""
-    if not system.unsafe.disjuncts:
-        return [Diagnostic("HY212", "the model has no unsafe region: 'safe' holds trivially",
-                           system.unsafe.span or system.span, severity="warning",
-                           help="state what must not happen (a goal network's `unsafe` sets and "
-                                "goal constraints; a HyTech model's bad region)")]
-    return []
-
-
-# ---------------------------------------------------------------------------------------------
 # The engines and the policy.
 
 
@@ -283,6 +223,8 @@ def run_fixpoint(system, budget: Budget):
 
 def decide(system, engine: str, budget: Budget):
     """The answer of ``gnc check`` for ``system`` with ``--engine engine`` (see the module doc)."""
+    from gnc.backends.reach.guards import initial_problems, question_warnings
+
     problems = initial_problems(system)
     if problems:
         raise GncError(problems)

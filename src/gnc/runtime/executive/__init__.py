@@ -1,6 +1,6 @@
 """The goal executive: fly a goal network on the built-in rover (``gnc run``).
 
-Input: the prepared network (:class:`gnc.lowering.restrictions.StaticReport`: the network, its time
+Input: the prepared network (:class:`gnc.analysis.report.StaticReport`: the network, its time
 points, groups and tactic contexts).  :func:`prepare` turns it into a :class:`Mission` — the world
 built from the mission's sites and the corridors (``within``) of its achieve-at goals, the runtime
 sensors of its ``sensor`` declarations — and :meth:`Mission.fly` flies it.

@@ -19,7 +19,7 @@ import numpy as np
 
 from gnc.ir import goalnet as ir
 from gnc.lowering.elaboration import SUCCESS, Env, Semantics, elaboration_text
-from gnc.lowering.schedule import Choice
+from gnc.analysis.schedule import Choice
 from gnc.runtime.bindings import process_noise, rover_limits, rover_truth
 from gnc.runtime.consistency import Consistency
 from gnc.runtime.driver import DriverConfig

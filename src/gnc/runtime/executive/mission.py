@@ -16,8 +16,8 @@ from fractions import Fraction
 from gnc.diagnostics import Diagnostic, GncError
 from gnc.ir import goalnet as ir
 from gnc.lowering.elaboration import Semantics
-from gnc.lowering.restrictions import StaticReport
-from gnc.lowering.schedule import Choice
+from gnc.analysis.report import StaticReport
+from gnc.analysis.schedule import Choice
 from gnc.runtime.bindings import binding_problems, build_sensors, mission_injections, rover_truth
 from gnc.runtime.executive.flight import ExecutiveConfig, fly
 from gnc.runtime.executive.results import RunResult

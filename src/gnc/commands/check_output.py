@@ -1,84 +1,28 @@
-"""``gnc check FILE.hy``: read a HyTech model, decide its safety question, print the answer.
+"""What ``gnc check`` prints: the keys of every JSON answer (``docs/check-output.schema.json``),
+the text of a verdict with its counterexample and parameter region, and the exit status of an answer.
 
-``check_hytech(args)`` takes the argparse namespace of ``gnc check`` (``file``, ``format``
-``text``/``json``, ``engine`` ``auto``/``paths``/``fixpoint``/``both``, ``max_states``, ``timeout``,
-``static``) and returns the exit status: 0 safe, 1 unsafe, 3 inconclusive, 2 invalid input or
-usage, 70 when the two engines of ``--engine both`` disagree.  The engine is chosen by
-:mod:`.policy` (the same for goal networks); :func:`render_text` prints an answer.
+Both kinds of input use it: a HyTech model (:mod:`gnc.commands.check_hy`) and a goal network
+(:mod:`gnc.commands.check_gn`), which prints its static summary and lowering notes around it.
 """
 
 from __future__ import annotations
 
-import json
 import sys
-import time
 
 from gnc import exit_codes
-from gnc.diagnostics import Diagnostic, GncError, SourceMap, render_all
 
+SCHEMA_VERSION = 1
 STATUS = {"safe": exit_codes.OK, "unsafe": exit_codes.UNSAFE, "inconclusive": exit_codes.INCONCLUSIVE,
           "engines-disagree": exit_codes.INTERNAL}
 
 
-def check_hytech(args, budget=None) -> int:
-    """``gnc check FILE.hy`` (the budget, validated and started, comes from :mod:`gnc.commands.check`)."""
-    from gnc.backends.reach import policy
-    from gnc.parser.hytech import read_hytech_file
-    from gnc.parser.loader import source_name
-
-    budget = budget or policy.budget_from_args(args)
-    fmt = getattr(args, "format", "text")
-    system = read_hytech_file(args.file)
-    if getattr(args, "static", False):
-        return _static(system, args.file, fmt)
-    result = policy.decide(system, getattr(args, "engine", "auto") or "auto", budget)
-    return report(system, result, args.file, fmt, budget)
-
-
-def _static(system, file: str, fmt: str) -> int:
-    """``--static`` on a HyTech model: read and validate it (no reachability)."""
-    from gnc.backends.reach import policy
-    from gnc.diagnostics import display_path
-
-    problems = policy.initial_problems(system)
-    if problems:
-        raise GncError(problems)
-    warnings = [d for d in system.validate() if d.severity != "error"] + policy.question_warnings(system)
-    if fmt == "json":
-        from gnc.commands.check import envelope
-
-        data = envelope(file, "hytech", "static", True, warnings)
-        data["automata"] = {a.name: list(a.location_names) for a in system.automata}
-        data["parameters"] = list(system.parameters)
-        print(json.dumps(data, indent=2))
-    else:
-        n = sum(len(a.locations) for a in system.automata)
-        from gnc.parser.loader import source_name
-
-        print(f"{display_path(source_name(file))}: valid HyTech model — {len(system.automata)} automata, {n} locations, "
-              f"{len(system.variables)} variables ({len(system.parameters)} parameters), "
-              f"{len(system.unsafe.disjuncts)} unsafe regions")
-        if warnings:
-            print(render_all(warnings, SourceMap()), file=sys.stderr)
-    return exit_codes.OK
-
-
-def report(system, result, file: str, fmt: str, budget, sources=None) -> int:
-    """Print the answer for a HyTech model and return its exit status."""
-    if fmt == "json":
-        from gnc.commands.check import envelope
-
-        data = envelope(file, "hytech", "verify", True, [])
-        data.update(result.to_json())
-        data["stats"]["command_seconds"] = round(time.monotonic() - budget.start, 6)
-        print(json.dumps(data, indent=2))
-    else:
-        from gnc.parser.loader import source_name
-
-        print(render_text(system, result, source_name(file)))
-        if result.warnings:
-            print(render_all(result.warnings, sources or SourceMap()), file=sys.stderr)
-    return status(result)
+def envelope(file: str, kind: str, mode: str, valid: bool, diagnostics) -> dict:
+    """The keys every ``gnc check --format json`` object has (schema version :data:`SCHEMA_VERSION`)."""
+    data = {"schema_version": SCHEMA_VERSION, "file": file, "kind": kind, "mode": mode, "valid": valid,
+            "verdict": None, "diagnostics": [d.to_json() for d in diagnostics]}
+    if kind == "goal-network":
+        data.update({"time_points": [], "groups": [], "state_variables": {}})
+    return data
 
 
 def status(result) -> int:
@@ -86,13 +30,6 @@ def status(result) -> int:
         print(f"gnc: internal error: {result.reason}: this is a bug in gnc; please report it with the "
               "input file", file=sys.stderr)
     return STATUS[result.verdict]
-
-
-def run_engines(system, limits, engine: str):
-    """The policy's answer for ``system`` under ``paths.Limits`` (for callers outside the CLI)."""
-    from gnc.backends.reach import policy
-
-    return policy.decide(system, engine, policy.Budget(limits.max_states, limits.timeout))
 
 
 def render_text(system, result, file: str) -> str:

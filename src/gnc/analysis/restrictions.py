@@ -8,40 +8,25 @@
   continuous constraints (regions, targets with their tolerances) have a common point, an
   SOCP solved with cvxpy and confirmed exactly on a rational point (or refuted with margin).
 
-:func:`check_static` runs the whole preparation and returns a :class:`StaticReport`.
+:func:`check_restrictions` checks both; :func:`gnc.pipeline.analyse` runs it after the schedule.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 
 from gnc.diagnostics import Diagnostic, Note
 from gnc.ir import goalnet as ir
-from gnc.lowering.schedule import Schedule, build_schedule
+from gnc.analysis.schedule import Schedule, build_schedule
 
 MAX_SCENARIOS = 4096  # combinations of tactic choices examined per group and variable
 
 
-@dataclass
-class StaticReport:
-    network: ir.GoalNetwork
-    schedule: Schedule
-    diagnostics: list[Diagnostic] = field(default_factory=list)
-
-    @property
-    def valid(self) -> bool:
-        return not any(d.severity == "error" for d in self.diagnostics)
-
-
-def check_static(network: ir.GoalNetwork) -> StaticReport:
-    schedule = build_schedule(network)
-    report = StaticReport(network, schedule, list(schedule.diagnostics))
-    if report.valid:
-        report.diagnostics += check_splitability(network, schedule)
-        report.diagnostics += check_mergeability(network, schedule)
-    return report
+def check_restrictions(network: ir.GoalNetwork, schedule: Schedule) -> list[Diagnostic]:
+    """The diagnostics of both restrictions (the network already scheduled without error)."""
+    return check_splitability(network, schedule) + check_mergeability(network, schedule)
 
 
 # ---- splitability ------------------------------------------------------------------------
