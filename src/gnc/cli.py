@@ -88,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="write plots (PNG) with this path prefix")
     p.add_argument("--max-time", type=float, default=600.0, metavar="SECONDS",
                    help="simulated-time budget (then: exit 3)")
+    p.add_argument("--backend", choices=["numpy", "numba", "auto"], default="numpy",
+                   help="the filter bank's implementation (default numpy: one flight does not pay numba's "
+                        "loading; numba/auto: the compiled kernels, as gnc campaign flies)")
 
     p = sub.add_parser("campaign", help="run the fault-injection matrix (the paper's Section V.A)",
                        description="Nominal run, then every sensor failed and degraded at five times spread "

@@ -6,6 +6,10 @@ real-time factor.  ``--format json`` prints :meth:`gnc.runtime.executive.RunResu
 A run is not a verification: safing is a valid outcome (exit 0).  Exit 3 when the simulation
 budget (``--max-time``) runs out before the mission ends; 2 on bad input (a malformed or unknown
 ``--inject``: ``RT0xx`` diagnostics with a did-you-mean).
+
+One flight runs the numpy filter bank by default (``--backend``): loading numba's compiled kernels
+costs about a second, more than they save on a mission of a few minutes (``bench/bench_flight.py``).
+The two agree to rounding (the JSON summary, rounded to 6 digits, is the same on the examples).
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ def run(args) -> int:
     from gnc.parser.loader import load_file
     from gnc.pipeline import analyse
     from gnc.runtime.faults import parse_injections
-    from gnc.runtime.plots import plot_consistency, plot_health, plot_position
+    from gnc.runtime.driver import DriverConfig
     from gnc.runtime.executive import TIMEOUT, ExecutiveConfig, prepare, result_text
 
     check_flight_options(args.seed, args.max_time)
@@ -50,7 +54,8 @@ def run(args) -> int:
         from gnc.optional import require
 
         require("pyarrow.parquet", "--trace FILE.parquet")  # before the flight, not after it
-    config = ExecutiveConfig(max_time=args.max_time)
+    backend = getattr(args, "backend", "numpy")
+    config = ExecutiveConfig(driver=DriverConfig(backend=backend), max_time=args.max_time)
     flown = None
     if getattr(args, "scenario", None):
         from gnc.diagnostics import Diagnostic, GncError, render_all
@@ -61,7 +66,7 @@ def run(args) -> int:
         scenario, warnings = load_scenario(args.scenario, args.file)
         if warnings:
             print(render_all(warnings, program.sources), file=sys.stderr)
-        flown = fly_scenario(mission, scenario, seed=args.seed, max_time=args.max_time)
+        flown = fly_scenario(mission, scenario, seed=args.seed, max_time=args.max_time, backend=backend)
         result = flown.result
     else:
         result = mission.fly(injections, seed=args.seed, config=config)
@@ -72,14 +77,15 @@ def run(args) -> int:
     if args.trace:
         result.trace.write(args.trace)
     if args.plot:
+        from gnc.runtime.plots import plot_consistency, plot_health, plot_position
+        from gnc.runtime.report import plot_run
+
         what = result.site if result.outcome == "completed" else f"{result.outcome} ({result.safed_by or '-'})"
         title = f"{Path(args.file).name}: {result.outcome}" + (f", reached {what}" if result.site and
                                                                result.outcome == "completed" else "")
         plot_position(result, mission.world, f"{args.plot}_position.png", title=title)
         plot_health(result, f"{args.plot}_health.png", title=f"Health variables ({what})")
         plot_consistency(result.trace, f"{args.plot}_consistency.png", title=f"Filter consistency ({what})")
-        from gnc.runtime.report import plot_run
-
         plot_run(result, mission.world, f"{args.plot}_run.png", title=title)
     if args.format == "json":
         data = result.summary()

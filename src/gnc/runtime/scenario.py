@@ -301,18 +301,20 @@ def _visit_spans(result) -> list[tuple[str, float, float]]:
 
 
 def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0, fraction: float | None = None,
-            nominal=None, latencies: dict | None = None):
+            nominal=None, latencies: dict | None = None, backend: str = "auto"):
     """The injections of ``scenario`` in simulated time, and how each was placed.
 
     A nominal flight locates the counterexample's goal-location runs; a calibration flight per
     fault measures its detection latency; each fault is injected that much before its target.
     ``fraction`` places every degradation at that fraction of its location instead of the
-    counterexample's; ``nominal`` and ``latencies`` (a cache, sensor -> s) save flights.
+    counterexample's; ``nominal`` and ``latencies`` (a cache, sensor -> s) save flights; ``backend``
+    is the filter bank's (:class:`~gnc.runtime.driver.DriverConfig`).
     """
-    from gnc.runtime.faults import Injection
+    from gnc.runtime.driver import DriverConfig
     from gnc.runtime.executive import ExecutiveConfig
+    from gnc.runtime.faults import Injection
 
-    config = ExecutiveConfig(max_time=max_time)
+    config = ExecutiveConfig(driver=DriverConfig(backend=backend), max_time=max_time)
     if nominal is None:
         nominal = mission.fly((), seed=seed, config=config)
     latencies = {} if latencies is None else latencies
@@ -433,12 +435,15 @@ def reached_at(result, net, region: dict) -> float | None:
     return None
 
 
-def fly_scenario(mission, scenario: dict, seed: int = 0, max_time: float = 600.0) -> Flown:
+def fly_scenario(mission, scenario: dict, seed: int = 0, max_time: float = 600.0,
+                 backend: str = "auto") -> Flown:
     """Fly ``scenario`` and compare with the counterexample (see the module doc)."""
+    from gnc.runtime.driver import DriverConfig
     from gnc.runtime.executive import ExecutiveConfig
 
-    injections, placements, nominal = resolve(mission, scenario, seed, max_time)
-    result = mission.fly(injections, seed=seed, config=ExecutiveConfig(max_time=max_time))
+    injections, placements, nominal = resolve(mission, scenario, seed, max_time, backend=backend)
+    config = ExecutiveConfig(driver=DriverConfig(backend=backend), max_time=max_time)
+    result = mission.fly(injections, seed=seed, config=config)
     net = mission.report.network
     region = scenario["region"]
     t = reached_at(result, net, region)

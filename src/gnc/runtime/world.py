@@ -28,6 +28,7 @@ around one site (the rover still localises against it).
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -39,7 +40,13 @@ _RAYCAST: list = []  # [kernel or None], loaded on first use
 
 
 def _raycast_kernel():
-    """The compiled ray fan (:mod:`gnc.runtime._raycast_numba`), or ``None`` without numba."""
+    """The compiled ray fan (:mod:`gnc.runtime._raycast_numba`), or ``None`` without numba.
+
+    Only once numba is imported (by the filter bank's kernels, or the caller): the numpy fan gives
+    the same ranges, and a flight that does not use numba otherwise should not pay its loading.
+    """
+    if not _RAYCAST and "numba" not in sys.modules:
+        return None
     if not _RAYCAST:
         try:
             from gnc.runtime._raycast_numba import cast_fan

@@ -109,6 +109,14 @@ class _Flight:
         self.estimate = np.zeros(3)
         self.failure: _Safe | None = None
         self.t_fail: float | None = None
+        self._components = self.net.states[mission.pose].components
+        # _current()'s Env, rebuilt when what it reads changes: the levels or the estimate (the
+        # version, bumped at every vote and control step), the running goals, safing
+        self._version = 0
+        self._env_key: tuple | None = None
+        self._env_now: Env | None = None
+        self._pending_key: tuple | None = None
+        self._pending: list[str] = []
 
     # ------------------------------------------------------------------ levels
     def _env(self, sensor_levels: Mapping[str, Health], memo: dict[str, str] | None = None) -> Env:
@@ -117,15 +125,23 @@ class _Flight:
         return Env(base, self._continuous(), self.running, self.failure is not None, {} if memo is None else memo)
 
     def _continuous(self) -> dict[str, float]:
-        cx, cy = self.net.states[self.m.pose].components
+        cx, cy = self._components
         return {cx: float(self.estimate[0]), cy: float(self.estimate[1]), **self.axis}
 
     def _compute_levels(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
         return self.logic.levels(self._env(sensor_levels))
 
     def _current(self) -> Env:
-        """The current levels (as last computed) with the estimate, the running goals and safing."""
-        return self._env(self.sensor_levels, dict(self.levels))
+        """The current levels (as last computed) with the estimate, the running goals and safing.
+
+        Its memo holds every discrete level, so evaluating conditions never writes to it: one Env
+        serves every evaluation until the levels, the estimate, the running goals or safing change.
+        """
+        key = (self._version, self.running, self.failure is not None)
+        if key != self._env_key:
+            self._env_now = self._env(self.sensor_levels, dict(self.levels))
+            self._env_key = key
+        return self._env_now
 
     def _cond(self, cond: ir.Condition) -> bool:
         return self.logic.holds(cond, self._current())
@@ -213,7 +229,17 @@ class _Flight:
         return False
 
     def _pending_before(self) -> list[str]:
-        """Preceding goals of tactics not yet chosen, whose interval covers the current group."""
+        """Preceding goals of tactics not yet chosen, whose interval covers the current group.
+
+        A function of the group, the running goals, the choices made and the failed preceding
+        goals (a set that only grows), so it is computed once for each of their values.
+        """
+        key = (self.group, self.running, self.decided, len(self.before_failed))
+        if key != self._pending_key:
+            self._pending_key, self._pending = key, self._compute_pending_before()
+        return self._pending
+
+    def _compute_pending_before(self) -> list[str]:
         if self.group < 0:
             return []
         here = self.sched.groups[self.group]
@@ -340,6 +366,7 @@ class _Flight:
         self.sensor_levels = loop.levels
         self.levels = self._compute_levels(self.sensor_levels)
         self.estimate = self.bank.x[loop.selected, :3].copy()
+        self._version += 1
         self.recorder = Recorder(self.bank, names, len(m.world.legs))
         self.discrete = [n for n, v in self.net.states.items() if v.is_discrete]
         extra: dict[str, list] = {"location": []} | {f"level_{n}": [] for n in self.discrete}
@@ -425,12 +452,14 @@ class _Flight:
                 self.log(t, "note", f"{name} changed, but the verified model keeps it at its initial "
                          "level (no 'degrades' for it, or for a variable derived from it, in 'verify')")
         self.levels = new_levels
+        self._version += 1
 
     def control(self, t: float) -> Command:
         if self.failure is None:  # safing holds the actuators where they are
             self._move_axes(t - self.axis_t)
         self.axis_t = t
         self.estimate = self.bank.x[self.loop.selected, :3].copy()
+        self._version += 1
         if self.outcome is None and self.failure is None:
             try:
                 command, done = self._control(t)

@@ -1,0 +1,56 @@
+"""The numpy and numba filter banks fly the same missions; a numpy flight never loads numba."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gnc.pipeline import analyse_file
+from gnc.runtime.driver import DriverConfig
+from gnc.runtime.executive import ExecutiveConfig, prepare
+from gnc.runtime.faults import parse_injection
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _summary(result) -> dict:
+    data = result.summary()
+    del data["wall_time"], data["real_time_factor"]
+    return data
+
+
+@pytest.mark.parametrize("mission, injections, seed", [
+    ("two_sites.gn", ["gps_fail@t=15"], 3),
+    ("two_sites_scan.gn", ["ladar_drift(0.02)@t=8"], 1),
+])
+def test_numpy_and_numba_banks_give_the_same_run(mission, injections, seed):
+    pytest.importorskip("numba")
+    m = prepare(analyse_file(ROOT / "examples" / mission))
+    inj = [parse_injection(i) for i in injections]
+    runs = {b: m.fly(inj, seed=seed, config=ExecutiveConfig(driver=DriverConfig(backend=b))) for b in ("numpy", "numba")}
+    assert _summary(runs["numpy"]) == _summary(runs["numba"])
+    a, b = runs["numpy"].trace.columns, runs["numba"].trace.columns
+    assert a.keys() == b.keys()
+    for key in a:  # the same events and levels; the numbers to rounding
+        if a[key].dtype.kind == "i":
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+        else:
+            np.testing.assert_allclose(a[key], b[key], rtol=1e-6, atol=1e-9, equal_nan=True, err_msg=key)
+
+
+def test_a_numpy_run_does_not_import_numba():
+    code = (
+        "import sys\n"
+        "from gnc.cli import main\n"
+        f"code = main(['run', {str(ROOT / 'examples' / 'two_sites.gn')!r}, '--format', 'json', '--max-time', '5'])\n"
+        "assert code == 3, code\n"
+        "assert 'numba' not in sys.modules, 'numba was imported'\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
