@@ -60,16 +60,19 @@ def _config(backend: str):
     return ExecutiveConfig(driver=DriverConfig(backend=backend))
 
 
-def _rtf(mission, backend: str, repeats: int) -> tuple[float, float]:
-    """Median real-time factor of the flight loop over seeds 0..repeats-1, and the simulated time."""
+def _rtf(mission, backend: str, repeats: int) -> tuple[float, float, float]:
+    """Median real-time factors over seeds 0..repeats-1: of the flight loop's wall time, and of this
+    process's CPU time over the whole flight (set-up included; robust to other load); the simulated time."""
     config = _config(backend)
     mission.fly(config=config)  # the process's first flight: imports, kernel loading
-    rtfs, t_end = [], 0.0
+    rtfs, cpus, t_end = [], [], 0.0
     for seed in range(repeats):
+        c0 = time.process_time()
         result = mission.fly(seed=seed, config=config)
+        cpus.append(result.t_end / (time.process_time() - c0))
         rtfs.append(result.real_time_factor)
         t_end = result.t_end
-    return statistics.median(rtfs), t_end
+    return statistics.median(rtfs), statistics.median(cpus), t_end
 
 
 class _Components:
@@ -259,9 +262,9 @@ def main() -> None:
     print(f"1. flight loop, real-time factor (median of {args.repeats} seeds; target {TARGET_RTF:.0f}x)")
     for name, mission in missions.items():
         for backend in backends:
-            rtf, t_end = _rtf(mission, backend, args.repeats)
-            print(f"  {name:<32} {backend:<6} {rtf:7.0f}x  ({t_end:.1f} s simulated; ratio to target "
-                  f"{rtf / TARGET_RTF:.2f})")
+            rtf, cpu, t_end = _rtf(mission, backend, args.repeats)
+            print(f"  {name:<32} {backend:<6} {rtf:7.0f}x wall, {cpu:5.0f}x CPU  ({t_end:.1f} s simulated; "
+                  f"ratio to target {rtf / TARGET_RTF:.2f} wall, {cpu / TARGET_RTF:.2f} CPU)")
     print("2. per component (one instrumented flight, seed 0)")
     for name, mission in missions.items():
         for backend in backends:

@@ -265,6 +265,8 @@ class Rover:
         sl, sw, d_v, d_w = self._s, self._sw, self._dv, self._dw
         buf, bi = self._buf, self._bi
         vg = wg = 0.0
+        sin, cos = math.sin, math.cos
+        s_th, c_th = sin(th), cos(th)  # of the current th (an arc's end is the next arc's start)
         # plain floats and math: a sub-step costs ~1 us this way, numpy would cost ~20x more
         for _ in range(n):
             if noisy:  # the slip ratios and disturbances: first-order Gauss-Markov processes
@@ -276,8 +278,11 @@ class Rover:
                 d_v = pd * d_v + q_dv * buf[bi + 2]
                 d_w = pd * d_w + q_dw * buf[bi + 3]
                 bi += 4
-            v += min(max(v_cmd - v, -dv_max), dv_max)
-            w += min(max(w_cmd - w, -dw_max), dw_max)
+            # v += clip(v_cmd - v, -dv_max, dv_max), and the same for w
+            a = v_cmd - v
+            v += dv_max if a > dv_max else (-dv_max if a < -dv_max else a)
+            a = w_cmd - w
+            w += dw_max if a > dw_max else (-dw_max if a < -dw_max else a)
             if v == 0.0 and w == 0.0:  # at rest, brakes on: no slip, no disturbance
                 vg = wg = 0.0
                 continue
@@ -287,21 +292,25 @@ class Rover:
             else:
                 vg, wg = v, w
             dth = wg * h
-            if abs(dth) < 1e-9:
-                x += vg * h * math.cos(th)
-                y += vg * h * math.sin(th)
+            if -1e-9 < dth < 1e-9:
+                x += vg * h * c_th
+                y += vg * h * s_th
+                th += dth
+                s_th, c_th = sin(th), cos(th)
             else:
                 th_new = th + dth
-                x += (vg / wg) * (math.sin(th_new) - math.sin(th))
-                y -= (vg / wg) * (math.cos(th_new) - math.cos(th))
-            th += dth
+                s_new, c_new = sin(th_new), cos(th_new)
+                x += (vg / wg) * (s_new - s_th)
+                y -= (vg / wg) * (c_new - c_th)
+                th = th_new
+                s_th, c_th = s_new, c_new
         self._wv, self._ww = v, w
         if not noisy:
-            self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=v, omega=w)
+            self._state = RoverState(s.t + dt, x, y, wrap_angle(th), v, w)
             return self._state
         self._bi = bi
         self._s, self._sw, self._dv, self._dw = sl, sw, d_v, d_w
-        self._state = RoverState(t=s.t + dt, x=x, y=y, theta=wrap_angle(th), v=vg, omega=wg, wheel_v=v, wheel_omega=w)
+        self._state = RoverState(s.t + dt, x, y, wrap_angle(th), vg, wg, v, w)
         return self._state
 
     def reset(self, state: RoverState) -> None:

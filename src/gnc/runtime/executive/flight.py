@@ -117,11 +117,17 @@ class _Flight:
         self._env_now: Env | None = None
         self._pending_key: tuple | None = None
         self._pending: list[str] = []
+        self._base_now: dict[str, str] = {}
 
     # ------------------------------------------------------------------ levels
-    def _env(self, sensor_levels: Mapping[str, Health], memo: dict[str, str] | None = None) -> Env:
+    def _base(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
+        """The levels of the variables the health votes estimate."""
+        return {v: Health(sensor_levels[s]).name for v, s in self.m.usv_sensor.items()}
+
+    def _env(self, sensor_levels: Mapping[str, Health], memo: dict[str, str] | None = None,
+             base: dict[str, str] | None = None) -> Env:
         """What a condition is evaluated on: the voted levels, the estimate, the running goals, safing."""
-        base = {v: Health(sensor_levels[s]).name for v, s in self.m.usv_sensor.items()}
+        base = self._base(sensor_levels) if base is None else base
         return Env(base, self._continuous(), self.running, self.failure is not None, {} if memo is None else memo)
 
     def _continuous(self) -> dict[str, float]:
@@ -129,7 +135,9 @@ class _Flight:
         return {cx: float(self.estimate[0]), cy: float(self.estimate[1]), **self.axis}
 
     def _compute_levels(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
-        return self.logic.levels(self._env(sensor_levels))
+        """Every discrete level under ``sensor_levels`` (whose base levels become the current ones)."""
+        self._base_now = self._base(sensor_levels)
+        return self.logic.levels(self._env(sensor_levels, base=self._base_now))
 
     def _current(self) -> Env:
         """The current levels (as last computed) with the estimate, the running goals and safing.
@@ -139,7 +147,7 @@ class _Flight:
         """
         key = (self._version, self.running, self.failure is not None)
         if key != self._env_key:
-            self._env_now = self._env(self.sensor_levels, dict(self.levels))
+            self._env_now = self._env(self.sensor_levels, dict(self.levels), base=self._base_now)
             self._env_key = key
         return self._env_now
 
@@ -374,6 +382,9 @@ class _Flight:
         extra |= {"nees": []} | {f"nis_{n}": [] for n in names}
         extra |= {f"csv_{n}": [] for n in self.axis}
         self.extra = extra
+        self._member = self.bank.member.tolist()
+        self._nis_columns = [extra[f"nis_{n}"] for n in names]
+        self._level_columns = [(n, extra[f"level_{n}"], _ranks(self.net.states[n].domain)) for n in self.discrete]
         self.axis_t = 0.0
         self.system_var = next((n for n, v in self.net.states.items() if v.is_discrete and v.category == "dependent"
                                 and set(v.domain.levels) <= {h.name for h in Health}), None)
@@ -431,7 +442,7 @@ class _Flight:
 
     def measured(self, sensor: int, result) -> None:
         selected = self.loop.selected
-        if result is not None and self.bank.member[selected, sensor]:
+        if result is not None and self._member[selected][sensor]:
             self.stats.add_nis(sensor, float(result.nis[selected]))
 
     def voted(self, t: float, levels) -> None:
@@ -490,11 +501,13 @@ class _Flight:
         self.recorder.add(state, selected, self.sensor_levels, system, li, self.dev)
         extra["location"].append(len(self.visits) - 1)
         extra["nees"].append(stats.add_nees((state.x, state.y, state.theta), bank.x[selected], bank.P[selected]))
-        for j, name in enumerate(self.loop.names):
-            extra[f"nis_{name}"].append(stats.last_nis[j])
-            stats.last_nis[j] = math.nan
-        for n in self.discrete:
-            extra[f"level_{n}"].append(self.net.states[n].domain.rank(self.levels[n]))
+        last_nis = stats.last_nis
+        for j, column in enumerate(self._nis_columns):
+            column.append(last_nis[j])
+            last_nis[j] = math.nan
+        levels = self.levels
+        for n, column, rank in self._level_columns:
+            column.append(rank[levels[n]])
         for n, value in self.axis.items():
             extra[f"csv_{n}"].append(value)
 
@@ -550,6 +563,11 @@ class _Flight:
         self.log(t, "fail", safe.reason, safe.goal)
         self.log(t, "safing", "Safing: stop and hold", safe.goal)
         self.visits.append(Visit(t, -1, frozenset(), ("Safing",)))
+
+
+def _ranks(domain: ir.LevelType) -> dict[str, int]:
+    """``level -> domain.rank(level)`` as a dict."""
+    return {level: domain.rank(level) for level in domain.levels}
 
 
 def fly(mission: Mission, injections: tuple[Injection, ...], seed: int, config: ExecutiveConfig) -> RunResult:
