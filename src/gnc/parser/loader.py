@@ -15,10 +15,14 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from gnc.diagnostics import (Diagnostic, DiagnosticBag, GncError, Note, SourceMap, did_you_mean, display_path,
                              printable)
-from gnc.ir import ast
-from gnc.parser.goalnet import parse_text
+
+if TYPE_CHECKING:  # the .gn parser (lark, the AST classes) is imported when a .gn file is loaded, not
+    from gnc.ir import ast  # by `gnc check model.hy`, which only asks what kind of file it has
+
 
 
 @dataclass(frozen=True)
@@ -116,6 +120,8 @@ def forget_read_texts() -> None:
 
 def load_text(text: str, file: str) -> LoadedProgram:
     """Parse ``text`` as the main module (its ``use``s resolved relative to ``file``)."""
+    from gnc.parser.goalnet import parse_text
+
     text = normalise(text)
     sources = SourceMap()
     sources.add(file, text)
@@ -144,6 +150,9 @@ def _candidates(name: ast.Name, folder: Path) -> list[Path]:
 
 
 def _load_uses(module, folder, bag, sources, loaded, order, names, stack):
+    from gnc.ir import ast
+    from gnc.parser.goalnet import parse_text
+
     for decl in module.decls:
         if not isinstance(decl, ast.Use):
             continue

@@ -65,6 +65,8 @@ class HullOutcome:
     widened: int
     seconds: float
     hit_locations: frozenset = frozenset()
+    #: the unsafe disjuncts (indices) the over-approximation meets; the others are unreachable
+    hit_disjuncts: frozenset = frozenset()
     relevant: frozenset | None = None
     edges: dict = field(default_factory=dict)
     #: the final polyhedron of every bucket ``(location tuple, discrete key)``
@@ -98,7 +100,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
     from ppl import NNC_Polyhedron
 
     from gnc.backends.reach.polyhedra import constraints_to_ppl, intersect, polyhedron
-    from gnc.backends.reach.search import discrete_holds, jump_image
+    from gnc.backends.reach.search import discrete_holds, jump_image, moves_possible
 
     t0 = time.perf_counter()
     space = product.space
@@ -109,6 +111,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
     waiting: deque[tuple] = deque()
     edges: dict[tuple, set] = {}
     hit_locations: set = set()
+    hit_disjuncts: set[int] = set()
     guards: dict[int, list] = {}
     widened = 0
 
@@ -177,16 +180,21 @@ def overapproximate(system: System, product, search, targets, max_work: int,
         P = H[b]
         data = product.data(locs)
         for n, d, pattern, U in targets.at(locs):
-            if locs in hit_locations:
-                break
+            if locs in hit_locations and n in hit_disjuncts:
+                continue
             if discrete_holds(d.constraints, key, search) and not P.is_disjoint_from(U):
                 hit_locations.add(locs)
+                hit_disjuncts.add(n)
         fixed = search.fixed_discrete(key)
         out = edges.setdefault(locs, set())
+        guard_ok: dict[int, bool] = {}
+        images: dict = {}
         for jump in data.jumps:
             if not jump.consistent or not discrete_holds(jump.guard, key, search):
                 continue
-            S = jump_image(P, jump, guards, product, dim, fixed)
+            if not moves_possible(P, jump, guard_ok, product):
+                continue
+            S = jump_image(P, jump, guards, product, dim, fixed, images)
             if S.is_empty():
                 continue
             out.add(jump.target)
@@ -211,5 +219,5 @@ def overapproximate(system: System, product, search, targets, max_work: int,
                 relevant.add(p)
                 stack.append(p)
     return HullOutcome(False, True, len(H), locations, processed, widened, seconds,
-                       frozenset(hit_locations), frozenset(relevant), edges, H)
+                       frozenset(hit_locations), frozenset(hit_disjuncts), frozenset(relevant), edges, H)
 

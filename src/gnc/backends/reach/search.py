@@ -114,6 +114,7 @@ class Product:
         self._ppl_cache: dict[Constraint, Any] = {}
         self._rate_cache: dict[tuple, tuple] = {}
         self._moving_cache: dict[tuple, Any] = {}
+        self._edge_cache: dict[int, tuple] = {}  # id(edge) -> (edge, kept alive for its id; constraints)
 
     def data(self, locs: tuple[str, ...]) -> LocData:
         d = self._cache.get(locs)
@@ -157,6 +158,13 @@ class Product:
                 got = self._ppl_cache[c] = constraints_to_ppl((c,), self.index)[0]
             out.append(got)
         return out
+
+    def edge_guard(self, t: Transition) -> list:
+        """The PPL constraints of one edge's own guard (cached per edge)."""
+        got = self._edge_cache.get(id(t))
+        if got is None:
+            got = self._edge_cache[id(t)] = (t, self.ppl(t.guard))
+        return got[1]
 
     def _cone(self, rates: Sequence[Constraint]):
         """Generators of cone(R) as rays/lines, or ``None`` when R is empty (time cannot pass)."""
@@ -248,23 +256,70 @@ def time_pieces(P, data: "LocData", index: Mapping[str, int], dim: int) -> list[
     return pieces
 
 
-def jump_image(poly, jump, guards: dict, product, dim: int, fixed):
+def moves_possible(poly, jump, cache: dict, product) -> bool:
+    """``False`` when the guard of one automaton's edge in the joint ``jump`` is disjoint from ``poly``.
+
+    The joint guard is the conjunction of the moving automata's guards, so the jump's image is
+    then empty: a pruning, never a change of the successors.  A synchronised label offered by
+    ``k`` automata with ``m`` edges each is ``m^k`` joint jumps but ``k m`` edges; ``cache`` (one
+    per source polyhedron) tests each edge once.  Single-move jumps are not tested (their image
+    finds the emptiness itself).
+    """
+    if len(jump.moves) < 2:
+        return True
+    from ppl import NNC_Polyhedron
+
+    for _, t in jump.moves:
+        if not t.guard:
+            continue
+        ok = cache.get(id(t))
+        if ok is None:
+            G = NNC_Polyhedron(poly)
+            for c in product.edge_guard(t):
+                G.add_constraint(c)
+            ok = cache[id(t)] = not G.is_empty()
+        if not ok:
+            return False
+    return True
+
+
+def jump_image(poly, jump, guards: dict, product, dim: int, fixed, images: dict | None = None):
     """The states a jump leads to from ``poly``: guard, resets, then the target's invariant.
 
     One operator for both phases (the exact search and the over-approximation).  ``guards``
-    caches each jump's guard as PPL constraints.  No emptiness test before the image: the image of
-    an empty set is empty, and the caller's one test afterwards saves a conversion per jump.
+    caches each jump's guard as PPL constraints, split into the constraints that mention a variable
+    the jump assigns (applied before the reset) and the others: those hold of the unchanged
+    variables alone, so they commute with the reset, ``f(P & G_pre & G_post) = f(P & G_pre) &
+    G_post``, and are applied after it.  ``images`` (one dict per source polyhedron) then shares
+    the reset image ``f(P & G_pre)`` between the jumps with the same resets and the same
+    ``G_pre``: the joint jumps of a synchronised label (the edge choices of every automaton,
+    which reset the same clock) cost one reset image instead of one each.  No emptiness test
+    before the image: the image of an empty set is empty, and the caller's one test afterwards
+    saves a conversion per jump.
     """
     from ppl import NNC_Polyhedron
 
-    G = NNC_Polyhedron(poly)
-    if jump.guard:
-        guard = guards.get(id(jump))
-        if guard is None:
-            guard = guards[id(jump)] = product.ppl(jump.guard)
-        for c in guard:
+    split = guards.get(id(jump))
+    if split is None:
+        assigned = {v for v, _ in jump.resets}
+        pre = tuple(c for c in jump.guard if any(n in assigned for n, _ in c.expr.coeffs))
+        post = tuple(c for c in jump.guard if c not in pre)
+        # one small integer per distinct (resets, G_pre): the key of the shared reset images
+        keys = guards.setdefault("reset keys", {})
+        split = guards[id(jump)] = (keys.setdefault((jump.resets, pre), len(keys)), product.ppl(pre),
+                                    product.ppl(post))
+    key, pre_ppl, post_ppl = split
+    R = images.get(key) if images is not None and jump.resets else None
+    if R is None:
+        G = NNC_Polyhedron(poly)
+        for c in pre_ppl:
             G.add_constraint(c)
-    P = affine_image(G, jump.resets, product.index, dim, fixed)
+        R = affine_image(G, jump.resets, product.index, dim, fixed)
+        if images is not None and jump.resets:
+            images[key] = R
+    P = NNC_Polyhedron(R)
+    for c in post_ppl:
+        P.add_constraint(c)
     P.intersection_assign(product.data(jump.target).invariant)
     return P
 
@@ -548,6 +603,8 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         if st.dead:
             continue
         data = product.data(st.locs)
+        guard_ok: dict[int, bool] = {}  # per edge of this state's jumps: can its own guard hold here
+        images: dict = {}  # the reset images shared by this state's jumps (see jump_image)
         for jump in data.jumps:
             if timeout is not None and time.perf_counter() - t0 > timeout:
                 # checked per jump too: one state's successors are a bounded but not small amount of work
@@ -558,7 +615,9 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             if relevant is not None and jump.target not in relevant:
                 continue  # no run to the unsafe region passes there
             search.jumps_tried += 1
-            P = jump_image(st.poly, jump, guards, product, space.dim, search.fixed_discrete(st.key))
+            if not moves_possible(st.poly, jump, guard_ok, product):
+                continue
+            P = jump_image(st.poly, jump, guards, product, space.dim, search.fixed_discrete(st.key), images)
             tdata = product.data(jump.target)
             if P.is_empty():
                 continue

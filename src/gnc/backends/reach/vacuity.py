@@ -153,6 +153,9 @@ def _vacuous_unsafe(system: System, outcome, limits, unreached: set[int] | None)
     if not unreached:
         return []
     opened = offer_everything(system)
+    unreached = _may_reach(opened, unreached, limits)
+    if not unreached:
+        return []
     engine = PathEngine(opened, limits)
     relaxed = engine.explore(stop_at_first=False, watch_blocking=False)
     hits = {}
@@ -169,3 +172,30 @@ def _vacuous_unsafe(system: System, outcome, limits, unreached: set[int] | None)
                 f"if every automaton that reacts to a label offered it everywhere, {path} would reach it",
                 d.span, severity="warning"))
     return out
+
+
+def _may_reach(system: System, disjuncts: list[int], limits) -> list[int]:
+    """The ``disjuncts`` that the convex over-approximation of ``system`` meets (a filter).
+
+    The over-approximation (:mod:`.overapprox`, phase 1 of the fixpoint engine) contains every
+    reachable state, so a disjunct it does not meet is unreachable and the path exploration can
+    only fail to find a run to it: dropping it changes no warning.  Where the over-approximation
+    does not complete (its bound, the probe's time) or pplpy is missing, every disjunct is kept.
+    On a model whose labels are all offered once opened (the paper's Fig. 8), this replaces a
+    full path exploration of the opened model by one hull per location tuple.
+    """
+    import time
+
+    try:
+        from gnc.backends.reach.overapprox import overapproximate
+        from gnc.backends.reach.search import Product, Search, Targets
+        import ppl  # noqa: F401
+    except ImportError:
+        return disjuncts
+    product = Product(system)
+    search = Search(product, discrete_dims=tuple(i for i, k in enumerate(product.space.kinds) if k == "discrete"))
+    deadline = None if limits.timeout is None else time.perf_counter() + limits.timeout
+    hull = overapproximate(system, product, search, Targets(product, system), 20 * limits.max_states, deadline)
+    if not hull.complete:
+        return disjuncts
+    return [j for j in disjuncts if j in hull.hit_disjuncts]
