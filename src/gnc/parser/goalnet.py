@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from fractions import Fraction
 from functools import lru_cache
-from importlib import resources
+from pathlib import Path
 
 from lark import Lark, Token, Transformer_NonRecursive, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
@@ -34,7 +34,7 @@ _READABLE = {
 
 @lru_cache(maxsize=1)
 def grammar_text() -> str:
-    return resources.files("gnc.parser").joinpath("goalnet.lark").read_text(encoding="utf-8")
+    return (Path(__file__).parent / "goalnet.lark").read_text(encoding="utf-8")  # not importlib.resources: 10 ms at start-up
 
 
 @lru_cache(maxsize=1)

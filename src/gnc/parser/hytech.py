@@ -29,8 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
-from importlib import resources
 from itertools import product as cartesian
+from pathlib import Path
 from typing import Any
 
 from gnc.diagnostics import DiagnosticBag, GncError, Span, did_you_mean
@@ -59,7 +59,7 @@ MAX_NESTING = 5000
 def _parser():
     from gnc.parser.tables import lalr
 
-    grammar = resources.files("gnc.parser").joinpath("hytech.lark").read_text(encoding="utf-8")
+    grammar = (Path(__file__).parent / "hytech.lark").read_text(encoding="utf-8")  # not importlib.resources: 10 ms
     # building the LALR tables costs ~0.5 s: they are cached per user, keyed on grammar and versions
     return lalr("hytech", grammar, propagate_positions=True, maybe_placeholders=True)
 

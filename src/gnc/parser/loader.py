@@ -12,7 +12,6 @@ import os
 import stat
 import sys
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from typing import TYPE_CHECKING
@@ -34,7 +33,7 @@ class LoadedProgram:
 
 
 def stdlib_dir() -> Path:
-    return Path(str(resources.files("gnc").joinpath("stdlib")))
+    return Path(__file__).resolve().parent.parent / "stdlib"
 
 
 #: The name diagnostics give the source read from standard input (the command-line file ``-``).
