@@ -66,12 +66,10 @@ __all__ = ["FIXED_RATES", "PHASES", "FixpointOutcome", "FixpointStats", "Verdict
 
 
 def available() -> bool:
-    """Whether ``pplpy`` (the exact polyhedra this engine needs) can be imported."""
-    try:
-        import ppl  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Whether ``pplpy`` (the exact polyhedra this engine needs) can be imported (see :func:`.polyhedra.load_ppl`)."""
+    from gnc.backends.reach.polyhedra import load_ppl
+
+    return load_ppl()
 
 
 PHASES = ("over-approximation", "exact")

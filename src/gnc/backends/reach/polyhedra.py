@@ -19,6 +19,34 @@ from typing import Any, Iterable, Mapping, Sequence
 from gnc.ir.automaton import Constraint, LinExpr
 
 
+def load_ppl() -> bool:
+    """Import pplpy (``False`` when it is missing), keeping the Python-level SIGALRM handler working.
+
+    Importing pplpy initialises cysignals, which installs its own C-level SIGALRM handler: an
+    alarm arriving during a PPL operation then raises cysignals' ``AlarmInterrupt``, a
+    :class:`KeyboardInterrupt`, and a ``gnc check --timeout`` whose deadline fell inside a
+    polyhedral operation ended as *interrupted* (status 130) instead of at its time limit.
+    The interpreter still records the Python handler that was installed (the deadline alarm of
+    :mod:`.policy`); installing it again puts the C-level handler back, so the alarm is delivered
+    as a Python exception between two PPL operations.
+    """
+    import signal
+    import sys
+
+    first = "ppl" not in sys.modules
+    before = signal.getsignal(signal.SIGALRM) if first and hasattr(signal, "SIGALRM") else None
+    try:
+        import ppl  # noqa: F401
+    except ImportError:
+        return False
+    if callable(before):
+        try:
+            signal.signal(signal.SIGALRM, before)
+        except (ValueError, OSError):  # not the main thread: no alarm is ours to keep
+            pass
+    return True
+
+
 def scaled(coeffs: Mapping[int, Fraction], const: Fraction) -> tuple[dict[int, int], int]:
     """Multiply ``sum c_i z_i + c0`` by the lcm of its denominators: integer coefficients."""
     m = 1

@@ -186,12 +186,13 @@ def _may_reach(system: System, disjuncts: list[int], limits) -> list[int]:
     """
     import time
 
-    try:
-        from gnc.backends.reach.overapprox import overapproximate
-        from gnc.backends.reach.search import Product, Search, Targets
-        import ppl  # noqa: F401
-    except ImportError:
+    from gnc.backends.reach.polyhedra import load_ppl
+
+    if not load_ppl():
         return disjuncts
+    from gnc.backends.reach.overapprox import overapproximate
+    from gnc.backends.reach.search import Product, Search, Targets
+
     product = Product(system)
     search = Search(product, discrete_dims=tuple(i for i, k in enumerate(product.space.kinds) if k == "discrete"))
     deadline = None if limits.timeout is None else time.perf_counter() + limits.timeout
