@@ -76,7 +76,7 @@ def test_jump_image_and_its_pruning_are_the_naive_image(system):
             if not jump.consistent:
                 continue
             naive = _naive(P, jump, product)
-            if not moves_possible(P, jump, guard_ok, product):
+            if not moves_possible(P, jump, guard_ok, product, product.data(locs).shared_edges):
                 assert naive.is_empty()
                 continue
             assert jump_image(P, jump, guards, product, product.space.dim, {}, images) == naive

@@ -192,7 +192,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
         for jump in data.jumps:
             if not jump.consistent or not discrete_holds(jump.guard, key, search):
                 continue
-            if not moves_possible(P, jump, guard_ok, product):
+            if not moves_possible(P, jump, guard_ok, product, data.shared_edges):
                 continue
             S = jump_image(P, jump, guards, product, dim, fixed, images)
             if S.is_empty():

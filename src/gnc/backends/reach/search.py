@@ -95,6 +95,9 @@ class LocData:
     #: the invariant constraints some direction of cone(R) can violate (``None``: none can), the
     #: only ones the "any" time piece must be intersected with (see :func:`moving_invariant`)
     moving_invariant: Any | None = None
+    #: the edges (by ``id``) that take part in more than one joint jump: the only ones whose own
+    #: guard is worth testing before the images (see :func:`moves_possible`)
+    shared_edges: frozenset = frozenset()
 
 
 class Product:
@@ -146,8 +149,13 @@ class Product:
         moving = self._moving_cache.get(mkey, False)
         if moving is False:
             moving = self._moving_cache[mkey] = moving_invariant(inv, cone, self.index, self.space.dim)
-        return LocData(invariant, tuple(inv), tuple(rates), cone, tuple(self._jumps(locs)),
-                        closed_bounded, moving)
+        jumps = tuple(self._jumps(locs))
+        uses: dict[int, int] = {}
+        for j in jumps:
+            for _, t in j.moves:
+                uses[id(t)] = uses.get(id(t), 0) + 1
+        shared = frozenset(e for e, n in uses.items() if n > 1)
+        return LocData(invariant, tuple(inv), tuple(rates), cone, jumps, closed_bounded, moving, shared)
 
     def ppl(self, constraints: Iterable[Constraint]) -> list:
         """PPL constraints of IR constraints, each converted once per product."""
@@ -256,21 +264,22 @@ def time_pieces(P, data: "LocData", index: Mapping[str, int], dim: int) -> list[
     return pieces
 
 
-def moves_possible(poly, jump, cache: dict, product) -> bool:
+def moves_possible(poly, jump, cache: dict, product, shared: frozenset) -> bool:
     """``False`` when the guard of one automaton's edge in the joint ``jump`` is disjoint from ``poly``.
 
     The joint guard is the conjunction of the moving automata's guards, so the jump's image is
     then empty: a pruning, never a change of the successors.  A synchronised label offered by
     ``k`` automata with ``m`` edges each is ``m^k`` joint jumps but ``k m`` edges; ``cache`` (one
-    per source polyhedron) tests each edge once.  Single-move jumps are not tested (their image
-    finds the emptiness itself).
+    per source polyhedron) tests each edge once.  Only the ``shared`` edges (in more than one joint
+    jump of the tuple) are tested: for an edge in one jump only, the image finds the emptiness
+    itself at the same cost.
     """
-    if len(jump.moves) < 2:
+    if len(jump.moves) < 2 or not shared:
         return True
     from ppl import NNC_Polyhedron
 
     for _, t in jump.moves:
-        if not t.guard:
+        if not t.guard or id(t) not in shared:
             continue
         ok = cache.get(id(t))
         if ok is None:
@@ -615,7 +624,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
             if relevant is not None and jump.target not in relevant:
                 continue  # no run to the unsafe region passes there
             search.jumps_tried += 1
-            if not moves_possible(st.poly, jump, guard_ok, product):
+            if not moves_possible(st.poly, jump, guard_ok, product, data.shared_edges):
                 continue
             P = jump_image(st.poly, jump, guards, product, space.dim, search.fixed_discrete(st.key), images)
             tdata = product.data(jump.target)
