@@ -12,7 +12,8 @@ own figures are printed.  Models:
 
 * the generated families of ``families.py`` (``chain`` up to N=256, ``fischer``, ``platoon``,
   ``ttes``), each safe and unsafe (``-u`` in the table);
-* the shipped examples: ``examples/hytech/*.hy`` and ``examples/*.gn`` (``--no-examples`` skips).
+* the shipped examples: ``examples/hytech/*.hy`` and ``examples/*.gn`` (``--no-examples`` skips them,
+  ``--examples fig8,multi_fault`` keeps those whose name contains one of the words).
 
 Per model, both tools run as a fresh process (start-up included, as a user sees it): gnc as
 ``python -m gnc check FILE`` (its default engine choice), the peer on gnc's PHAVer translation
@@ -140,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=1, help="runs per model and tool (the median is printed)")
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds per run")
     ap.add_argument("--no-examples", action="store_true", help="skip the shipped examples")
+    ap.add_argument("--examples", help="comma-separated words: only the examples whose file name contains one")
     ap.add_argument("--safe-only", action="store_true", help="skip the unsafe variants")
     ap.add_argument("--emit", help="also write the generated .hy and .pha models into this directory")
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
@@ -153,6 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     elif not peer:
         print("bench_peer: no PHAVer-family binary (--phaver PATH or GNC_PHAVER); gnc's figures only")
 
+    if hasattr(os, "getloadavg"):
+        print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; clock: {CLOCK}")
     header = f"{'model':34s} {'gnc':12s} {'phase':18s} {'t_gnc':>8s} {'peer':10s} {'t_peer':>8s} {'ratio':>7s}"
     print(header)
     rows: list[tuple[str, str, str, float, str, float]] = []
@@ -199,8 +203,10 @@ def main(argv: list[str] | None = None) -> int:
                 path.write_text(make(n, unsafe=unsafe))
                 measure(f"{tag} N={n}", path, (tag,), n)
     if not args.no_examples:
+        words = [w for w in (args.examples or "").split(",") if w]
         for path in sorted((ROOT / "examples" / "hytech").glob("*.hy")) + sorted((ROOT / "examples").glob("*.gn")):
-            measure(path.name, path, None, None)
+            if not words or any(w in path.name for w in words):
+                measure(path.name, path, None, None)
 
     print()
     print(f"{'family':14s} {'gnc k':>7s} {'peer k':>7s}   (t ~ N^k, least squares over sizes with t >= 0.05 s)")
