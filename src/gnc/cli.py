@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import sys
 import traceback
 from typing import Callable, Sequence
 
 from gnc import __version__, exit_codes
-from gnc.diagnostics import GncError, SourceMap, printable, render_all
+from gnc.diagnostics import GncError, printable, report_diagnostics
 
 # Each command lives in its own module, imported only when it runs.
 COMMANDS: dict[str, str] = {
@@ -26,6 +25,7 @@ COMMANDS: dict[str, str] = {
     "run": "gnc.commands.run:run",
     "fmt": "gnc.commands.fmt:run",
     "campaign": "gnc.commands.campaign:run",
+    "explain": "gnc.commands.explain:run",
 }
 
 
@@ -105,6 +105,10 @@ def build_parser() -> argparse.ArgumentParser:
     group = p.add_mutually_exclusive_group()
     group.add_argument("--check", action="store_true", help="exit 1 if a file is not in canonical layout")
     group.add_argument("--in-place", "-i", action="store_true", help="rewrite the files")
+
+    p = sub.add_parser("explain", help="explain a diagnostic code",
+                       description="Print what a diagnostic code (GNxxx, HYxxx, RTxxx) means and what to do.")
+    p.add_argument("code", help="a diagnostic code, e.g. GN210")
     return parser
 
 
@@ -181,13 +185,6 @@ def internal_error_message(exc: BaseException) -> str:
     return (f"gnc: internal error: {what}\n"
             "gnc: this is a bug in gnc; please report it with the input and the output of the same "
             "command run with --debug")
-
-
-def report_diagnostics(exc: GncError, fmt: str = "text", sources: SourceMap | None = None) -> None:
-    if fmt == "json":
-        print(json.dumps({"diagnostics": [d.to_json() for d in exc.diagnostics]}, indent=2))
-    else:
-        print(render_all(exc.diagnostics, sources or exc.sources), file=sys.stderr)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import difflib
 import os
+import sys
 import unicodedata
 from dataclasses import dataclass, field
 from typing import Iterable, Literal
@@ -308,3 +309,14 @@ def display_path(path: str | os.PathLike) -> str:
     except ValueError:
         return path
     return path if rel.startswith("..") else rel
+
+
+def report_diagnostics(exc: GncError, fmt: str = "text", sources: SourceMap | None = None) -> None:
+    """Print the diagnostics of ``exc``: text on standard error, or ``{"diagnostics": [...]}`` JSON on
+    standard output."""
+    if fmt == "json":
+        import json
+
+        print(json.dumps({"diagnostics": [d.to_json() for d in exc.diagnostics]}, indent=2))
+    else:
+        print(render_all(exc.diagnostics, sources or exc.sources), file=sys.stderr)

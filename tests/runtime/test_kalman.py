@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from gnc.runtime.kalman import FilterBank, ProcessNoise, _chi2_quantile, wrap_angle
+from gnc.runtime.kalman import FilterBank, ProcessNoise, chi2_quantile, wrap_angle
 from gnc.runtime.types import Measurement
 
 GPS_LADAR_ODO = [("gps", "position"), ("ladar", "pose"), ("odometry", "velocity")]
@@ -151,7 +151,7 @@ def test_gate_rejects_outliers_and_invalid_measurements_change_nothing():
     bank = FilterBank([("gps", "position")], np.zeros(5), np.eye(5) * 0.01)
     x_before = bank.x.copy()
     res = bank.update(_meas("gps", "position", 0.0, [5.0, 5.0], np.eye(2) * 1e-3))
-    assert res.nis[1] > _chi2_quantile(0.9999, 2) and not res.accepted[1]
+    assert res.nis[1] > chi2_quantile(0.9999, 2) and not res.accepted[1]
     np.testing.assert_array_equal(bank.x, x_before)
     assert bank.update(_meas("gps", "position", 0.0, [0.0, 0.0], np.eye(2), valid=False)) is None
     assert bank.update(_meas("gps", "position", 0.0, [np.nan, 0.0], np.eye(2))) is None
@@ -174,9 +174,9 @@ def test_empty_healthy_set_dead_reckons_from_the_last_estimate():
 
 def test_chi2_quantile_matches_known_values():
     # Tabulated chi-square quantiles.
-    assert _chi2_quantile(0.95, 1) == pytest.approx(3.841459, rel=1e-6)
-    assert _chi2_quantile(0.99, 3) == pytest.approx(11.344867, rel=1e-6)
-    assert _chi2_quantile(0.9999, 2) == pytest.approx(18.420681, rel=1e-6)
+    assert chi2_quantile(0.95, 1) == pytest.approx(3.841459, rel=1e-6)
+    assert chi2_quantile(0.99, 3) == pytest.approx(11.344867, rel=1e-6)
+    assert chi2_quantile(0.9999, 2) == pytest.approx(18.420681, rel=1e-6)
 
 
 def test_bad_construction_names_the_argument():

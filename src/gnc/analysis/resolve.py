@@ -23,12 +23,12 @@ from typing import Callable
 from gnc.diagnostics import DiagnosticBag, GncError, Note, Span, did_you_mean
 from gnc.ir import ast
 from gnc.ir import goalnet as ir
+from gnc.ir.linear import CONVERSE
 from gnc.parser.literals import MAX_COMPUTED_BITS, too_large
 from gnc.parser.loader import LoadedProgram
 
 SENSOR_KINDS = ("dgps", "ladar", "odometry")
 DEFAULT_TOLERANCE = Fraction(1, 10)  # metres: how close an achieve-at goal must come to its point
-_FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
 
 
 class _Skip(Exception):
@@ -566,13 +566,14 @@ class _Resolver:
         raise TypeError(f"not a condition: {cond!r}")
 
     def _compare(self, left, op, right, span, focus) -> ir.Condition:
+        op = "=" if op == "==" else op  # the IR's relations (gnc.ir.linear): '=' for the language's '=='
         lt = self._level_type_of(left) if isinstance(left, ast.Name) else None
         rt = self._level_type_of(right) if isinstance(right, ast.Name) else None
         if lt and rt:
             self._fail("GN171", f"cannot compare two state variables ('{lt[0]}' and '{rt[0]}'); "
                        "compare a variable with a level", span)
         if rt and not lt:
-            left, right, op, lt = right, left, _FLIP[op], rt
+            left, right, op, lt = right, left, CONVERSE[op], rt
         if lt:
             var, ltype = lt
             if not (isinstance(right, ast.Name) and len(right.parts) == 1):
@@ -587,7 +588,7 @@ class _Resolver:
                 self._fail("GN151", why, right.span, label=did_you_mean(level, ltype.levels))
             rank = ltype.rank(level)
             allowed = {
-                "==": lambda r: r == rank,
+                "=": lambda r: r == rank,
                 "!=": lambda r: r != rank,
                 "<": lambda r: r < rank,
                 "<=": lambda r: r <= rank,
@@ -611,7 +612,7 @@ class _Resolver:
             case ast.BinOp(op=op, left=left, right=right):
                 a, b = self._linexpr(left, focus), self._linexpr(right, focus)
                 result = self._linear_arith(op, a, b, expr)
-                self._bounded((result.const,) + tuple(c for _, c in result.terms), expr.span)
+                self._bounded((result.const,) + tuple(c for _, c in result.coeffs), expr.span)
                 return result
             case ast.Point():
                 self._fail("GN134", "a point cannot appear in a linear constraint; compare its coordinates",
@@ -624,17 +625,17 @@ class _Resolver:
         if op == "-":
             return a - b
         if op == "*":
-            if a.is_constant:
-                return b.scale(a.const)
-            if b.is_constant:
-                return a.scale(b.const)
+            if a.is_constant():
+                return b * a.const
+            if b.is_constant():
+                return a * b.const
             self._fail("GN173", "only linear expressions are allowed (a product of two variables)",
                        expr.span)
-        if not b.is_constant:
+        if not b.is_constant():
             self._fail("GN173", "only linear expressions are allowed (division by a variable)", expr.span)
         if b.const == 0:
             self._fail("GN133", "division by zero", expr.span)
-        return a.scale(1 / b.const)
+        return a * (1 / b.const)
 
     def _linear_name(self, name: ast.Name, focus: ir.StateVar | None) -> ir.LinExpr:
         parts = name.parts
@@ -967,7 +968,7 @@ def _level_holds(cond: ir.Condition, var: str, level: str) -> bool:
 
 
 def _normalise(expr: ir.LinExpr, op: str, span) -> ir.LinCon:
-    """``expr op 0`` with op in {<=, <, ==, !=}, by negating for > and >=."""
+    """``expr op 0`` with op in {<=, <, =, !=}, by negating for > and >=."""
     if op in (">", ">="):
         return ir.LinCon(-expr, "<" if op == ">" else "<=", span=span)
     return ir.LinCon(expr, op, span=span)

@@ -17,9 +17,10 @@ import itertools
 from dataclasses import dataclass
 from fractions import Fraction
 
+from gnc.analysis.schedule import Schedule
 from gnc.diagnostics import Diagnostic, Note
 from gnc.ir import goalnet as ir
-from gnc.analysis.schedule import Schedule, build_schedule
+from gnc.ir.linear import gn_spelling
 
 MAX_SCENARIOS = 4096  # combinations of tactic choices examined per group and variable
 
@@ -188,8 +189,8 @@ def _describe(c: ir.GoalConstraint) -> str:
 
 
 def _lincon_text(con: ir.LinCon) -> str:
-    terms = " + ".join(f"{c}*{v}" for v, c in con.expr.terms) or "0"
-    return f"{terms} + {con.expr.const} {con.op} 0"
+    terms = " + ".join(f"{c}*{v}" for v, c in con.expr.coeffs) or "0"
+    return f"{terms} + {con.expr.const} {gn_spelling(con.op)} 0"
 
 
 class MergeUndecided(Exception):
@@ -217,7 +218,7 @@ def continuous_merge(var: ir.StateVar, constraints: list[ir.GoalConstraint]) -> 
     for c in constraints:
         match c:
             case ir.Region(constraints=cons):
-                halfplanes += [k for k in cons if not (k.expr.variables - set(comps))]
+                halfplanes += [k for k in cons if not (set(k.expr.variables) - set(comps))]
             case ir.AtPoint(point=point, tolerance=tol):
                 discs.append((point, tol))
     candidate = _exact_candidate(comps, halfplanes, discs)
@@ -231,9 +232,9 @@ def continuous_merge(var: ir.StateVar, constraints: list[ir.GoalConstraint]) -> 
         t = cp.Variable()
         cons = []
         for h in halfplanes:
-            a = np.array([float(h.expr.coeffs().get(c, 0)) for c in comps])
+            a = np.array([float(h.expr.as_dict().get(c, 0)) for c in comps])
             cons.append(a @ p + float(h.expr.const) <= t)
-            if h.op == "==":
+            if h.op == "=":
                 cons.append(-(a @ p + float(h.expr.const)) <= t)
         for point, tol in discs:
             cons.append(cp.norm(p - np.array([float(x) for x in point])) <= float(tol) + t)

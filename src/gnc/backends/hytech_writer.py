@@ -23,9 +23,8 @@ from gnc.ir.automaton import (
     System,
     Transition,
     format_constraint,
-    format_expr,
-    format_number,
 )
+from gnc.ir.linear import format_expr, format_number
 
 
 def constraint_text(c: Constraint, prefix: str = "") -> str:

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+from gnc.analysis.report import StaticReport
 from gnc.diagnostics import printable
 from gnc.ir import goalnet as ir
-from gnc.ir.automaton import format_number
-from gnc.analysis.report import StaticReport
+from gnc.ir.linear import format_number, gn_spelling
 
 
 def q(x: Fraction | None) -> str:
@@ -24,7 +24,7 @@ def point(p) -> str:
 
 
 def lin(e: ir.LinExpr) -> str:
-    terms = [f"(* {q(c)} {v})" if c != 1 else v for v, c in e.terms]
+    terms = [f"(* {q(c)} {v})" if c != 1 else v for v, c in e.coeffs]
     if e.const or not terms:
         terms.append(q(e.const))
     return terms[0] if len(terms) == 1 else "(+ " + " ".join(terms) + ")"
@@ -36,7 +36,7 @@ def cond(c: ir.Condition, levels: dict[str, tuple[str, ...]]) -> str:
             order = levels.get(var, tuple(sorted(allowed)))
             return f"(in {var} {{{' '.join(l for l in order if l in allowed)}}})"
         case ir.Linear(constraint=k):
-            return f"({k.op} {lin(k.expr)} 0)"
+            return f"({gn_spelling(k.op)} {lin(k.expr)} 0)"
         case ir.AllOf(items=items):
             return "(and " + " ".join(cond(i, levels) for i in items) + ")"
         case ir.AnyOf(items=items):
@@ -89,7 +89,7 @@ def constraint(c: ir.GoalConstraint, levels: tuple[str, ...] = ()) -> str:
         case ir.LevelSet(allowed=allowed):
             return "(levels {" + " ".join(l for l in levels if l in allowed) + "})"
         case ir.Region(constraints=cons):
-            return "(region " + " ".join(f"({k.op} {lin(k.expr)} 0)" for k in cons) + ")"
+            return "(region " + " ".join(f"({gn_spelling(k.op)} {lin(k.expr)} 0)" for k in cons) + ")"
         case ir.Unconstrained():
             return "(unconstrained)"
     raise TypeError(f"not a constraint: {c!r}")

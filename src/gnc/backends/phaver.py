@@ -22,11 +22,11 @@ labelled transitions.
 
 from __future__ import annotations
 
-from fractions import Fraction
 
+from gnc.analysis.report import StaticReport
 from gnc.backends.names import safe_system
 from gnc.diagnostics import Diagnostic, GncError, printable
-from gnc.analysis.report import StaticReport
+from gnc.ir.linear import format_number, gn_spelling
 
 STORE = "gnc_store"
 
@@ -35,26 +35,18 @@ class Unsupported(Exception):
     """The model uses a feature the PHAVer translation does not cover."""
 
 
-def _num(q: Fraction) -> str:
-    return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
-
-
 def _expr(expr, primed: bool = False) -> str:
     parts = []
     for name, c in expr.coeffs:
         nm = name + ("'" if primed else "")
-        parts.append(f"{_num(c)}*{nm}" if c != 1 else nm)
+        parts.append(f"{format_number(c)}*{nm}" if c != 1 else nm)
     if expr.const != 0 or not parts:
-        parts.append(_num(expr.const))
+        parts.append(format_number(expr.const))
     return " + ".join(parts).replace("+ -", "- ")
 
 
-def _rel(rel: str) -> str:
-    return "==" if rel == "=" else rel
-
-
 def _constraint(c, primed: bool = False) -> str:
-    return f"{_expr(c.expr, primed)} {_rel(c.rel)} 0"
+    return f"{_expr(c.expr, primed)} {gn_spelling(c.rel)} 0"
 
 
 def _conj(cs, primed: bool = False) -> str:

@@ -61,7 +61,7 @@ def run(args) -> int:
         try:
             status, text = _one(one, file, policy.Budget(budget.max_states, None, time.monotonic()))
         except GncError as exc:  # text mode: this file's diagnostics, then the next file
-            from gnc.cli import report_diagnostics
+            from gnc.diagnostics import report_diagnostics
 
             report_diagnostics(exc)
             status, text = exit_codes.INVALID, ""

@@ -34,7 +34,7 @@ def status(result) -> int:
 
 def render_text(system, result, file: str) -> str:
     from gnc.diagnostics import display_path
-    from gnc.ir.automaton import format_number
+    from gnc.ir.linear import format_number
 
     lines = []
     name = display_path(file)

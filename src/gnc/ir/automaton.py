@@ -6,9 +6,8 @@ Every element is a frozen, slotted dataclass carrying ``span: Span | None`` as i
 spans never take part in equality or hashing, so ``a == b`` compares meaning only.
 Coefficients are :class:`fractions.Fraction`.
 
-* :class:`LinExpr` -- ``sum(coeff * var) + const``; ``coeffs`` is a tuple of ``(name, Fraction)``
-  sorted by name with no zero coefficient.  Build with :meth:`LinExpr.var`, :meth:`LinExpr.constant`,
-  :meth:`LinExpr.of`, and ``+ - *`` (by a number); evaluate with :meth:`LinExpr.evaluate`.
+* :class:`~gnc.ir.linear.LinExpr` -- the linear expression of both IRs (:mod:`gnc.ir.linear`, with
+  the relations and :func:`~gnc.ir.linear.format_number`).
 * :class:`Constraint` -- ``expr REL 0`` with ``REL`` in ``< <= = >= >`` (HyTech's relations).
   :func:`constraint` builds ``lhs REL rhs`` from two expressions/numbers/variable names.
   ``Constraint.holds(values)`` checks it exactly.  In a location's ``rates`` a constraint's variables
@@ -36,151 +35,15 @@ Semantics are in ``docs/semantics.md``; the checker is :func:`gnc.backends.reach
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
-from typing import Iterable, Literal, Mapping, Union, get_args
+from typing import Iterable, Literal, Mapping, get_args
 
 from gnc.diagnostics import Diagnostic, Span
+from gnc.ir.linear import RELATIONS, LinExpr, Number, Rel, format_expr, format_number, span_field, to_expr
 
-Rel = Literal["<", "<=", "=", ">=", ">"]
-RELATIONS: tuple[str, ...] = get_args(Rel)
 VariableKind = Literal["analog", "clock", "discrete", "parameter", "stopwatch", "integrator"]
 VARIABLE_KINDS: tuple[str, ...] = get_args(VariableKind)
-
-Number = Union[int, Fraction]
-_FLIP: dict[str, str] = {"<": ">", "<=": ">=", "=": "=", ">=": "<=", ">": "<"}
-
-
-def _span_field():
-    return field(default=None, compare=False, hash=False, repr=False)
-
-
-def as_fraction(value: Number | str | float) -> Fraction:
-    """An exact rational from an int, Fraction or decimal/fraction string (floats via their decimal text)."""
-    if isinstance(value, Fraction):
-        return value
-    if isinstance(value, bool):
-        raise TypeError("a boolean is not a number")
-    if isinstance(value, float):
-        return Fraction(repr(value))
-    return Fraction(value)
-
-
-@dataclass(frozen=True, slots=True)
-class LinExpr:
-    """A linear expression ``sum_i c_i x_i + c0`` over variable names, exact coefficients."""
-
-    coeffs: tuple[tuple[str, Fraction], ...] = ()
-    const: Fraction = Fraction(0)
-    span: Span | None = _span_field()
-
-    @staticmethod
-    def of(coeffs: Mapping[str, Number] | Iterable[tuple[str, Number]] = (), const: Number = 0,
-           span: Span | None = None) -> "LinExpr":
-        """Normalise: merge repeated names, drop zero coefficients, sort by name."""
-        items = coeffs.items() if isinstance(coeffs, Mapping) else coeffs
-        acc: dict[str, Fraction] = {}
-        for name, c in items:
-            acc[name] = acc.get(name, Fraction(0)) + as_fraction(c)
-        return LinExpr(tuple(sorted((n, c) for n, c in acc.items() if c != 0)), as_fraction(const), span)
-
-    @staticmethod
-    def var(name: str, coeff: Number = 1, span: Span | None = None) -> "LinExpr":
-        return LinExpr.of({name: coeff}, 0, span)
-
-    @staticmethod
-    def constant(value: Number, span: Span | None = None) -> "LinExpr":
-        return LinExpr((), as_fraction(value), span)
-
-    @property
-    def variables(self) -> tuple[str, ...]:
-        return tuple(n for n, _ in self.coeffs)
-
-    def coeff(self, name: str) -> Fraction:
-        for n, c in self.coeffs:
-            if n == name:
-                return c
-        return Fraction(0)
-
-    def as_dict(self) -> dict[str, Fraction]:
-        return dict(self.coeffs)
-
-    def is_constant(self) -> bool:
-        return not self.coeffs
-
-    def evaluate(self, values: Mapping[str, Fraction]) -> Fraction:
-        """Exact value; raises ``KeyError`` naming a variable missing from ``values``."""
-        return self.const + sum((c * values[n] for n, c in self.coeffs), Fraction(0))
-
-    def substitute(self, mapping: Mapping[str, "LinExpr"]) -> "LinExpr":
-        """Replace variables by expressions (names not in ``mapping`` stay)."""
-        acc: dict[str, Fraction] = {}
-        const = self.const
-        for n, c in self.coeffs:
-            if n in mapping:
-                sub = mapping[n]
-                const += c * sub.const
-                for m, d in sub.coeffs:
-                    acc[m] = acc.get(m, Fraction(0)) + c * d
-            else:
-                acc[n] = acc.get(n, Fraction(0)) + c
-        return LinExpr.of(acc, const, self.span)
-
-    def __add__(self, other: "LinExpr | Number") -> "LinExpr":
-        other = _to_expr(other)
-        return LinExpr.of(list(self.coeffs) + list(other.coeffs), self.const + other.const, self.span)
-
-    def __radd__(self, other: Number) -> "LinExpr":
-        return self + other
-
-    def __neg__(self) -> "LinExpr":
-        return self * -1
-
-    def __sub__(self, other: "LinExpr | Number") -> "LinExpr":
-        return self + (-_to_expr(other))
-
-    def __rsub__(self, other: Number) -> "LinExpr":
-        return _to_expr(other) - self
-
-    def __mul__(self, k: Number) -> "LinExpr":
-        k = as_fraction(k)
-        return LinExpr.of([(n, c * k) for n, c in self.coeffs], self.const * k, self.span)
-
-    __rmul__ = __mul__
-
-    def __str__(self) -> str:
-        return format_expr(self)
-
-
-def _to_expr(value: "LinExpr | Number | str") -> LinExpr:
-    if isinstance(value, LinExpr):
-        return value
-    if isinstance(value, str):
-        return LinExpr.var(value)
-    return LinExpr.constant(value)
-
-
-def format_number(q: Fraction) -> str:
-    """``3``, ``-1/10``: HyTech's spelling of an exact rational."""
-    return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
-
-
-def format_expr(expr: LinExpr, prefix: str = "") -> str:
-    """HyTech text of ``expr``: ``2x + 1/10y - 3``; ``prefix`` is put before names (``d`` for rates)."""
-    parts: list[str] = []
-    for name, c in expr.coeffs:
-        mag = abs(c)
-        term = f"{prefix}{name}" if mag == 1 else f"{format_number(mag)}*{prefix}{name}"
-        if not parts:
-            parts.append(("-" if c < 0 else "") + term)
-        else:
-            parts.append(("- " if c < 0 else "+ ") + term)
-    if expr.const != 0 or not parts:
-        if not parts:
-            parts.append(format_number(expr.const))
-        else:
-            parts.append(("- " if expr.const < 0 else "+ ") + format_number(abs(expr.const)))
-    return " ".join(parts)
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,7 +52,7 @@ class Constraint:
 
     expr: LinExpr
     rel: Rel
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
 
     def __post_init__(self) -> None:
         if self.rel not in RELATIONS:
@@ -233,7 +96,7 @@ class Constraint:
 def constraint(lhs: "LinExpr | Number | str", rel: Rel, rhs: "LinExpr | Number | str" = 0,
                span: Span | None = None) -> Constraint:
     """``lhs REL rhs`` as a :class:`Constraint` (``expr = lhs - rhs``).  Names are variables."""
-    diff = _to_expr(lhs) - _to_expr(rhs)
+    diff = to_expr(lhs) - to_expr(rhs)
     return Constraint(LinExpr(diff.coeffs, diff.const), rel, span)
 
 
@@ -268,7 +131,7 @@ def rate_equals(var: str, value: Number, span: Span | None = None) -> Constraint
 class Variable:
     name: str
     kind: VariableKind = "analog"
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
 
     def __post_init__(self) -> None:
         if self.kind not in VARIABLE_KINDS:
@@ -281,7 +144,7 @@ class Reset:
 
     var: str
     expr: LinExpr
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
 
 
 @dataclass(frozen=True, slots=True)
@@ -292,10 +155,10 @@ class Transition:
     guard: tuple[Constraint, ...] = ()
     label: str | None = None
     resets: tuple[Reset, ...] = ()
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
     #: narrower spans of the target name and of the label (for diagnostics); optional
-    target_span: Span | None = _span_field()
-    label_span: Span | None = _span_field()
+    target_span: Span | None = span_field()
+    label_span: Span | None = span_field()
 
 
 @dataclass(frozen=True, slots=True)
@@ -306,7 +169,7 @@ class Location:
     invariant: tuple[Constraint, ...] = ()
     rates: tuple[Constraint, ...] = ()
     transitions: tuple[Transition, ...] = ()
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
 
     @property
     def offered_labels(self) -> frozenset[str]:
@@ -320,7 +183,7 @@ class Automaton:
     locations: tuple[Location, ...] = ()
     initial_location: str | None = None
     initial_constraints: tuple[Constraint, ...] = ()
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
 
     @property
     def location_names(self) -> tuple[str, ...]:
@@ -332,10 +195,6 @@ class Automaton:
                 return loc
         raise KeyError(f"automaton {self.name!r} has no location {name!r}")
 
-    def rate_variables(self, location: str) -> frozenset[str]:
-        """Variables whose rate this automaton constrains in ``location``."""
-        return frozenset(v for c in self.location(location).rates for v in c.variables)
-
 
 @dataclass(frozen=True, slots=True)
 class RegionDisjunct:
@@ -343,13 +202,7 @@ class RegionDisjunct:
 
     locations: tuple[tuple[str, str], ...] = ()
     constraints: tuple[Constraint, ...] = ()
-    span: Span | None = _span_field()
-
-    def location_of(self, automaton: str) -> str | None:
-        for a, loc in self.locations:
-            if a == automaton:
-                return loc
-        return None
+    span: Span | None = span_field()
 
 
 @dataclass(frozen=True, slots=True)
@@ -357,7 +210,7 @@ class Region:
     """A finite union of :class:`RegionDisjunct`; no disjunct means the empty region."""
 
     disjuncts: tuple[RegionDisjunct, ...] = ()
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
 
     @staticmethod
     def true() -> "Region":
@@ -376,7 +229,7 @@ class System:
     automata: tuple[Automaton, ...]
     initial: Region
     unsafe: Region
-    span: Span | None = _span_field()
+    span: Span | None = span_field()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -397,12 +250,6 @@ class System:
             if a.name == name:
                 return a
         raise KeyError(f"no automaton {name!r}")
-
-    def initial_from_automata(self) -> Region:
-        """The region given by the automata's ``initially`` clauses (one disjunct)."""
-        locs = tuple((a.name, a.initial_location) for a in self.automata if a.initial_location is not None)
-        cons = tuple(c for a in self.automata for c in a.initial_constraints)
-        return Region((RegionDisjunct(locs, cons),))
 
     def validate(self) -> list[Diagnostic]:
         """Semantic checks (codes ``HY1xx``); an empty list means the system is well formed."""

@@ -27,69 +27,23 @@ from fractions import Fraction
 from typing import Mapping, Union
 
 from gnc.diagnostics import Span
+from gnc.ir.linear import LinExpr
 
 
 def _span() -> Span | None:
     return field(default=None, compare=False, repr=False)
 
 
-# ---- linear expressions ------------------------------------------------------------
-
-
-@dataclass(frozen=True, slots=True)
-class LinExpr:
-    """``sum(coeff * var) + const``; terms sorted by variable, no zero coefficients.
-
-    Variables are qualified state components (``position.x``), scalar state variables,
-    degradation clocks (``system_health.s``) or parameters (``alpha``).
-    """
-
-    terms: tuple[tuple[str, Fraction], ...] = ()
-    const: Fraction = Fraction(0)
-
-    @staticmethod
-    def constant(value: Fraction | int) -> "LinExpr":
-        return LinExpr((), Fraction(value))
-
-    @staticmethod
-    def var(name: str, coeff: Fraction | int = 1) -> "LinExpr":
-        return LinExpr(((name, Fraction(coeff)),), Fraction(0)) if coeff else LinExpr()
-
-    @property
-    def is_constant(self) -> bool:
-        return not self.terms
-
-    @property
-    def variables(self) -> frozenset[str]:
-        return frozenset(v for v, _ in self.terms)
-
-    def coeffs(self) -> dict[str, Fraction]:
-        return dict(self.terms)
-
-    def __add__(self, other: "LinExpr") -> "LinExpr":
-        merged = dict(self.terms)
-        for v, c in other.terms:
-            merged[v] = merged.get(v, Fraction(0)) + c
-        return LinExpr(tuple(sorted((v, c) for v, c in merged.items() if c)), self.const + other.const)
-
-    def scale(self, k: Fraction) -> "LinExpr":
-        if not k:
-            return LinExpr()
-        return LinExpr(tuple((v, c * k) for v, c in self.terms), self.const * k)
-
-    def __neg__(self) -> "LinExpr":
-        return self.scale(Fraction(-1))
-
-    def __sub__(self, other: "LinExpr") -> "LinExpr":
-        return self + (-other)
-
-    def evaluate(self, values: Mapping[str, Fraction]) -> Fraction:
-        return self.const + sum((c * Fraction(values[v]) for v, c in self.terms), Fraction(0))
+# ---- linear constraints (the expressions are :class:`gnc.ir.linear.LinExpr`) --------------------
 
 
 @dataclass(frozen=True, slots=True)
 class LinCon:
-    """``expr op 0`` with op in ``<= < == >= > !=``... normalised to ``<=``, ``<``, ``==`` (and ``!=``)."""
+    """``expr op 0``, normalised to op in ``<=``, ``<``, ``=`` (and ``!=``) by negating ``>=`` and ``>``.
+
+    Variables are qualified state components (``position.x``), scalar state variables,
+    degradation clocks (``system_health.s``) or parameters (``alpha``).
+    """
 
     expr: LinExpr
     op: str
@@ -97,7 +51,7 @@ class LinCon:
 
     def holds(self, values: Mapping[str, Fraction]) -> bool:
         v = self.expr.evaluate(values)
-        return {"<=": v <= 0, "<": v < 0, "==": v == 0, "!=": v != 0}[self.op]
+        return {"<=": v <= 0, "<": v < 0, "=": v == 0, "!=": v != 0}[self.op]
 
 
 # ---- conditions ----------------------------------------------------------------------

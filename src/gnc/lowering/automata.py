@@ -61,12 +61,13 @@ from fractions import Fraction
 from math import isqrt
 from typing import Iterable
 
+from gnc.analysis.report import StaticReport
+from gnc.analysis.schedule import Choice, Schedule
 from gnc.diagnostics import Diagnostic, GncError, Span
 from gnc.ir import automaton as ha
 from gnc.ir import goalnet as ir
+from gnc.ir.linear import CONVERSE, gn_spelling
 from gnc.lowering.elaboration import NEXT, SAFING, SUCCESS, Env, NotRepresentable, Semantics
-from gnc.analysis.report import StaticReport
-from gnc.analysis.schedule import Choice, Schedule
 
 GOALS = "goals"
 MAX_CONFIGURATIONS = 10_000
@@ -244,7 +245,7 @@ class _Lowering:
     def _lin(self, e: ir.LinExpr) -> ha.LinExpr:
         """An IR expression over the model's variables (a continuous dependent variable through its rule)."""
         out = ha.LinExpr.constant(e.const)
-        for v, c in e.terms:
+        for v, c in e.coeffs:
             var = self.net.states.get(v)
             if var is not None and var.category == "dependent" and isinstance(var.rule, ir.LinExpr):
                 out = out + self._lin(var.rule) * c
@@ -746,12 +747,12 @@ class _Lowering:
         return name
 
     def _region(self, goal: ir.Goal) -> list[ha.Constraint]:
-        rel = {"<=": "<=", "<": "<", "==": "="}
         out = []
         for k in goal.constraint.constraints:
-            if k.op not in rel:
-                raise LoweringError(Diagnostic("GN305", f"the region of {goal.name} uses '{k.op}'", k.span))
-            out.append(ha.Constraint(self._lin(k.expr), rel[k.op], k.span or goal.span))
+            if k.op not in ("<=", "<", "="):
+                raise LoweringError(Diagnostic("GN305", f"the region of {goal.name} uses '{gn_spelling(k.op)}'",
+                                               k.span))
+            out.append(ha.Constraint(self._lin(k.expr), k.op, k.span or goal.span))
         return out
 
     def _resets_into(self, target: Config) -> tuple[ha.Reset, ...]:
@@ -935,8 +936,7 @@ class _Lowering:
                     case ir.LevelIn():
                         assigns = [a for a in assigns if self._holds(atom, a) == positive]
                     case ir.Linear(constraint=k):
-                        c = ha.Constraint(self._lin(k.expr), {"<=": "<=", "<": "<", "==": "=", "!=": "="}[k.op],
-                                          atom.span)
+                        c = ha.Constraint(self._lin(k.expr), "=" if k.op == "!=" else k.op, atom.span)
                         if k.op == "!=":
                             positive = not positive
                         cons += [c] if positive else list(c.negated())[:1]
@@ -1008,8 +1008,7 @@ def _normalised(c: ha.Constraint) -> ha.Constraint:
     if not c.expr.coeffs:
         return c
     k = c.expr.coeffs[0][1]
-    flip = {"<": ">", "<=": ">=", "=": "=", ">=": "<=", ">": "<"}
-    return ha.Constraint(c.expr * (1 / abs(k)) * (1 if k > 0 else -1), c.rel if k > 0 else flip[c.rel], c.span)
+    return ha.Constraint(c.expr * (1 / abs(k)) * (1 if k > 0 else -1), c.rel if k > 0 else CONVERSE[c.rel], c.span)
 
 
 def _exact_sqrt(q: Fraction) -> Fraction | None:

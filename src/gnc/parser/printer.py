@@ -10,7 +10,7 @@ it precedes or sits in (a trailing comment moves to its own line above the decla
 from __future__ import annotations
 
 from gnc.ir import ast
-from gnc.ir.automaton import format_number
+from gnc.ir.linear import format_number
 
 INDENT = "    "
 _EXPR_PREC = {"+": 1, "-": 1, "*": 2, "/": 2}

@@ -106,16 +106,16 @@ def case_key(case: Case, seed: int) -> str:
     Built from every field of every injection (so new fault parameters are keys too) and the
     effective seed.
     """
-    data = {"injections": [_jsonable(asdict(i)) for i in case.injections],
+    data = {"injections": [jsonable(asdict(i)) for i in case.injections],
             "seed": seed if case.seed is None else case.seed}
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:20]
 
 
-def _jsonable(value):
+def jsonable(value):
     if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
+        return {k: jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     return value
 
 

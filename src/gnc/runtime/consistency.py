@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gnc.runtime.kalman import _chi2_quantile
+from gnc.runtime import kalman
 
 __all__ = ["Consistency", "chi2_interval", "chi2_quantile"]
 
@@ -34,7 +34,7 @@ __all__ = ["Consistency", "chi2_interval", "chi2_quantile"]
 def chi2_quantile(p: float, dof: int) -> float:
     """The ``p`` quantile of chi-square with ``dof`` degrees of freedom (Wilson-Hilferty above 100)."""
     if dof <= 100:
-        return _chi2_quantile(p, dof)
+        return kalman.chi2_quantile(p, dof)
     # Wilson and Hilferty's cube-root normal approximation: relative error < 1e-4 here.
     z = math.sqrt(2.0) * _erfinv(2.0 * p - 1.0)
     c = 2.0 / (9.0 * dof)

@@ -151,7 +151,7 @@ def _chi2_cdf(x: float, dof: int) -> float:
     return min(1.0, math.exp(a * math.log(h) - h - math.lgamma(a)) * total)
 
 
-def _chi2_quantile(p: float, dof: int) -> float:
+def chi2_quantile(p: float, dof: int) -> float:
     """The ``p`` quantile of the chi-square distribution with ``dof`` degrees of freedom.
 
     Bisection on :func:`_chi2_cdf` (to 1e-10 relative); pure Python, because importing scipy for
@@ -416,7 +416,7 @@ class FilterBank:
             if not np.array_equal(idx, np.arange(idx[0], idx[-1] + 1)):
                 raise ValueError(f"kind {kind!r}: observed state components must be contiguous")
             self._kind_slice[kind] = slice(int(idx[0]), int(idx[-1]) + 1)
-            self._gate[kind] = _chi2_quantile(gate_probability, len(idx))
+            self._gate[kind] = chi2_quantile(gate_probability, len(idx))
         if self._kernels is not None and max(self._kind_dim.values()) > 3:
             # The compiled update has fixed 3x3 work buffers; every kind defined so far fits.
             raise ValueError("backend 'numba' supports measurements of at most 3 components")

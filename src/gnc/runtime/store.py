@@ -40,7 +40,7 @@ from pathlib import Path
 
 from gnc.diagnostics import Diagnostic, GncError
 from gnc.output import write_atomic
-from gnc.runtime.campaign import Case, Row, _jsonable, flatten
+from gnc.runtime.campaign import Case, Row, flatten, jsonable
 
 __all__ = ["FORMAT", "Store", "file_sha256", "have_pyarrow", "read_table"]
 
@@ -168,7 +168,7 @@ class Store:
     def put(self, key: str, case: Case, row: Row) -> None:
         """Keep ``row`` (atomically, before returning)."""
         data = {"key": key,
-                "case": {"injections": [_jsonable(_asdict(i)) for i in case.injections], "seed": row.seed},
+                "case": {"injections": [jsonable(_asdict(i)) for i in case.injections], "seed": row.seed},
                 "row": row.to_json()}
         write_atomic(self.path / "cases" / f"{key}.json", json.dumps(data, sort_keys=True) + "\n")
         self.rows[key] = row

@@ -197,7 +197,7 @@ class _Prepared:
     contradiction: bool
 
 
-def _eliminate_equalities(rows: Sequence[Row]) -> _Prepared:
+def eliminate_equalities(rows: Sequence[Row]) -> _Prepared:
     subs: list[tuple[Key, Fraction, dict[Key, Fraction]]] = []
     eqs = [(dict(r.coeffs), r.rhs) for r in rows if r.rel == "="]
     ineqs = [(dict(r.coeffs), r.rel, r.rhs) for r in rows if r.rel != "="]
@@ -326,7 +326,7 @@ def _solve_ineqs(ineqs, objective: Mapping[Key, Fraction] | None, limit: int):
     return status, values, eps_value, d
 
 
-def _back_substitute(values: dict[Key, Fraction], subs) -> dict[Key, Fraction]:
+def back_substitute(values: dict[Key, Fraction], subs) -> dict[Key, Fraction]:
     point = dict(values)
     for var, const, expr in reversed(subs):
         point[var] = const + sum((c * point.get(k, _ZERO) for k, c in expr.items()), _ZERO)
@@ -335,7 +335,7 @@ def _back_substitute(values: dict[Key, Fraction], subs) -> dict[Key, Fraction]:
 
 def feasible(rows: Sequence[Row], limit: int = 100_000, certify: bool = True) -> LPResult:
     """Decide ``rows`` exactly and certify the answer (a witness point or a Farkas/Motzkin certificate)."""
-    prepared = _eliminate_equalities(rows)
+    prepared = eliminate_equalities(rows)
     if prepared.contradiction:
         status, values = "infeasible", None
         pivots = 0
@@ -343,7 +343,7 @@ def feasible(rows: Sequence[Row], limit: int = 100_000, certify: bool = True) ->
         status, values, _eps, d = _solve_ineqs(prepared.ineqs, None, limit)
         pivots = d.pivots
     if status != "infeasible":
-        point = _back_substitute(values or {}, prepared.subs)
+        point = back_substitute(values or {}, prepared.subs)
         for r in rows:
             for k in r.coeffs:
                 point.setdefault(k, _ZERO)
@@ -424,13 +424,13 @@ def farkas_certificate(rows: Sequence[Row], limit: int = 100_000) -> dict[int, F
     if strict:
         attempts.append(base + [Row(yb, "<=", _ZERO), Row({("y", i): _ONE for i in strict}, "=", _ONE)])
     for system in attempts:
-        prepared = _eliminate_equalities(system)
+        prepared = eliminate_equalities(system)
         if prepared.contradiction:
             continue
         status, values, _eps, _d = _solve_ineqs(prepared.ineqs, None, limit)
         if status == "infeasible":
             continue
-        point = _back_substitute(values or {}, prepared.subs)
+        point = back_substitute(values or {}, prepared.subs)
         y = {i: point.get(("y", i), _ZERO) for i in range(len(rows))}
         return {i: v for i, v in y.items() if v != 0}
     return None
@@ -444,7 +444,7 @@ def maximize(rows: Sequence[Row], objective: Mapping[Key, Fraction], limit: int 
     """
     if any(r.rel == "<" for r in rows):
         raise ValueError("maximize() takes non-strict rows only")
-    prepared = _eliminate_equalities(rows)
+    prepared = eliminate_equalities(rows)
     if prepared.contradiction:
         return "infeasible", None, None
     # the objective in terms of the remaining variables
@@ -461,7 +461,7 @@ def maximize(rows: Sequence[Row], objective: Mapping[Key, Fraction], limit: int 
     status, values, _eps, _d = _solve_ineqs(prepared.ineqs, obj or None, limit)
     if status == "infeasible":
         return "infeasible", None, None
-    point = _back_substitute(values or {}, prepared.subs)
+    point = back_substitute(values or {}, prepared.subs)
     if not check_point(rows, point):
         raise CertificationError("the simplex returned a point that violates a row")
     if status == "unbounded":

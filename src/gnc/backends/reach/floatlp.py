@@ -101,7 +101,7 @@ class FloatLP:
         import numpy as np
 
         hs = self._highspy
-        prepared = exact._eliminate_equalities(rows)
+        prepared = exact.eliminate_equalities(rows)
         if prepared.contradiction:
             return None  # small and exact already: let the exact solver certify it
         ineqs = prepared.ineqs
@@ -153,11 +153,11 @@ class FloatLP:
         return None
 
     def _confirm_point(self, rows, prepared, keys, x) -> LPResult | None:
-        from gnc.backends.reach.witness import _exact_on_active
+        from gnc.backends.reach.witness import exact_on_active
 
         for den in (1, 10, 1000, 10**6):
             values = {k: Fraction(x[i]).limit_denominator(den) for i, k in enumerate(keys)}
-            point = exact._back_substitute(values, prepared.subs)
+            point = exact.back_substitute(values, prepared.subs)
             _complete(point, rows)
             if check_point(rows, point):
                 return LPResult(True, point)
@@ -170,10 +170,10 @@ class FloatLP:
             if float(r.rhs) - lhs <= 1e-7 * max(1.0, abs(float(r.rhs))):
                 active.append(j)
         for den in (1000, 10**6):
-            values = _exact_on_active(ineq_rows, keys, active, x_keys, den)
+            values = exact_on_active(ineq_rows, keys, active, x_keys, den)
             if values is None:
                 return None
-            point = exact._back_substitute(values, prepared.subs)
+            point = exact.back_substitute(values, prepared.subs)
             _complete(point, rows)
             if check_point(rows, point):
                 return LPResult(True, point)

@@ -96,13 +96,13 @@ def robust_point(rows: Sequence[Row], denominators: int = 1000) -> dict | None:
     active = eq + [i for i in ineq if slack[i] <= _TIGHT * max(1.0, abs(b[i]))]
     # the simplest rationals first: 3 rather than 2999/1000 when both are inside
     for den in (1, 2, 10, 100, denominators, 10**6):
-        point = _exact_on_active(rows, keys, active, x_val, den)
+        point = exact_on_active(rows, keys, active, x_val, den)
         if point is not None and check_point(rows, point):
             return point
     return None
 
 
-def _exact_on_active(rows, keys, active, x_val, denominators) -> dict | None:
+def exact_on_active(rows, keys, active, x_val, denominators) -> dict | None:
     """Solve the active rows exactly for pivot variables; round the others."""
     system = [(dict(rows[i].coeffs), rows[i].rhs) for i in active]
     pivots: list[tuple[object, dict, Fraction]] = []
