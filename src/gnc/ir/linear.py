@@ -169,34 +169,3 @@ def format_expr(expr: LinExpr, prefix: str = "") -> str:
         else:
             parts.append(("- " if expr.const < 0 else "+ ") + format_number(abs(expr.const)))
     return " ".join(parts)
-
-
-def to_expr(value: "LinExpr | Number | str") -> LinExpr:
-    if isinstance(value, LinExpr):
-        return value
-    if isinstance(value, str):
-        return LinExpr.var(value)
-    return LinExpr.constant(value)
-
-
-def format_number(q: Fraction) -> str:
-    """``3``, ``-1/10``: HyTech's spelling of an exact rational."""
-    return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
-
-
-def format_expr(expr: LinExpr, prefix: str = "") -> str:
-    """HyTech text of ``expr``: ``2x + 1/10y - 3``; ``prefix`` is put before names (``d`` for rates)."""
-    parts: list[str] = []
-    for name, c in expr.coeffs:
-        mag = abs(c)
-        term = f"{prefix}{name}" if mag == 1 else f"{format_number(mag)}*{prefix}{name}"
-        if not parts:
-            parts.append(("-" if c < 0 else "") + term)
-        else:
-            parts.append(("- " if c < 0 else "+ ") + term)
-    if expr.const != 0 or not parts:
-        if not parts:
-            parts.append(format_number(expr.const))
-        else:
-            parts.append(("- " if expr.const < 0 else "+ ") + format_number(abs(expr.const)))
-    return " ".join(parts)
