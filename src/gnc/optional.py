@@ -32,7 +32,7 @@ PACKAGES: dict[str, Package] = {
     "distributed": Package("dask[distributed]", "dask", "running campaigns on a Dask cluster"),
     "ppl": Package("pplpy", None, "the fixpoint engine's exact polyhedra"),
     "gmpy2": Package("gmpy2", None, "the fixpoint engine's exact numbers"),
-    "numba": Package("numba", None, "the compiled filter bank"),
+    "numba": Package("numba", "fast", "the compiled filter bank"),
     "numpy": Package("numpy", None, "the runtime and the float LP"),
     "scipy": Package("scipy", None, "the runtime and the float LP"),
     "cvxpy": Package("cvxpy", None, "the runtime's optimisation"),

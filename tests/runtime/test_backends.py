@@ -54,3 +54,27 @@ def test_a_numpy_run_does_not_import_numba():
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr[-2000:]
+
+
+def test_backend_numba_without_numba_is_a_diagnostic(monkeypatch, capsys):
+    from gnc.cli import main
+
+    for mod in [m for m in sys.modules if m == "numba" or m.startswith("numba.")]:
+        monkeypatch.delitem(sys.modules, mod)
+    monkeypatch.setitem(sys.modules, "numba", None)  # `import numba` now raises ImportError
+    code = main(["run", str(ROOT / "examples" / "two_sites.gn"), "--backend", "numba"])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "error[GN910]" in err and "gnc[fast]" in err and "Traceback" not in err
+
+
+def test_without_numba_auto_flies_numpy(monkeypatch):
+    from gnc.runtime.kalman import FilterBank
+
+    import gnc.runtime
+
+    monkeypatch.setitem(sys.modules, "numba", None)
+    monkeypatch.delitem(sys.modules, "gnc.runtime._bank_numba", raising=False)
+    monkeypatch.delattr(gnc.runtime, "_bank_numba", raising=False)  # a loaded submodule is a package attribute
+    bank = FilterBank([("gps", "position")], [0, 0, 0, 0, 0], np.eye(5), backend="auto")
+    assert bank.backend == "numpy"

@@ -55,6 +55,10 @@ def run(args) -> int:
 
         require("pyarrow.parquet", "--trace FILE.parquet")  # before the flight, not after it
     backend = getattr(args, "backend", "numpy")
+    if backend == "numba":
+        from gnc.optional import require
+
+        require("numba", "--backend numba")  # before the flight
     config = ExecutiveConfig(driver=DriverConfig(backend=backend), max_time=args.max_time)
     flown = None
     if getattr(args, "scenario", None):
