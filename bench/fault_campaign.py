@@ -2,10 +2,11 @@
 
 Run from the repository root::
 
-    PYTHONPATH=src python bench/fault_campaign.py [--runs 50] [--workers 2] [--cases nominal,ladar_drift ...]
+    PYTHONPATH=src python bench/fault_campaign.py [--runs 50] [--workers 1] [--cases "[map] nominal,ladar_drift" ...]
 
-For every case (a fault injected into ``examples/two_sites.gn``, or none) it flies ``--runs``
-seeds and prints one table row:
+For every case (a fault injected into ``examples/two_sites.gn`` (map-matching LADAR) or
+``examples/two_sites_scan.gn`` (scan-to-scan LADAR), or none) it flies ``--runs`` seeds and
+prints one table row:
 
 * detection rate: runs in which the injected sensor's health was lowered after the injection;
 * wrong-blame rate: runs in which a sensor without a fault of its own was lowered (for the
@@ -32,28 +33,28 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-#: case -> (mission, injections)
-CASES: dict[str, tuple[str, tuple[str, ...]]] = {
-    "nominal (map LADAR)": ("examples/two_sites.gn", ()),
-    "nominal (scan LADAR)": ("examples/two_sites_scan.gn", ()),
-    "gps_fail@8": ("examples/two_sites.gn", ("gps_fail@t=8",)),
-    "gps_degrade@8": ("examples/two_sites.gn", ("gps_degrade@t=8",)),
-    "ladar_fail@8": ("examples/two_sites.gn", ("ladar_fail@t=8",)),
-    "ladar_degrade@8": ("examples/two_sites.gn", ("ladar_degrade@t=8",)),
-    "odometry_fail@8": ("examples/two_sites.gn", ("odometry_fail@t=8",)),
-    "odometry_degrade@8": ("examples/two_sites.gn", ("odometry_degrade@t=8",)),
-    "ladar_drift(0.02)@10": ("examples/two_sites.gn", ("ladar_drift(0.02)@t=10",)),
-    "odometry_stuck@12": ("examples/two_sites.gn", ("odometry_stuck@t=12",)),
-    "gps_bias(0.1)@8": ("examples/two_sites.gn", ("gps_bias(0.1)@t=8",)),
-    "gps_drift(0.02)@8": ("examples/two_sites.gn", ("gps_drift(0.02)@t=8",)),
-    "gps_noise(5)@8": ("examples/two_sites.gn", ("gps_noise(5)@t=8",)),
-    "ladar_noise(5)@8": ("examples/two_sites.gn", ("ladar_noise(5)@t=8",)),
-    "odometry_noise(5)@8": ("examples/two_sites.gn", ("odometry_noise(5)@t=8",)),
-    "odometry_bias(0.1)@8": ("examples/two_sites.gn", ("odometry_bias(0.1)@t=8",)),
-    "gps_dropout(2)@8": ("examples/two_sites.gn", ("gps_dropout(2)@t=8",)),
-    "gps_intermittent(0.3)@8": ("examples/two_sites.gn", ("gps_intermittent(0.3)@t=8",)),
-    "ladar_stuck@8": ("examples/two_sites.gn", ("ladar_stuck@t=8",)),
-}
+MAP, SCAN = "examples/two_sites.gn", "examples/two_sites_scan.gn"
+SENSORS = ("gps", "ladar", "odometry")
+#: every fault mode at its default severity (``gnc.runtime.faults.DEFAULT_SEVERITY``), written out
+MODES = ("fail", "degrade", "bias(0.1)", "drift(0.02)", "stuck", "dropout(2)", "intermittent(0.3)", "noise(5)")
+
+
+def _cases() -> dict[str, tuple[str, tuple[str, ...]]]:
+    out: dict[str, tuple[str, tuple[str, ...]]] = {}
+    for mission, tag in ((MAP, "map"), (SCAN, "scan")):
+        out[f"[{tag}] nominal"] = (mission, ())
+        # the two cases of the issue: a LADAR drifting at 2 cm/s, a stuck odometer
+        out[f"[{tag}] ladar_drift(0.02)@10"] = (mission, ("ladar_drift(0.02)@t=10",))
+        out[f"[{tag}] odometry_stuck@12"] = (mission, ("odometry_stuck@t=12",))
+        for sensor in SENSORS:
+            for mode in MODES:
+                out[f"[{tag}] {sensor}_{mode}@8"] = (mission, (f"{sensor}_{mode}@t=8",))
+    return out
+
+
+#: case -> (mission, injections): both LADAR modes, nominal, the issue's two cases, and every fault
+#: mode of every sensor at t = 8 s (a fault of the first leg, c1 reached at ~14 s)
+CASES: dict[str, tuple[str, tuple[str, ...]]] = _cases()
 
 _MISSIONS: dict = {}
 
@@ -106,7 +107,7 @@ def summarise(name: str, rows: list[dict]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=50)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--cases", default="", help="comma-separated substrings of case names (default: all)")
     args = ap.parse_args()
     wanted = [c for c in CASES if not args.cases or any(w in c for w in args.cases.split(","))]
