@@ -258,3 +258,17 @@ goal A : achieve position at (1, 0)
         assert derived_health(rule, {"gps": gps, "ladar": ladar, "odometry": odo}) == want
     with _pytest.raises(ValueError, match="Linear"):
         compile_rule(net, "where_h")
+
+
+def test_a_drifting_gps_is_not_blamed_on_the_ladar():
+    # A GPS drifting at 2 cm/s: the filter of GPS and odometry (no heading sensor) bends its heading
+    # to follow it and stays consistent, as does the filter of LADAR and odometry. Two leave-one-out
+    # sets explain the evidence, so nobody is blamed (isolation_threshold); the rule that only
+    # asked for the most consistent set by blame_margin lowered the healthy LADAR in seed 7 of
+    # examples/two_sites.gn, and the estimate followed the GPS out of the corridor.
+    for seed in (0, 7):
+        result = drive(WORLD, ROUTE, default_sensors(), [Injection("gps", "drift", 8.0, 0.02)], seed=seed,
+                       config=CONFIG)
+        assert not any(c.sensor != "gps" for c in result.changes), result.changes
+        cols = result.trace.columns
+        assert np.all(np.hypot(cols["est_x"] - cols["true_x"], cols["est_y"] - cols["true_y"]) < 0.05)

@@ -384,6 +384,11 @@ class HealthConfig:
     blame_margin : float
         How much more consistent (slow NIS per degree of freedom) the set without the accused
         sensor must be than the set without any other before the accused is lowered.
+    isolation_threshold : float
+        The accused is lowered only if excluding any *other* sensor of the pool leaves a set whose
+        fast statistic exceeds this: when two leave-one-out sets are consistent, the evidence has
+        two explanations (a GPS drift absorbed by the heading of the filter of GPS and odometry
+        looks like a LADAR fault) and nobody is blamed.
     invalid_fair, invalid_poor : float
         Fractions of invalid outputs at which a sensor is voted FAIR and POOR.
     """
@@ -398,6 +403,7 @@ class HealthConfig:
     warmup: float = 2.0
     min_samples: int = 5
     blame_margin: float = 0.25
+    isolation_threshold: float = 1.5
     invalid_fair: float = 0.05
     invalid_poor: float = 0.2
 
@@ -572,7 +578,9 @@ class HealthMonitor:
                 slow_o = [v for k, v in slow_e.items() if k != j]
                 clearly_best = not fast_o or fast_e[j] + cfg.blame_margin <= min(fast_o)
                 not_refuted = not slow_o or slow_e[j] <= min(slow_o) + cfg.blame_margin
-                if not (clearly_best and not_refuted):
+                # a second explanation: excluding another sensor leaves a consistent set too
+                unique = not fast_o or min(fast_o) > cfg.isolation_threshold
+                if not (clearly_best and not_refuted and unique):
                     candidates[j] = self._levels[j]
         # outputs flagged invalid: direct evidence, needing no reference
         invalid: dict[int, float] = {}
