@@ -48,8 +48,12 @@ scales. With ``E(s) = max_o q[pool - {s}, o]`` (the internal consistency of the 
 (the long history does not contradict it). The slow statistic guards against early, ambiguous
 evidence: a LADAR drifting at 2 cm/s first disagrees with the odometry (by the drift rate, a
 fraction of a standard deviation per sample) before its offset from the GPS is clear, and the
-filter of GPS and LADAR still looks consistent; blaming the odometry then would be a guess. When
-neither explanation is clearly better the vote lowers nobody (no blame rather than a wrong one).
+filter of GPS and LADAR still looks consistent; blaming the odometry then would be a guess.
+Finally the explanation must be unique: excluding any other sensor of the pool must leave a set
+with ``E(k) > isolation_threshold``. A filter that cannot see a fault looks consistent (the filter
+of GPS and odometry has no heading sensor and bends its heading to follow a drifting GPS), and two
+consistent leave-one-out sets are two explanations. When neither explanation is clearly better,
+or both are good, the vote lowers nobody (no blame rather than a wrong one).
 
 Invalid outputs. A sensor flags outputs invalid only when faulty, so the fraction of invalid
 outputs (the bank's ``invalid_rate``, time constant 2 s) is direct evidence: at least
