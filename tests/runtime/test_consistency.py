@@ -57,16 +57,19 @@ def _fraction_inside(values: np.ndarray, dof: int) -> float:
     return float(np.mean((avg >= lo) & (avg <= hi)))
 
 
-@pytest.mark.parametrize("mission, runs", [("examples/two_sites.gn", 4),
-                                           pytest.param("examples/two_sites_scan.gn", 3, marks=pytest.mark.slow)])
-def test_nominal_runs_are_consistent_within_95_percent_bounds(mission, runs):
+# Measured (seeds 0..runs-1): map 96% of rows inside, scan 91%; 20-seed batches 84% / 80% with
+# their narrower interval (docs/runtime.md: the filters are slightly conservative, ANEES ~2.5).
+@pytest.mark.parametrize("mission, runs, inside", [("examples/two_sites.gn", 4, 0.9),
+                                                   pytest.param("examples/two_sites_scan.gn", 3, 0.85,
+                                                                marks=pytest.mark.slow)])
+def test_nominal_runs_are_consistent_within_95_percent_bounds(mission, runs, inside):
     m, results = _batch(mission, runs)
     assert all(r.outcome == "completed" and r.site == "p1" for r in results)
     assert not any(e.kind == "health" for r in results for e in r.events)  # no false alarm
     n = min(len(r.trace) for r in results)
     nees = np.array([r.trace.columns["nees"][20:n] for r in results])  # after the first 2 s
     # 95% of the rows expected inside; the rows are correlated in time, so allow some slack
-    assert _fraction_inside(nees, 3) >= 0.8
+    assert _fraction_inside(nees, 3) >= inside
     lo, hi = chi2_interval(3, nees.size)
     assert 0.7 * lo <= nees.mean() <= 1.3 * hi
     for j, name in enumerate(m.sensor_names):
