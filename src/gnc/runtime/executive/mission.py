@@ -136,6 +136,7 @@ def prepare(report: StaticReport) -> Mission:
         ``RT010`` an unknown sensor option, ``RT011`` a network the runtime cannot fly.
     """
     net = report.network
+    _check_extent(net)
     problems: list[Diagnostic] = []
     problems += binding_problems(net)
     if not net.sensors:
@@ -258,6 +259,45 @@ def _linear_vars(cond: ir.Condition) -> set[str]:
         case ir.Negation(item=item):
             return _linear_vars(item)
     return set()
+
+
+#: The simulated world's reach (m): every target of the rover within this distance of its start, per
+#: axis.  The world (walls, pillars, the LADAR's map) is built around the whole route; a 10 km route
+#: takes about 3 GB and 25 s to build, a route at 1e30 m could not be built at all.
+WORLD_REACH = 2000
+#: The largest initial value the simulator starts a variable from (its state is in floats).
+FLOAT_REACH = 1e9
+
+
+def _check_extent(net: ir.GoalNetwork) -> None:
+    """``RT011`` for a target of a controllable variable beyond :data:`WORLD_REACH` of its initial
+    value in some component (exact arithmetic: a coordinate too large for a float is refused, not
+    an overflow)."""
+    problems = []
+    for var in net.states.values():
+        if var.category == "controllable" and isinstance(var.initial, tuple) \
+                and any(abs(v) > FLOAT_REACH for v in var.initial):
+            problems.append(Diagnostic("RT011", f"the runtime cannot fly '{var.name}' from its initial value: "
+                                       f"a component is beyond {FLOAT_REACH:g} in magnitude", var.span))
+    for goal in net.goals.values():
+        c, var = goal.constraint, net.states.get(goal.var)
+        if not isinstance(c, ir.AtPoint) or var is None or not isinstance(var.initial, tuple) \
+                or len(var.initial) != len(c.point):
+            continue
+        far = max(abs(p - p0) for p, p0 in zip(c.point, var.initial))
+        if far > WORLD_REACH:
+            what = f"site '{c.site}'" if c.site else "its target"
+            problems.append(Diagnostic(
+                "RT011", f"the runtime cannot fly {goal.owner or goal.name}: {what} is {_distance_text(far)} "
+                f"from {var.name}'s initial value, beyond the simulated world's reach of {WORLD_REACH}",
+                c.span or goal.span, help="the built-in rover's world is built around the whole route; "
+                "split the mission, or check the units (metres, radians)"))
+    if problems:
+        raise GncError(problems)
+
+
+def _distance_text(d) -> str:
+    return f"{float(d):.4g}" if d < 10**300 else f"about 1e{len(str(int(d))) - 1}"
 
 
 def _enumerate_legs(logic: Semantics, pose: str, start: tuple[float, float]):
