@@ -442,6 +442,13 @@ def _form_groups(schedule: Schedule) -> None:
         s, e = schedule.start(name), schedule.end(name)
         if s == e:
             schedule.instants.setdefault(s, []).append(name)
+            goal = network.goals[name]
+            if not goal.is_implicit and goal.kind == "achieve" and isinstance(goal.constraint, ir.AtPoint):
+                schedule.diagnostics.append(Diagnostic(
+                    "GN203", f"goal {name} is forced to take no time: the temporal constraints make its start "
+                    f"and its end one time point, but it must drive '{goal.var}' to its target",
+                    goal.span, help="an achieve goal needs an interval; check the 'timing' constraints on "
+                    f"start({name}) and end({name})"))
         else:
             starts.setdefault(s, []).append(name)
     active: dict[str, int] = {}
