@@ -21,10 +21,12 @@ def _esc(text: str) -> str:
     return printable(text.replace("\\", "\\\\").replace('"', '\\"'))
 
 
-def view(report: StaticReport, system: ha.System | None) -> dict:
-    net = report.network
+def view(report: StaticReport | None, system: ha.System | None, file: str | None = None) -> dict:
+    """The picture's data: the goal network's goals and elaborations (none for a HyTech model,
+    ``report`` None) and the automata of ``system``."""
+    net = report.network if report is not None else None
     goals, edges = [], []
-    for goal in net.goals.values():
+    for goal in (net.goals.values() if net is not None else ()):
         var = net.states[goal.var]
         levels = var.domain.levels if isinstance(var.domain, ir.LevelType) else ()
         label = f"{_esc(goal.name)}\\n{goal.kind} {_esc(goal.var)} {_esc(constraint_text(goal.constraint, levels))}"
@@ -62,7 +64,8 @@ def view(report: StaticReport, system: ha.System | None) -> dict:
                 transitions.append({"source": loc.name, "target": t.target, "label": label,
                                     "dashed": t.label is not None})
         automata.append({"name": a.name, "locations": locs, "transitions": transitions})
-    return {"source": net.file, "name": net.file, "goals": goals, "elaborations": edges, "automata": automata}
+    name = net.file if net is not None else (file or "<input>")
+    return {"source": name, "name": name, "goals": goals, "elaborations": edges, "automata": automata}
 
 
 def render(data: dict) -> str:
@@ -75,3 +78,8 @@ def convert(report: StaticReport) -> str:
     from gnc.lowering.automata import lower
 
     return render(view(report, lower(report).system))
+
+
+def convert_system(system: ha.System, file: str) -> str:
+    """The automata of a HyTech model (``gnc compile model.hy --target dot``)."""
+    return render(view(None, system, file))

@@ -18,3 +18,8 @@ def convert(report: StaticReport) -> str:
     header = [f"-- {printable(report.network.file)}: goal network lowered to linear hybrid automata by gnc"]
     header += [f"-- note: {printable(n)}" for n in lowered.notes]
     return "\n".join(header) + "\n" + write_hytech(lowered.system)
+
+
+def convert_system(system, file: str) -> str:
+    """A HyTech model read back and written in gnc's canonical layout (``gnc compile model.hy``)."""
+    return f"-- {printable(file)}: HyTech model in gnc's canonical layout\n" + write_hytech(system)

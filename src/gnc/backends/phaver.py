@@ -218,3 +218,12 @@ def convert(report: StaticReport) -> str:
         raise GncError(Diagnostic("GN310", f"the PHAVer target cannot express this model: {exc}",
                                   report.network.verify.span)) from None
     return f"// {printable(report.network.file)}: goal network lowered to linear hybrid automata by gnc\n" + text
+
+
+def convert_system(system, file: str) -> str:
+    """A HyTech model translated to PHAVer (``gnc compile model.hy --target phaver``)."""
+    try:
+        text, _ = to_phaver(system)
+    except Unsupported as exc:
+        raise GncError(Diagnostic("GN310", f"the PHAVer target cannot express this model: {exc}")) from None
+    return f"// {printable(file)}: HyTech model translated to PHAVer by gnc\n" + text

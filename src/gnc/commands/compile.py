@@ -31,6 +31,10 @@ def run(args) -> int:
         if args.file != "-" and _same_file(out, args.file):
             raise GncError(Diagnostic("GN903", f"cannot write '{printable(display_path(out))}': it is the input file",
                                       help="choose another output file"))
+    from gnc.commands.check import kind_of
+
+    if kind_of(args.file) == "hytech":
+        return _compile_hytech(args, target, out)
     report = analyse_file(args.file)
     if out is not None and out != "-":
         for module in report.network.modules:  # nor any module the program uses
@@ -40,4 +44,18 @@ def run(args) -> int:
     backend = importlib.import_module(target.module)
     text = backend.convert(report)
     emit(text, out)  # only after the whole text exists: no partial output files
+    return exit_codes.OK
+
+
+def _compile_hytech(args, target, out) -> int:
+    """A HyTech model: the automaton targets print it (``hytech`` canonical, ``phaver``, ``dot``)."""
+    if not target.automata:
+        automata = ", ".join(name for name, t in TARGETS.items() if t.automata)
+        raise GncError(Diagnostic("GN901", f"target '{args.target}' needs a goal network (.gn); a HyTech model "
+                                  f"compiles to {automata}", help="gnc check FILE.hy decides its reachability"))
+    from gnc.parser.hytech import read_hytech_file
+
+    system = read_hytech_file(args.file)
+    backend = importlib.import_module(target.module)
+    emit(backend.convert_system(system, args.file), out)
     return exit_codes.OK
