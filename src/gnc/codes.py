@@ -153,6 +153,10 @@ GN201 | inconsistent temporal constraints
 GN202 | time points not uniquely ordered
     The paper's unique-ordering restriction: two time points whose order the constraints leave
     open.  Order them with a sequence or a timing constraint.
+GN203 | an achieve goal the temporal constraints leave no time
+    The constraints merge the goal's start and end into one time point (e.g. 'timing end(A) ->
+    start(A) in [0, 5]'), but an achieve goal must drive its variable to its target.  The verified
+    model would go to Safing at once and the executive could not drive; check the goal's timings.
 GN210 | splitability: a tactic splits an unsplitable achieve goal
     An achieve goal on a controllable variable ends on completion, so no tactic on a controllable
     variable may introduce a time point strictly inside it.  Make it a maintain goal or move the
@@ -285,7 +289,9 @@ RT008 | an injection after the end of the run
 RT010 | a bad sensor or binding option
     The option is not one the sensor or binding has, or its value has the wrong type.
 RT011 | a mission the runtime cannot fly
-    The runtime flies one rover: the mission needs sensors and exactly one controllable position.
+    The runtime flies one rover: the mission needs sensors and exactly one controllable position,
+    the initial values of its controllable variables, conditions it can read in flight, and targets
+    within the simulated world's reach (2000 m, or actuator units, of the variable's initial value).
 RT020 | a bad run or campaign option
     An option of 'gnc run' or 'gnc campaign' is out of range or contradicts another (a negative
     --seed, --times 0, --resume without --out ...).
