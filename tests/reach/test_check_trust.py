@@ -297,11 +297,21 @@ verify
     return "hy", write_hytech(draw(small_systems()))
 
 
+@pytest.fixture(scope="module")
+def warm_imports(tmp_path_factory):
+    """Pay the one-time imports (parsers, PPL, the engines' lazy modules) before the property
+    measures: what it bounds is the command's work, not a first import in this worker."""
+    fig8 = ROOT / "examples" / "hytech" / "fig8.hy"
+    for engine in ("paths", "fixpoint", "both"):
+        main(["check", str(fig8), "--engine", engine, "--format", "json"])
+    main(["check", str(ROOT / "examples" / "two_sites.gn"), "--format", "json"])
+
+
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                   HealthCheck.too_slow])
 @given(model=hard_models(), limit=st.sampled_from([0.05, 0.1, 0.2]),
        engine=st.sampled_from(["auto", "paths", "fixpoint", "both"]))
-def test_timeout_bounds_the_whole_command(tmp_path_factory, capsys, model, limit, engine):
+def test_timeout_bounds_the_whole_command(tmp_path_factory, capsys, warm_imports, model, limit, engine):
     import time
 
     suffix, text = model

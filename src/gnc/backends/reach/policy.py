@@ -108,6 +108,10 @@ class Overtime(BaseException):
     """Raised by the alarm when a :func:`time_box` runs out (before the hard deadline)."""
 
 
+#: Seconds after which an alarm whose exception was dropped rings again.
+RING_AGAIN = 0.05
+
+
 class _Alarm:
     hard_at: float | None = None  #: monotonic time of the hard deadline's alarm, while one is set
     box_at: float | None = None  #: monotonic time of the innermost time box's alarm
@@ -119,6 +123,11 @@ def _ring(signum, frame):
         # (numpy, scipy, ppl are imported lazily): ring again as soon as it is done
         signal.setitimer(signal.ITIMER_REAL, 0.01)
         return
+    # An exception raised where Python cannot propagate it -- inside a garbage-collector callback,
+    # a __del__ or a weakref callback -- is reported as "unraisable" and dropped, and the deadline
+    # with it (seen: a gc callback of hypothesis').  So ring again shortly, until the deadline's (or
+    # the box's) ``finally`` disarms the timer; both catch sites are outside their context.
+    signal.setitimer(signal.ITIMER_REAL, RING_AGAIN)
     if _Alarm.box_at is not None and (_Alarm.hard_at is None or _Alarm.box_at < _Alarm.hard_at):
         raise Overtime()
     raise OutOfTime()
