@@ -20,30 +20,40 @@ from gnc.ir.automaton import Constraint, LinExpr
 
 
 def load_ppl() -> bool:
-    """Import pplpy (``False`` when it is missing), keeping the Python-level SIGALRM handler working.
+    """Import pplpy (``False`` when it is missing), keeping the Python-level SIGALRM and SIGINT
+    handlers in charge.
 
-    Importing pplpy initialises cysignals, which installs its own C-level SIGALRM handler: an
-    alarm arriving during a PPL operation then raises cysignals' ``AlarmInterrupt``, a
-    :class:`KeyboardInterrupt`, and a ``gnc check --timeout`` whose deadline fell inside a
-    polyhedral operation ended as *interrupted* (status 130) instead of at its time limit.
-    The interpreter still records the Python handler that was installed (the deadline alarm of
-    :mod:`.policy`); installing it again puts the C-level handler back, so the alarm is delivered
-    as a Python exception between two PPL operations.
+    Importing pplpy initialises cysignals, which installs its own C-level handlers for both
+    signals.  Inside a PPL operation they ``siglongjmp`` out of the C++ code: an alarm then
+    raised cysignals' ``AlarmInterrupt`` (a :class:`KeyboardInterrupt`), so a ``gnc check
+    --timeout`` whose deadline fell inside a polyhedral operation ended as *interrupted* (130)
+    instead of at its time limit; and a Ctrl-C that arrived while PPL was inside ``malloc`` left
+    the allocator's lock held, so the process deadlocked in the next ``malloc`` (seen: ``gnc check
+    multi_fault.gn`` interrupted about 1 time in 12 never exited).  The interpreter still records
+    the Python handlers that were installed (the deadline alarm of :mod:`.policy`, the SIGINT
+    handler of :mod:`gnc.entry` or Python's default); installing them again puts the C-level
+    handler back, so both signals are delivered as Python exceptions between two PPL operations
+    (each takes milliseconds).
     """
     import signal
     import sys
 
-    first = "ppl" not in sys.modules
-    before = signal.getsignal(signal.SIGALRM) if first and hasattr(signal, "SIGALRM") else None
+    saved = {}
+    if "ppl" not in sys.modules:
+        for name in ("SIGALRM", "SIGINT"):
+            number = getattr(signal, name, None)
+            if number is not None:
+                saved[number] = signal.getsignal(number)
     try:
         import ppl  # noqa: F401
     except ImportError:
         return False
-    if callable(before):
-        try:
-            signal.signal(signal.SIGALRM, before)
-        except (ValueError, OSError):  # not the main thread: no alarm is ours to keep
-            pass
+    for number, handler in saved.items():
+        if callable(handler):
+            try:
+                signal.signal(number, handler)
+            except (ValueError, OSError):  # not the main thread: no handler is ours to keep
+                pass
     return True
 
 
