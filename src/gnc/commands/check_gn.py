@@ -142,12 +142,8 @@ def _domain_text(d: ir.Domain) -> str:
 def _flight_envelope_guard(report: StaticReport, result):
     """Say when the built-in rover cannot fly what was verified (RT044: a lower speed bound it
     cannot sustain, in a network whose clocks read leg times); the verdict is the model's."""
-    import dataclasses
-
+    from gnc.backends.reach.guards import with_warnings
     from gnc.runtime.envelope import speed_envelope_warnings
 
-    flight = speed_envelope_warnings(report.network)
-    if not flight:
-        return result
-    return dataclasses.replace(result, warnings=type(result.warnings)([*result.warnings, *flight]))
+    return with_warnings(result, speed_envelope_warnings(report.network))
 

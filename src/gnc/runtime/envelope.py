@@ -37,7 +37,8 @@ if TYPE_CHECKING:
 #: and the trace's sampling put a flight's arrival up to a control step late.
 TIME_SLACK = 0.15
 
-#: Cruise speed of the executive's waypoint controller (m/s), capped by the pose's ``hi``.
+#: Cruise speed of the executive's waypoint controller (m/s), capped by the pose's ``hi``: the
+#: flight commands it and :func:`speed_envelope_warnings` judges it, from this one constant.
 CRUISE = 0.5
 
 

@@ -92,9 +92,16 @@ def no_goals_guard(result, goals: int):
     never a silent safe."""
     if result.verdict != "safe" or goals or any(w.code == "HY212" for w in result.warnings):
         return result
-    warning = Diagnostic("HY212", "the goal network has no goals: 'safe' holds trivially", None,
-                         severity="warning", help="declare the goals the mission must achieve")
-    return dataclasses.replace(result, warnings=type(result.warnings)([*result.warnings, warning]))
+    return with_warnings(result, [Diagnostic("HY212", "the goal network has no goals: 'safe' holds trivially",
+                                             None, severity="warning",
+                                             help="declare the goals the mission must achieve")])
+
+
+def with_warnings(result, extra):
+    """``result`` with the warnings ``extra`` appended (the verdict unchanged)."""
+    if not extra:
+        return result
+    return dataclasses.replace(result, warnings=type(result.warnings)([*result.warnings, *extra]))
 
 
 def guard_goal_network(result, goals: int):

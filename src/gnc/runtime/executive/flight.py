@@ -24,7 +24,7 @@ from gnc.runtime.bindings import process_noise, rover_limits, rover_truth
 from gnc.runtime.consistency import Consistency
 from gnc.runtime.driver import DriverConfig
 from gnc.runtime.executive.results import COMPLETED, SAFED, TIMEOUT, Event, LegReport, RunResult, Visit
-from gnc.runtime.envelope import envelope_warnings, speed_envelope_warnings
+from gnc.runtime.envelope import CRUISE, envelope_warnings, speed_envelope_warnings
 from gnc.runtime.faults import Injection, detection_report, late_injection_warnings
 from gnc.runtime.health import Health
 from gnc.runtime.loop import RoverLoop, deviation
@@ -230,7 +230,7 @@ class _Flight:
                 spec = self.m.legs[(name, self.where)]
                 lo, hi = self.m.speed
                 ctrl = WaypointController(spec.start, spec.end, float(goal.constraint.tolerance),
-                                          v_cruise=min(0.5, hi), v_min=min(max(lo, 0.05), min(0.5, hi)))
+                                          v_cruise=min(CRUISE, hi), v_min=min(max(lo, 0.05), min(CRUISE, hi)))
                 self.drive = (name, ctrl, spec)
                 self.leg_dev, self.leg_t0 = 0.0, t
         self._announce_pending(t)
