@@ -479,10 +479,6 @@ class FilterBank:
         """Measurement dimension of each sensor, in bit order."""
         return tuple(self._kind_dim[k] for k in self.sensor_kinds)
 
-    def last_R(self, sensor: int) -> np.ndarray | None:
-        """The advertised covariance of the last valid measurement of sensor ``sensor``."""
-        return self._last_R[sensor]
-
     def last_trace_R(self, sensor: int) -> float:
         """``tr(R)`` of the last valid measurement of sensor ``sensor`` (``nan`` before the first)."""
         return self._last_trace_R[sensor]
@@ -494,11 +490,6 @@ class FilterBank:
     def last_interval(self, sensor: int) -> float:
         """Time (s) between the last two valid measurements of sensor ``sensor`` (``nan`` before two)."""
         return self._last_interval[sensor]
-
-    def projected_covariance(self, sensor: int) -> np.ndarray:
-        """``H P H^T`` of every filter for sensor ``sensor``'s measurement, shape ``(2**n, m, m)``."""
-        idx = self._kind_idx[self.sensor_kinds[sensor]]
-        return self.P[:, idx[:, None], idx]
 
     @property
     def selected(self) -> int:

@@ -220,11 +220,9 @@ class MapModel:
     _d: np.ndarray = field(init=False, repr=False)
     _len2: np.ndarray = field(init=False, repr=False)
     _normals: np.ndarray = field(init=False, repr=False)
-    _offsets: np.ndarray = field(init=False, repr=False)
     _origin: tuple[float, float] = field(init=False, repr=False)
     _shape: tuple[int, int] = field(init=False, repr=False)
     _nearest: np.ndarray = field(init=False, repr=False)
-    _lines: np.ndarray = field(init=False, repr=False)
     _cnormals: np.ndarray = field(init=False, repr=False)
     _line_offsets: np.ndarray = field(init=False, repr=False)
 
@@ -280,11 +278,9 @@ class MapModel:
         object.__setattr__(self, "_d", d)
         object.__setattr__(self, "_len2", len2)
         object.__setattr__(self, "_normals", normals)
-        object.__setattr__(self, "_offsets", offsets)
         object.__setattr__(self, "_origin", (float(lo[0]), float(lo[1])))
         object.__setattr__(self, "_shape", (int(ny), int(nx)))
         object.__setattr__(self, "_nearest", nearest.ravel())
-        object.__setattr__(self, "_lines", np.column_stack([normals, offsets]))
         # conj(n) as a complex number: conj(n) q = (n . q) + i (n x q) for q = qx + i qy
         object.__setattr__(self, "_cnormals", normals[:, 0] - 1j * normals[:, 1])
         object.__setattr__(self, "_line_offsets", offsets)
@@ -304,12 +300,6 @@ class MapModel:
         # and a point off the grid gets some far segment, a large residual and rejection as an
         # outlier. Scan points lie on obstacles, so this only happens for a wildly wrong guess.
         return np.take(self._nearest, iy, mode="clip")
-
-    def _line_terms(self, qx: np.ndarray, qy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        g = np.take(self._lines, self._segment_of(qx, qy), axis=0)
-        nxv = g[:, 0]
-        nyv = g[:, 1]
-        return nxv, nyv, nxv * qx + nyv * qy - g[:, 2]
 
     def closest(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Closest map points to ``q``.
@@ -349,24 +339,6 @@ class MapModel:
         k = self._nearest.take(iy, mode="clip")
         nc = self._cnormals.take(k)
         return nc, (nc * q).real - self._line_offsets.take(k)
-
-    def line_residuals(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Signed distances ``e = n . q - n . P0`` of ``q`` to their segments' lines, and the normals.
-
-        Parameters
-        ----------
-        q : numpy.ndarray, shape ``(M, 2)``
-            Query points in the world frame (m).
-
-        Returns
-        -------
-        normal : numpy.ndarray, shape ``(M, 2)``
-        e : numpy.ndarray, shape ``(M,)``
-            (m).
-        """
-        nxv, nyv, e = self._line_terms(q[:, 0], q[:, 1])
-        return np.column_stack([nxv, nyv]), e
-
 
 def _threshold(dist: np.ndarray, floor: float, cap: float) -> float:
     return min(max(3.0 * float(np.median(dist)), floor), cap)

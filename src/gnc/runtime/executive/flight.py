@@ -151,9 +151,6 @@ class _Flight:
             self._env_key = key
         return self._env_now
 
-    def _cond(self, cond: ir.Condition) -> bool:
-        return self.logic.holds(cond, self._current())
-
     def _ok(self, name: str) -> bool:
         """Does goal ``name``'s constraint hold, as the model judges it (levels only)?"""
         return self.logic.goal_holds(self.net.goals[name], self._current())
