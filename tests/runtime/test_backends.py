@@ -43,11 +43,12 @@ def test_numpy_and_numba_banks_give_the_same_run(mission, injections, seed):
             np.testing.assert_allclose(a[key], b[key], rtol=1e-6, atol=1e-9, equal_nan=True, err_msg=key)
 
 
-def test_a_numpy_run_does_not_import_numba():
+@pytest.mark.parametrize("mission", ["two_sites.gn", "two_sites_scan.gn"])
+def test_a_numpy_run_does_not_import_numba(mission):
     code = (
         "import sys\n"
         "from gnc.cli import main\n"
-        f"code = main(['run', {str(ROOT / 'examples' / 'two_sites.gn')!r}, '--format', 'json', '--max-time', '5'])\n"
+        f"code = main(['run', {str(ROOT / 'examples' / mission)!r}, '--format', 'json', '--max-time', '5'])\n"
         "assert code == 3, code\n"
         "assert 'numba' not in sys.modules, 'numba was imported'\n"
     )

@@ -199,3 +199,35 @@ def test_paper_world_makes_every_pose_along_the_route_observable():
             res = match_to_map(_scan(w, true, 0.01, rng).points(), m, true)
             sd = np.sqrt(np.diag(res.covariance))
             assert sd[:2].max() < 0.005 and sd[2] < 0.003, (leg.name, s, sd)
+
+
+@pytest.mark.parametrize("rule", ["idc", "closest"])
+def test_compiled_scan_matching_agrees_with_numpy(rule):
+    """The compiled iterations (numba) reach the numpy path's match: the same iterations, inliers and
+    convergence, the pose and covariance to rounding (only the alignment's dot products sum in
+    another order), on scan pairs all over the paper's world, noisy, also ones that fail."""
+    pytest.importorskip("numba")
+    from gnc.runtime.scanmatch import _idc_kernel
+
+    assert _idc_kernel() is not None
+    w = paper_world()
+    rng = np.random.default_rng(11)
+    failed = 0
+    for _ in range(60):
+        a = np.array([rng.uniform(-1.0, 7.0), rng.uniform(-4.0, 4.0), rng.uniform(-3.0, 3.0)])
+        inc = np.array([0.15, 0.05, 0.1]) * rng.standard_normal(3)
+        sigma = rng.choice([0.0, 0.01, 0.05])
+        s1, s2 = _scan(w, a, sigma, rng), _scan(w, compose(a, inc), sigma, rng)
+        guess = inc + 0.02 * rng.standard_normal(3)
+        ref = match_scans(s1, s2, guess, rule=rule, sigma=0.01)
+        got = match_scans(s1, s2, guess, rule=rule, sigma=0.01, compiled=True)
+        assert (got.iterations, got.inliers, got.converged) == (ref.iterations, ref.inliers, ref.converged)
+        np.testing.assert_allclose(got.pose, ref.pose, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-9, atol=1e-18)
+        assert got.rms == pytest.approx(ref.rms, rel=1e-9) or (math.isinf(got.rms) and math.isinf(ref.rms))
+        failed += not ref.converged
+    # a few of these pairs (large turns, far from the walls) do not converge: both paths agree there too
+    assert 0 < failed < 60
+    # too few returns: both give up alike
+    few = Scan(-math.pi, INC, np.where(np.arange(BEAMS) < 5, 2.0, np.inf))
+    assert match_scans(few, few, compiled=True).inliers == match_scans(few, few).inliers == 0

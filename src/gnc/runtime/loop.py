@@ -162,13 +162,16 @@ class RoverLoop:
 
     def warm_up(self) -> None:
         """Load what the first steps would load (compiled kernels, the LADAR's map lookup, a scan
-        matcher's KD-tree): one-time costs that are not flight time."""
+        matcher's KD-tree or compiled kernel): one-time costs that are not flight time. A sensor's
+        ``warm_up(compiled)`` is told whether the bank is compiled (numba): a numba flight's sensors
+        use their compiled kernels too, a numpy flight's never load numba."""
         self.bank.warm_up()
         self.world.map_model()
         self.world.warm_up()
+        compiled = self.bank.backend == "numba"
         for s in self.sensors:
             if hasattr(s, "warm_up"):
-                s.warm_up()
+                s.warm_up(compiled)
 
     def run(self, flight: Flight) -> None:
         """Step the loop (module docstring) until ``flight.done(t)``."""

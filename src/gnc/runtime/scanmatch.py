@@ -553,6 +553,7 @@ def match_scans(
     min_inliers: int = 10,
     link_max: float = 0.2,
     rule: str = "idc",
+    compiled: bool = False,
 ) -> MatchResult:
     """Pose of ``current``'s frame in ``reference``'s frame.
 
@@ -596,14 +597,16 @@ def match_scans(
         reference polyline the closest-point rule projects onto.
     rule : {"idc", "closest", "point-to-line"}
         The correspondence and alignment rule (above).
+    compiled : bool
+        Run the iterations of rules ``"idc"`` and ``"closest"`` compiled
+        (:mod:`gnc.runtime._scanmatch_numba`, ~30x faster; the same pose to rounding) when numba is
+        installed; the numpy path otherwise.
 
     Returns
     -------
     MatchResult
         ``pose`` is the increment: ``compose(pose_reference, result.pose) = pose_current``.
     """
-    from scipy.spatial import cKDTree
-
     if rule not in _SCAN_RULES:
         raise ValueError(f"rule must be one of {_SCAN_RULES}, got {rule!r}")
     if abs(reference.angle_increment - current.angle_increment) > 1e-12 or len(reference.ranges) != len(current.ranges):
@@ -613,13 +616,20 @@ def match_scans(
     pts = current.points()
     if len(ref_pts) < max(min_inliers, 2) or len(pts) < max(min_inliers, 2):
         return MatchResult(np.zeros(3), np.eye(3) * 1e6, 0, False, math.inf, 0)
-    tree = cKDTree(ref_pts)
     # consecutive returns of adjacent beams at similar range lie on one surface: link them
     beam = np.flatnonzero(ref_ok)
     adjacent = np.diff(beam) == 1
     rr_ok = reference.ranges[beam]
     link = adjacent & (np.abs(np.diff(rr_ok)) <= link_max)
     pose = np.zeros(3) if initial is None else np.array(initial, dtype=float).reshape(3)
+    kernel = _idc_kernel() if compiled and rule != "point-to-line" else None
+    if kernel is not None:
+        return _match_scans_compiled(kernel, reference, ref_ok, ref_pts, pts, link, pose, sigma, max_iterations,
+                                     tol_xy, tol_theta, window, reject_floor, reject_cap, max(min_inliers, 2),
+                                     rule == "idc")
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(ref_pts)
     if rule == "point-to-line":
         return _match_polyline(
             pts,
@@ -713,6 +723,50 @@ def match_scans(
     jac[0::2, 2] = -rp[:, 1]
     jac[1::2, 2] = rp[:, 0]
     return MatchResult(pose, _covariance(jac, 2.0 * sigma**2), it, converged, rms, m)
+
+
+_IDC: list = []  # the compiled kernel once looked up (None without numba)
+
+
+def _idc_kernel():
+    """The compiled iterations of :func:`match_scans` (:mod:`gnc.runtime._scanmatch_numba`), or ``None``."""
+    if not _IDC:
+        try:
+            from gnc.runtime._scanmatch_numba import idc
+        except ImportError:
+            idc = None
+        _IDC.append(idc)
+    return _IDC[0]
+
+
+def _match_scans_compiled(kernel, reference: Scan, ref_ok: np.ndarray, ref_pts: np.ndarray, pts: np.ndarray,
+                          link: np.ndarray, pose: np.ndarray, sigma: float, max_iterations: int, tol_xy: float,
+                          tol_theta: float, window: float, reject_floor: float, reject_cap: float, need: int,
+                          use_idc: bool) -> MatchResult:
+    """:func:`match_scans` (rules ``"idc"``, ``"closest"``) with the iterations compiled."""
+    ref_r = np.where(ref_ok, reference.ranges, np.inf)
+    m = len(pts)
+    inliers = np.zeros(m, dtype=bool)
+    qx = np.empty(m)
+    qy = np.empty(m)
+    px = np.ascontiguousarray(pts[:, 0])
+    py = np.ascontiguousarray(pts[:, 1])
+    it, converged, rms, n_in = kernel(
+        px, py, np.ascontiguousarray(ref_pts), link, ref_r, float(reference.angle_min),
+        float(reference.angle_increment), reference.full_circle, pose, int(max_iterations), float(tol_xy),
+        float(tol_theta), float(window), float(reject_floor), float(reject_cap), int(need), use_idc, inliers, qx, qy,
+    )
+    if n_in < need:
+        return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
+    rpx = qx[inliers] - pose[0]
+    rpy = qy[inliers] - pose[1]
+    k = len(rpx)
+    jac = np.zeros((2 * k, 3))
+    jac[0::2, 0] = 1.0
+    jac[1::2, 1] = 1.0
+    jac[0::2, 2] = -rpy
+    jac[1::2, 2] = rpx
+    return MatchResult(pose, _covariance(jac, 2.0 * sigma**2), it, converged, rms, k)
 
 
 def _match_polyline(

@@ -277,7 +277,8 @@ class Ladar:
         length and turn over the scan interval ``dt``), so that the filters integrate it like
         odometry instead of taking an accumulated, ever more correlated pose as an absolute fix
         (which made the filters inconsistent and raised false alarms). ``kind`` is then
-        ``"velocity"``. It costs ~5 ms a scan (KD-tree and ~15 iterations).
+        ``"velocity"``. It costs ~5 ms a scan in numpy (KD-tree and ~15 iterations), ~0.2 ms
+        compiled (a numba flight, :meth:`warm_up`).
 
     The match is warm-started from the sensor's own prediction: the last matched pose moved by
     the last increment rescaled to the elapsed time (constant velocity), or the pose given to
@@ -382,17 +383,31 @@ class Ladar:
         self._last_rate: tuple[float, float] | None = None
         #: The last match (for diagnostics and benchmarks); ``None`` before the first scan.
         self.last_match: MatchResult | None = None
+        #: Scan-to-scan matching compiled (set by :meth:`warm_up`; the same pose to rounding).
+        self.compiled = False
 
     def inject(self, mode: str, t: float, *, severity: float | None = None) -> None:
         """Schedule fault ``mode`` (:data:`~gnc.runtime.faults.FAULT_MODES`) from time ``t`` (s) at
         ``severity`` (``None``: the mode's default; :mod:`gnc.runtime.faults`)."""
         self.faults.add(mode, t, severity)
 
-    def warm_up(self) -> None:
-        """Load what the first scan would load (scipy's KD-tree in scan mode), so that it does not
-        land inside a timed flight loop."""
-        if self.mode == "scan":
-            import scipy.spatial  # noqa: F401
+    def warm_up(self, compiled: bool = False) -> None:
+        """Load what the first scan would load, so that it does not land inside a timed flight
+        loop: in scan mode scipy's KD-tree, or with ``compiled`` (the flight's filter bank is
+        numba's) the compiled scan matcher, which the scans then use
+        (:func:`~gnc.runtime.scanmatch.match_scans`, ``compiled``)."""
+        self.compiled = bool(compiled)
+        if self.mode != "scan":
+            return
+        if self.compiled:
+            from gnc.runtime.scanmatch import _idc_kernel
+
+            if _idc_kernel() is not None:
+                ranges = np.full(len(self.beam_angles), 2.0)
+                scan = Scan(self.angle_min, self.angle_increment, ranges)
+                match_scans(scan, scan, np.zeros(3), max_iterations=1, compiled=True)
+                return
+        import scipy.spatial  # noqa: F401
 
     def set_prior(self, pose: np.ndarray) -> None:
         """Warm-start the next match from ``pose`` ``[x, y, theta]`` (m, m, rad) instead of the
@@ -494,7 +509,8 @@ class Ladar:
             return None
         dt = t - self._t
         n_returns = int(np.count_nonzero(np.isfinite(scan.ranges)))
-        result = match_scans(self._last_scan, scan, _relative(self._ref_pose, guess), sigma=self.sigma_r)
+        result = match_scans(self._last_scan, scan, _relative(self._ref_pose, guess), sigma=self.sigma_r,
+                             compiled=self.compiled)
         self.last_match = result
         if not self._accept(result, n_returns, noise_scale):
             # start afresh from this scan: the next one is matched against it
