@@ -66,7 +66,7 @@ from gnc.analysis.schedule import Choice, Schedule
 from gnc.diagnostics import Diagnostic, GncError, Span
 from gnc.ir import automaton as ha
 from gnc.ir import goalnet as ir
-from gnc.ir.linear import CONVERSE, gn_spelling
+from gnc.ir.linear import CONVERSE, format_number, gn_spelling
 from gnc.lowering.elaboration import NEXT, SAFING, SUCCESS, Env, NotRepresentable, Semantics
 
 GOALS = "goals"
@@ -407,7 +407,7 @@ class _Lowering:
             return self._corridor_leg(var, comps, d, start, target, progress, goal_value, goal)
         invariant = [_normalised(ha.Constraint(progress - goal_value, "<=", goal.span))]
         arrived = [_normalised(ha.Constraint(progress - goal_value, ">=", goal.span))]
-        rates = self._leg_rates(var, comps, d, goal)
+        rates = self._leg_rates(var, comps, d, goal, start)
         return rates, invariant, arrived, d
 
     def _corridor_leg(self, var, comps, d, start, target, progress, goal_value, goal):
@@ -424,8 +424,8 @@ class _Lowering:
         norm = _exact_sqrt(norm2)
         if norm is None:
             low, high = _sqrt_bounds(norm2)
-            self.notes.append(f"the leg of {goal.name} has an irrational length; its corridor, tolerance and speed "
-                              "are widened to rational outer bounds (sound for safety)")
+            self.notes.append(f"{_leg_name(goal, start)} has an irrational length; its corridor, tolerance and "
+                              "speed are widened to rational outer bounds (sound for safety)")
         else:
             low = high = norm
         tol = Fraction(at.tolerance)
@@ -459,7 +459,7 @@ class _Lowering:
                  _normalised(ha.Constraint(normal + hi * high, ">=", span))]
         return rates, invariant, arrived, d
 
-    def _leg_rates(self, var, comps, d, goal) -> list[ha.Constraint]:
+    def _leg_rates(self, var, comps, d, goal, start) -> list[ha.Constraint]:
         if isinstance(var.domain, ir.RealDomain):
             lo, hi = var.rate or (Fraction(0), Fraction(1))
             sign = 1 if d[0] > 0 else -1
@@ -484,8 +484,8 @@ class _Lowering:
         norm = _exact_sqrt(norm2)
         if norm is None:
             low, high = _sqrt_bounds(norm2)
-            self.notes.append(f"the leg of {goal.name} has an irrational length; its speed interval is widened "
-                              f"to a rational outer bound (sound for safety)")
+            self.notes.append(f"{_leg_name(goal, start)} has an irrational length; its speed interval is widened "
+                              "to a rational outer bound (sound for safety)")
         else:
             low = high = norm
         along = ha.LinExpr.of({c: k for c, k in zip(comps, d)})  # d . v = |v| |d| on the line
@@ -1017,6 +1017,12 @@ def _exact_sqrt(q: Fraction) -> Fraction | None:
     if rn * rn == n and rd * rd == d:
         return Fraction(rn, rd)
     return None
+
+
+def _leg_name(goal: ir.Goal, start) -> str:
+    """``the leg of G from (x, y)``: a goal drives one leg per configuration it can start from."""
+    point = ", ".join(format_number(Fraction(c)) for c in start)
+    return f"the leg of {goal.name} from ({point})"
 
 
 def _sqrt_bounds(q: Fraction, denominator: int = 1000) -> tuple[Fraction, Fraction]:
