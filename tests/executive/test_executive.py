@@ -208,6 +208,32 @@ def test_changes_outside_the_verified_model_are_noted(mission, timed):
     assert notes and notes[0].startswith("ladar_health changed")
 
 
+RELAY = """use rover
+site mast = (4, 0)
+state nav : dependent Health =
+    GOOD if gps_health == GOOD and ladar_health >= FAIR
+    FAIR if gps_health >= FAIR or odometry_health >= FAIR
+    POOR otherwise
+goal ToMast : achieve position at mast within 0.6
+    during nav >= POOR
+verify
+    gps_health degrades anytime
+"""
+
+
+@pytest.mark.parametrize("sensor, noted", [("gps", []), ("odometry", ["odometry_health"])])
+def test_a_dependent_variable_follows_the_variables_it_reads(sensor, noted):
+    """``nav`` reads the degrading ``gps_health``: the model evaluates its rule, so a GPS fault that
+    lowers ``nav`` is inside the model; an odometry fault is outside it, and the note names the
+    unmodelled ``odometry_health`` (not ``nav``, which only follows it)."""
+    relay = prepare(analyse_text(RELAY, str(ROOT / "examples" / "relay.gn")))
+    assert relay.modelled == {"gps_health"}
+    r = relay.fly([Injection(sensor, "fail", 2.0)], seed=1)
+    assert any(e.message.startswith("nav ") for e in r.events) == (sensor == "gps")
+    notes = [e.message.split()[0] for e in r.events if "verified model" in e.message]
+    assert notes == noted
+
+
 def test_a_region_left_by_the_estimate_is_a_fault_and_the_model_says_unsafe():
     """Formerly the executive only noted a region left by the estimate and the model drove the centre
     line, so the two agreed on 'completed' and 'safe' while the rover did cross y = 0.  A region is a

@@ -455,7 +455,8 @@ class _Flight:
                 continue
             if name not in m.usv_sensor:
                 self.log(t, "health", f"{name} {self.levels.get(name)} -> {level} (derived)", None)
-            if name not in m.modelled and name not in self.unmodelled:
+            if name not in m.modelled and name not in self.unmodelled \
+                    and m.network.states[name].category != "dependent":
                 self.unmodelled.add(name)
                 self.log(t, "note", f"{name} changed, but the verified model keeps it at its initial "
                          "level (no 'degrades' for it, or for a variable derived from it, in 'verify')")

@@ -76,7 +76,10 @@ class Mission:
         step, known exactly (no sensor: its estimate is its commanded value).
     modelled : frozenset of str
         Level variables whose changes the verified model covers: those with a ``degrades`` model
-        and those a modelled dependent variable reads (the log notes a change of any other).
+        and those a modelled dependent variable reads, transitively (``Semantics.depends``).  The
+        log notes a change of any other, except of a dependent variable without a model of its
+        own: the model evaluates its rule on the levels it tracks, so its change is noted through
+        the unmodelled variable it reads (as the conformance oracle judges runs).
     """
 
     report: StaticReport
@@ -220,24 +223,8 @@ def prepare(report: StaticReport) -> Mission:
         leg = world.leg(point_name[a], point_name[b]) if a != b else None
         legs[(goal, a)] = LegSpec(goal, a, b, leg, checked)
     speed = tuple(float(s) for s in (pose.speed or (Fraction(1, 10), Fraction(1))))
-    return Mission(report, world, pose.name, start, legs, usv_sensor, speed, axes, _modelled(net))
-
-
-def _modelled(net: ir.GoalNetwork) -> frozenset[str]:
-    """Variables with a degradation model, and the variables their rules read (transitively)."""
-    out: set[str] = set()
-    stack = [d.var for d in net.verify.degradations]
-    while stack:
-        name = stack.pop()
-        if name in out:
-            continue
-        out.add(name)
-        rule = net.states[name].rule
-        if isinstance(rule, tuple):
-            for case in rule:
-                if case.when is not None:
-                    stack.extend(ir.condition_vars(case.when))
-    return frozenset(out)
+    modelled = frozenset().union(*(logic.depends(d.var) for d in net.verify.degradations))
+    return Mission(report, world, pose.name, start, legs, usv_sensor, speed, axes, modelled)
 
 
 def _conditions(net: ir.GoalNetwork) -> list[ir.Condition]:
