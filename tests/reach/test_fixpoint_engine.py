@@ -120,3 +120,35 @@ def test_parameter_region_is_exact_on_the_railroad():
     (conj,) = res.unsafe_parameters
     for alpha, unsafe in ((Fraction(49, 5), True), (Fraction(489, 50), False), (Fraction(10), True)):
         assert all(c.holds({"alpha": alpha}) for c in conj) == unsafe
+
+
+TANKS = """
+var x1, x2: analog; c: clock; d: parameter;
+automaton pump
+synclabs: ;
+initially fill1 & x1 = 4 & x2 = 4;
+loc fill1: while x2 >= 2 wait {dx1 = 2, dx2 = -2}
+  when x2 = 2 do {c' = 0} goto sw2;
+loc sw2: while c <= d wait {dx1 = 2, dx2 = -2}
+  when c = d goto fill2;
+loc fill2: while x1 >= 2 wait {dx1 = -1, dx2 = 1}
+  when x1 = 2 do {c' = 0} goto sw1;
+loc sw1: while c <= d wait {dx1 = -1, dx2 = 1}
+  when c = d goto fill1;
+end
+var init_reg, final_reg, reached: region;
+init_reg := loc[pump] = fill1 & x1 = 4 & x2 = 4 & c = 0 & d >= 0 & d <= 3;
+final_reg := x1 < 0 | x2 < 0;
+reached := reach forward from init_reg endreach;
+if empty(reached & final_reg) then prints "safe"; else prints "unsafe"; endif;
+"""
+
+
+def test_parameter_region_constraints_are_reduced():
+    """PPL keeps the strict ``2*d > 2`` of an NNC polyhedron unreduced; the region reads ``d > 1``
+    (tank 2 falls at 2 from level 2 for the switching delay d)."""
+    from gnc.ir.automaton import format_constraint
+
+    res = fixpoint.check(read_hytech(TANKS))
+    assert res.verdict == "unsafe" and res.unsafe_parameters_complete
+    assert [sorted(format_constraint(c) for c in conj) for conj in res.unsafe_parameters] == [["3 >= d", "d > 1"]]

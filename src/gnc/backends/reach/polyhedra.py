@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-from math import lcm
+from math import gcd, lcm
 from typing import Any, Iterable, Mapping, Sequence
 
 from gnc.ir.automaton import Constraint, LinExpr
@@ -120,8 +120,13 @@ def polyhedron(dim: int, ppl_constraints: Iterable[Any]):
 
 
 def from_ppl_constraint(c, names: Sequence[str]) -> Constraint:
-    coeffs = {names[i]: Fraction(int(a)) for i, a in enumerate(c.coefficients()) if a != 0}
-    expr = LinExpr.of(coeffs, Fraction(int(c.inhomogeneous_term())))
+    """``c`` over ``names``, divided by the gcd of its integers (PPL keeps a strict inequality of an
+    NNC polyhedron unreduced: ``2*d > 2`` reads ``d > 1``; a positive factor changes nothing)."""
+    ints = [int(a) for a in c.coefficients()]
+    const = int(c.inhomogeneous_term())
+    g = gcd(const, *ints) or 1
+    coeffs = {names[i]: Fraction(a // g) for i, a in enumerate(ints) if a != 0}
+    expr = LinExpr.of(coeffs, Fraction(const // g))
     if c.is_equality():
         rel = "="
     elif c.is_strict_inequality():
