@@ -231,3 +231,32 @@ def test_compiled_scan_matching_agrees_with_numpy(rule):
     # too few returns: both give up alike
     few = Scan(-math.pi, INC, np.where(np.arange(BEAMS) < 5, 2.0, np.inf))
     assert match_scans(few, few, compiled=True).inliers == match_scans(few, few).inliers == 0
+
+
+def test_compiled_map_matching_agrees_with_numpy():
+    """The compiled point-to-line iterations (numba) reach the numpy path's match: the same
+    iterations, inliers and convergence, the pose and covariance to rounding, from warm starts
+    near and far (some fail), at nominal and 5x range noise, all over the paper's world."""
+    pytest.importorskip("numba")
+    from gnc.runtime.scanmatch import _map_kernel
+
+    assert _map_kernel() is not None
+    w = paper_world()
+    model = w.map_model()
+    rng = np.random.default_rng(12)
+    u = np.exp(1j * (-math.pi + INC * np.arange(BEAMS)))
+    failed = 0
+    for _ in range(150):
+        a = np.array([rng.uniform(-1.0, 7.0), rng.uniform(-4.0, 4.0), rng.uniform(-3.0, 3.0)])
+        r = w.cast_fan(a[:2], a[2] - math.pi, INC, BEAMS, 10.0) + rng.choice([0.01, 0.05]) * rng.standard_normal(BEAMS)
+        hit = np.isfinite(r) & (r > 0.0)
+        guess = a + rng.choice([0.02, 0.3, 1.5]) * rng.standard_normal(3)
+        kw = dict(sigma=0.01, max_iterations=8, tol_xy=1e-3, tol_theta=1e-3)
+        ref = match_to_map(r[hit] * u[hit], model, guess, **kw)
+        got = match_to_map(r[hit] * u[hit], model, guess, compiled=True, **kw)
+        assert (got.iterations, got.inliers, got.converged) == (ref.iterations, ref.inliers, ref.converged)
+        np.testing.assert_allclose(got.pose, ref.pose, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-9, atol=1e-18)
+        assert got.rms == pytest.approx(ref.rms, rel=1e-9) or (math.isinf(got.rms) and math.isinf(ref.rms))
+        failed += ref.inliers < max(10, int(hit.sum()) // 2) or not ref.converged
+    assert 0 < failed < 150

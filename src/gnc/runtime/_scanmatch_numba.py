@@ -358,3 +358,116 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
     for i in range(m):
         inliers[i] = d_cp[i] <= thr
     return it, converged, rms, n_in
+
+
+@numba.njit(cache=True, nogil=True)
+def _solve3(a, b):  # pragma: no cover - compiled
+    """:func:`gnc.runtime.scanmatch._solve3`: ``-(a + lambda I)^-1 b`` by the adjugate."""
+    a00, a01, a02 = a[0, 0], a[0, 1], a[0, 2]
+    a11, a12, a22 = a[1, 1], a[1, 2], a[2, 2]
+    ridge = 1e-9 * (a00 + a11 + a22) + 1e-300
+    a00 += ridge
+    a11 += ridge
+    a22 += ridge
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if abs(det) < 1e-300:
+        return 0.0, 0.0, 0.0
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    b0, b1, b2 = b[0], b[1], b[2]
+    inv = -1.0 / det
+    return (
+        inv * (c00 * b0 + c01 * b1 + c02 * b2),
+        inv * (c01 * b0 + c11 * b1 + c12 * b2),
+        inv * (c02 * b0 + c12 * b1 + c22 * b2),
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def point_to_line(px, py, nearest, cnx, cny, offsets, ox, oy, inv_res, width, pose, max_iterations, tol_xy,
+                  tol_theta, reject_floor, reject_cap, need, info):  # pragma: no cover - compiled
+    """The iterations of :func:`gnc.runtime.scanmatch.match_to_map` (``method="point-to-line"``).
+
+    The map model's lookup grid ``nearest`` (flat), per segment the conjugated normal
+    ``(cnx, cny)`` and line offset, the grid origin ``(ox, oy)`` scaled by ``1 / resolution`` and
+    its ``width`` (cells). ``pose`` (the warm start) is updated in place; ``info`` receives the last
+    step's information matrix. Returns ``(it, converged, rms, n_in)``.
+    """
+    m = px.shape[0]
+    cells = nearest.shape[0]
+    x = pose[0]
+    y = pose[1]
+    th = pose[2]
+    thr = reject_cap
+    rms = math.inf
+    n_in = 0
+    converged = False
+    it = 0
+    grad = np.empty(3)
+    for it in range(1, max_iterations + 1):
+        co = math.cos(th)
+        si = math.sin(th)
+        i00 = i01 = i02 = i11 = i12 = i22 = 0.0
+        g0 = g1 = g2 = 0.0
+        ee = 0.0
+        n_in = 0
+        for i in range(m):
+            # complex arithmetic as numpy does it: rp = p (co + i si), q = rp + (x + i y)
+            rpx = px[i] * co - py[i] * si
+            rpy = px[i] * si + py[i] * co
+            qx = rpx + x
+            qy = rpy + y
+            gx = qx * inv_res - ox
+            gy = qy * inv_res - oy
+            cell = int(gy) * width + int(gx)
+            cell = min(max(cell, 0), cells - 1)
+            k = nearest[cell]
+            ncx = cnx[k]
+            ncy = cny[k]
+            e = (ncx * qx - ncy * qy) - offsets[k]
+            if abs(e) <= thr:
+                n_in += 1
+                j0 = ncx
+                j1 = -ncy
+                j2 = -(ncx * rpy + ncy * rpx)
+                i00 += j0 * j0
+                i01 += j0 * j1
+                i02 += j0 * j2
+                i11 += j1 * j1
+                i12 += j1 * j2
+                i22 += j2 * j2
+                g0 += j0 * e
+                g1 += j1 * e
+                g2 += j2 * e
+                ee += e * e
+        if n_in < need:
+            break
+        info[0, 0] = i00
+        info[0, 1] = i01
+        info[0, 2] = i02
+        info[1, 0] = i01
+        info[1, 1] = i11
+        info[1, 2] = i12
+        info[2, 0] = i02
+        info[2, 1] = i12
+        info[2, 2] = i22
+        grad[0] = g0
+        grad[1] = g1
+        grad[2] = g2
+        rms = math.sqrt(ee / n_in)
+        dx, dy, dth = _solve3(info, grad)
+        x += dx
+        y += dy
+        th += dth
+        thr = min(max(3.0 * rms, reject_floor), reject_cap)
+        if math.hypot(dx, dy) < tol_xy and abs(dth) < tol_theta:
+            converged = True
+            break
+    pose[0] = x
+    pose[1] = y
+    pose[2] = _wrap(th)
+    return it, converged, rms, n_in

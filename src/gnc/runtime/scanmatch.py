@@ -224,6 +224,8 @@ class MapModel:
     _shape: tuple[int, int] = field(init=False, repr=False)
     _nearest: np.ndarray = field(init=False, repr=False)
     _cnormals: np.ndarray = field(init=False, repr=False)
+    _cnx: np.ndarray = field(init=False, repr=False)
+    _cny: np.ndarray = field(init=False, repr=False)
     _line_offsets: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -283,6 +285,8 @@ class MapModel:
         object.__setattr__(self, "_nearest", nearest.ravel())
         # conj(n) as a complex number: conj(n) q = (n . q) + i (n x q) for q = qx + i qy
         object.__setattr__(self, "_cnormals", normals[:, 0] - 1j * normals[:, 1])
+        object.__setattr__(self, "_cnx", np.ascontiguousarray(self._cnormals.real))
+        object.__setattr__(self, "_cny", np.ascontiguousarray(self._cnormals.imag))
         object.__setattr__(self, "_line_offsets", offsets)
 
     def segment_of(self, q: np.ndarray) -> np.ndarray:
@@ -369,6 +373,7 @@ def match_to_map(
     reject_floor: float = 0.05,
     reject_cap: float = 0.5,
     min_inliers: int = 10,
+    compiled: bool = False,
 ) -> MatchResult:
     """Pose of a scan in a known map by closest-point ICP.
 
@@ -412,6 +417,9 @@ def match_to_map(
         Bounds of the outlier threshold (m).
     min_inliers : int
         Fewer inlier pairs than this ends the match as not converged.
+    compiled : bool
+        Run the point-to-line iterations compiled (:mod:`gnc.runtime._scanmatch_numba`, ~5x
+        faster; the same pose to rounding) when numba is installed; the numpy path otherwise.
 
     Returns
     -------
@@ -430,6 +438,10 @@ def match_to_map(
         pc = pts[:, 0] + 1j * pts[:, 1]
     px = pc.real
     py = pc.imag
+    kernel = _map_kernel() if compiled and method == "point-to-line" else None
+    if kernel is not None:
+        return _match_to_map_compiled(kernel, px, py, model, initial_pose, sigma, max_iterations, tol_xy, tol_theta,
+                                      reject_floor, reject_cap, max(min_inliers, 3))
     jac_t = np.empty((3, len(pc)))
     jw = np.empty((3, len(pc)))
     x, y, th = (float(v) for v in initial_pose)
@@ -490,6 +502,37 @@ def match_to_map(
     else:
         cov = _covariance(jac, sigma**2)
     return MatchResult(pose, cov, it, converged, rms, n_in)
+
+
+_MAP: list = []  # the compiled kernel once looked up (None without numba)
+
+
+def _map_kernel():
+    """The compiled iterations of :func:`match_to_map` (:mod:`gnc.runtime._scanmatch_numba`), or ``None``."""
+    if not _MAP:
+        try:
+            from gnc.runtime._scanmatch_numba import point_to_line
+        except ImportError:
+            point_to_line = None
+        _MAP.append(point_to_line)
+    return _MAP[0]
+
+
+def _match_to_map_compiled(kernel, px: np.ndarray, py: np.ndarray, model: MapModel, initial_pose, sigma: float,
+                           max_iterations: int, tol_xy: float, tol_theta: float, reject_floor: float,
+                           reject_cap: float, need: int) -> MatchResult:
+    """:func:`match_to_map` (point-to-line) with the iterations compiled."""
+    pose = np.array([float(v) for v in initial_pose])
+    info = np.zeros((3, 3))
+    inv = 1.0 / model.resolution
+    it, converged, rms, n_in = kernel(
+        np.ascontiguousarray(px), np.ascontiguousarray(py), model._nearest, model._cnx, model._cny,
+        model._line_offsets, model._origin[0] * inv, model._origin[1] * inv, inv, model._shape[1], pose,
+        int(max_iterations), float(tol_xy), float(tol_theta), float(reject_floor), float(reject_cap), int(need), info,
+    )
+    if n_in < need:
+        return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
+    return MatchResult(pose, _covariance_from_info(info.tolist(), sigma**2), it, converged, rms, n_in)
 
 
 def _covariance_from_info(info: list, sigma2: float) -> np.ndarray:

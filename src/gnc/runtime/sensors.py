@@ -398,6 +398,14 @@ class Ladar:
         (:func:`~gnc.runtime.scanmatch.match_scans`, ``compiled``)."""
         self.compiled = bool(compiled)
         if self.mode != "scan":
+            if self.compiled:
+                from gnc.runtime.scanmatch import _map_kernel
+
+                if _map_kernel() is not None:
+                    box = MapModel(np.array([[-1.0, -1.0, 1.0, -1.0], [1.0, -1.0, 1.0, 1.0], [1.0, 1.0, -1.0, 1.0],
+                                             [-1.0, 1.0, -1.0, -1.0]]), resolution=0.1)
+                    points = np.exp(1j * self.beam_angles) * 0.9
+                    match_to_map(points, box, np.zeros(3), max_iterations=1, compiled=True)
             return
         if self.compiled:
             from gnc.runtime.scanmatch import _idc_kernel
@@ -473,6 +481,7 @@ class Ladar:
             # tolerance leaves the match near its warm start, so it follows a drifting prior
             tol_xy=1e-3,
             tol_theta=1e-3,
+            compiled=self.compiled,
         )
         pose = result.pose
         self.last_match = result
