@@ -91,7 +91,7 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
     """
     t0 = time.perf_counter()
     info: dict[str, Any] = {}
-    product = Product(system)
+    product = Product.shared(system)
     relevant = None
     if two_phase:
         from gnc.backends.reach.overapprox import overapproximate

@@ -311,7 +311,8 @@ def _merge(first, second):
 
 def _with_path_warnings(system, result, budget: Budget):
     """Vacuity warnings from a short bounded path exploration, for an answer of the fixpoint engine."""
-    from gnc.backends.reach.paths import Limits, PathEngine
+    from gnc.backends.reach.paths import Limits
+    from gnc.backends.reach.probe import explore
     from gnc.backends.reach.vacuity import vacuity_warnings
 
     if result.verdict != "safe":
@@ -325,10 +326,9 @@ def _with_path_warnings(system, result, budget: Budget):
     small = Limits(max_states=min(budget.max_states, PROBE_STATES), timeout=seconds)
     try:
         with time_box(3 * seconds + 0.05):
-            probe = PathEngine(system, small)
-            outcome = probe.explore(stop_at_first=False, watch_blocking=True)
+            outcome = explore(system, small, watch_blocking=True, hits=False)  # safe: no hit to find
             unreached = set(range(len(system.unsafe.disjuncts)))
-            warnings = vacuity_warnings(system, probe.product, outcome, small, unreached)
+            warnings = vacuity_warnings(system, None, outcome, small, unreached)
     except Overtime:  # the probe overran its bound: the answer stands, without its warnings
         return result
     return replace(result, warnings=_merge(result.warnings, warnings))

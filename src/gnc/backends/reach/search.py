@@ -119,6 +119,22 @@ class Product:
         self._moving_cache: dict[tuple, Any] = {}
         self._edge_cache: dict[int, tuple] = {}  # id(edge) -> (edge, kept alive for its id; constraints)
 
+    _last: "tuple[System, Product] | None" = None
+
+    @classmethod
+    def shared(cls, system: System) -> "Product":
+        """The product of ``system``, the same object for consecutive calls with the same system.
+
+        The fixpoint engine and the vacuity probe that follows it (:mod:`.probe`) then build each
+        location tuple's data once (a product is a cache of pure functions of the system).
+        """
+        last = cls._last
+        if last is not None and last[0] is system:
+            return last[1]
+        product = cls(system)
+        cls._last = (system, product)
+        return product
+
     def data(self, locs: tuple[str, ...]) -> LocData:
         d = self._cache.get(locs)
         if d is None:

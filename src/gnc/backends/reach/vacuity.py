@@ -137,7 +137,7 @@ def offer_everything(system: System) -> System:
 
 
 def _vacuous_unsafe(system: System, outcome, limits, unreached: set[int] | None) -> list[Diagnostic]:
-    from gnc.backends.reach.paths import PathEngine
+    from gnc.backends.reach.probe import explore
 
     listening = listeners(system)
     # only a listener's block can make a region vacuously unreachable
@@ -156,8 +156,7 @@ def _vacuous_unsafe(system: System, outcome, limits, unreached: set[int] | None)
     unreached = _may_reach(opened, unreached, limits)
     if not unreached:
         return []
-    engine = PathEngine(opened, limits)
-    relaxed = engine.explore(stop_at_first=False, watch_blocking=False)
+    relaxed = explore(opened, limits, watch_blocking=False)
     hits = {}
     for h in relaxed.hits:
         hits.setdefault(h.disjunct, h)
