@@ -325,12 +325,14 @@ def _validate_system(system: System) -> list[Diagnostic]:
                         err("HY107", f"parameter '{r.var}' cannot be assigned (parameters are constant)",
                             r.span or t.span)
 
+    location_sets: dict[str, frozenset[str]] = {}
     for what, region in (("initial", system.initial), ("unsafe", system.unsafe)):
         for d in region.disjuncts:
             for aut, loc in d.locations:
                 if aut not in automata:
                     err("HY108", f"unknown automaton '{aut}' in the {what} region", d.span)
-                elif loc not in automata[aut].location_names:
+                elif loc not in (location_sets.get(aut)
+                                 or location_sets.setdefault(aut, frozenset(automata[aut].location_names))):
                     err("HY102", f"unknown location '{loc}' of automaton '{aut}' in the {what} region", d.span)
             for c in d.constraints:
                 check_vars(c.variables, c.span or d.span, f"the {what} region")

@@ -64,11 +64,19 @@ class LinExpr:
     def of(coeffs: Mapping[str, Number] | Iterable[tuple[str, Number]] = (), const: Number = 0,
            span: Span | None = None) -> "LinExpr":
         """Normalise: merge repeated names, drop zero coefficients, sort by name."""
-        items = coeffs.items() if isinstance(coeffs, Mapping) else coeffs
+        if type(coeffs) is dict:
+            items = coeffs.items()
+        elif type(coeffs) is list or type(coeffs) is tuple:  # (isinstance on typing.Mapping is slow)
+            items = coeffs
+        else:
+            items = coeffs.items() if isinstance(coeffs, Mapping) else coeffs
         acc: dict[str, Fraction] = {}
         for name, c in items:
-            acc[name] = acc.get(name, Fraction(0)) + as_fraction(c)
-        return LinExpr(tuple(sorted((n, c) for n, c in acc.items() if c != 0)), as_fraction(const), span)
+            if type(c) is not Fraction:
+                c = as_fraction(c)
+            acc[name] = acc[name] + c if name in acc else c
+        return LinExpr(tuple(sorted((n, c) for n, c in acc.items() if c != 0)),
+                       const if type(const) is Fraction else as_fraction(const), span)
 
     @staticmethod
     def var(name: str, coeff: Number = 1, span: Span | None = None) -> "LinExpr":

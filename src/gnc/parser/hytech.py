@@ -178,11 +178,35 @@ class _Analysis:
 def read_hytech(text: str, file: str = "<input>") -> System:
     """Parse HyTech ``text`` into a :class:`~gnc.ir.automaton.System`.
 
+    The fast front end (:mod:`gnc.parser.hytech_fast`) reads the text when it can; any text it
+    does not read, and any text with an error, is read again by the LALR path
+    (:func:`read_hytech_lalr`), so the diagnostics are always the LALR path's.
+
     Raises
     ------
     GncError
         With every syntax (``HY0xx``) or semantic (``HY1xx``) diagnostic found.
     """
+    system = read_hytech_fast(text, file)
+    return system if system is not None else read_hytech_lalr(text, file)
+
+
+def read_hytech_fast(text: str, file: str = "<input>") -> System | None:
+    """The system of ``text`` read by the fast front end, or ``None`` when it does not read the
+    text or the text has an error (then :func:`read_hytech_lalr` gives the diagnostics)."""
+    from gnc.parser.hytech_fast import parse
+
+    tree = parse(text, file)
+    if tree is None:
+        return None
+    try:
+        return _Reader(file).build(tree)
+    except (GncError, RecursionError):
+        return None
+
+
+def read_hytech_lalr(text: str, file: str = "<input>") -> System:
+    """The reference reader: lark's LALR parser of ``hytech.lark``, then the same reader."""
     return _Reader(file).read(text)
 
 
@@ -204,12 +228,17 @@ class _Reader:
         self.region_values: dict[str, Any] = {}
         self.automata: dict[str, Automaton] = {}
         self.analysis = _Analysis()
+        self._locations: dict[str, tuple[tuple[str, ...], frozenset[str]]] = {}
 
     # -- entry --------------------------------------------------------------------------------
     def read(self, text: str) -> System:
         tree = self._parse(text)
         self.bag.raise_if_errors()
         self._check_depth(tree)
+        return self.build(tree)
+
+    def build(self, tree) -> System:
+        """The system of a parse tree (lark's, or the fast front end's of the same shape)."""
         try:
             self._program(tree)
         except RecursionError:  # a backstop: _check_depth keeps the reader's recursion bounded
@@ -442,7 +471,10 @@ class _Reader:
             return Fraction(0)
 
     def expr(self, tree) -> _Node:
-        """A lark subtree (or token) to an untyped expression node."""
+        """A lark subtree (or token) to an untyped expression node (the fast front end's trees hold
+        the nodes already)."""
+        if isinstance(tree, _Node):
+            return tree
         from lark import Token
 
         if isinstance(tree, Token):  # a bare NAME or NUMBER can reach here through `?` rules
@@ -589,7 +621,7 @@ class _Reader:
                 self.bag.error("HY108", f"unknown automaton '{node.automaton}'", node.automaton_span,
                                help=did_you_mean(node.automaton, self.automata))
                 return None
-            if node.location not in aut.location_names:
+            if node.location not in self._location_set(aut.name):
                 self.bag.error("HY102", f"unknown location '{node.location}' of automaton '{aut.name}'",
                                node.location_span, help=did_you_mean(node.location, aut.location_names))
                 return None
@@ -653,6 +685,20 @@ class _Reader:
         self.bag.error("HY109", f"expected a region, found {_kind(node)}", node.span)
         return None
 
+    def _location_names(self, automaton: str) -> tuple[str, ...]:
+        """``self.automata[automaton].location_names``, computed once."""
+        return self._location_entry(automaton)[0]
+
+    def _location_set(self, automaton: str) -> frozenset[str]:
+        return self._location_entry(automaton)[1]
+
+    def _location_entry(self, automaton: str) -> tuple[tuple[str, ...], frozenset[str]]:
+        entry = self._locations.get(automaton)
+        if entry is None:
+            names = self.automata[automaton].location_names
+            entry = self._locations[automaton] = (names, frozenset(names))
+        return entry
+
     def _and(self, left: list[_Disj], right: list[_Disj], span: Span | None) -> list[_Disj]:
         out: list[_Disj] = []
         for (la, lc, ls), (ra, rc, rs) in cartesian(left, right):
@@ -675,7 +721,7 @@ class _Reader:
             # the complement of one disjunct: some location atom or some constraint fails
             alternatives: list[_Disj] = []
             for aut, allowed in locs.items():
-                rest = frozenset(self.automata[aut].location_names) - allowed
+                rest = self._location_set(aut) - allowed
                 if rest:
                     alternatives.append(({aut: rest}, (), span))
             for c in cons:
@@ -766,12 +812,12 @@ class _Reader:
             choices = []
             for aut in order:
                 allowed = locs.get(aut)
-                every = frozenset(self.automata[aut].location_names)
+                every = self._location_set(aut)
                 # `loc[a] = L` of a one-location automaton stays (it was written); a complement that
                 # allows every location constrains nothing
                 if allowed is None or (allowed == every and len(every) > 1):
                     continue
-                names = [n for n in self.automata[aut].location_names if n in allowed]
+                names = [n for n in self._location_names(aut) if n in allowed]
                 choices.append([(aut, n) for n in names])
             for combo in cartesian(*choices):
                 out.append(RegionDisjunct(tuple(combo), tuple(cons), dspan or span))
