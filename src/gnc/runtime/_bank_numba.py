@@ -18,9 +18,11 @@ _TWO_PI = 2.0 * math.pi
 
 
 @numba.njit(cache=True, nogil=True)
-def predict(x, P, dt, dvw, qdiag):  # pragma: no cover - compiled
+def predict(x, P, dt, dv, dw, qdiag, add_v, add_w):  # pragma: no cover - compiled
     """Propagate every row of ``x`` (N, 5) and ``P`` (N, 5, 5) by ``dt`` in place (midpoint rule);
-    speed and turn rate change by ``dvw`` (the commanded profile's step, the same for every row)."""
+    speed and turn rate change by ``(dv, dw)`` (the commanded profile's step, the same for every
+    row), and the variances of speed and turn rate grow by ``add_v``, ``add_w`` when positive (the
+    slip's uncertainty in that step)."""
     n = x.shape[0]
     F = np.zeros((5, 5))
     T = np.empty((5, 5))
@@ -30,8 +32,6 @@ def predict(x, P, dt, dvw, qdiag):  # pragma: no cover - compiled
         w = x[r, 4]
         g_v = 1.0
         g_w = 1.0
-        dv = dvw[0]
-        dw = dvw[1]
         h_v = (g_v + 1.0) * 0.5
         h_w = (g_w + 1.0) * 0.5
         v_mean = v + 0.5 * dv
@@ -74,6 +74,10 @@ def predict(x, P, dt, dvw, qdiag):  # pragma: no cover - compiled
                     acc += qdiag[r, i] * dt
                 P[r, i, j] = acc
                 P[r, j, i] = acc
+        if add_v > 0.0:
+            P[r, 3, 3] += add_v
+        if add_w > 0.0:
+            P[r, 4, 4] += add_w
 
 
 @numba.njit(cache=True, nogil=True)
@@ -106,14 +110,15 @@ def _inverse(S, dim, Si):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, nogil=True)
 def update(x, P, z, R, Rg, split, start, dim, is_pose, users, gate, nis, accepted, nis_mean, col, alpha,
-           clip):  # pragma: no cover - compiled
+           clip, nis_long, alpha_long):  # pragma: no cover - compiled
     """Measurement ``z`` of components ``start .. start + dim`` against every row, in place.
 
     Writes the NIS of every row (with the advertised ``R``) into ``nis`` and whether it was applied
     into ``accepted``, and folds ``min(NIS, clip) / dim`` into column ``col`` of ``nis_mean`` with
-    weight ``alpha``; returns ``False`` (changing nothing) when the NIS is not finite (a non-finite
-    measurement). With ``split`` the gain and the gate use ``Rg`` (the covariance the filters weigh
-    the measurement with) instead of ``R``.
+    weight ``alpha`` and of ``nis_long`` with weight ``alpha_long``. Returns the number of rows
+    that use the sensor and rejected the measurement (their gate), or ``-1`` (changing nothing)
+    when the NIS is not finite (a non-finite measurement). With ``split`` the gain and the gate use
+    ``Rg`` (the covariance the filters weigh the measurement with) instead of ``R``.
     """
     n = x.shape[0]
     nus = np.empty((n, 3))
@@ -154,17 +159,26 @@ def update(x, P, z, R, Rg, split, start, dim, is_pose, users, gate, nis, accepte
                 q += nus[r, i] * acc
             gate_nis[r] = q
     if not math.isfinite(nis[0]):
-        return False
+        return -1
+    keep = 1.0 - alpha
+    gain = alpha / dim
+    keep_long = 1.0 - alpha_long
+    gain_long = alpha_long / dim
     for r in range(n):
-        nis_mean[r, col] = (1.0 - alpha) * nis_mean[r, col] + (alpha / dim) * min(nis[r], clip)
+        q = min(nis[r], clip)
+        nis_mean[r, col] = keep * nis_mean[r, col] + gain * q
+        nis_long[r, col] = nis_long[r, col] * keep_long + gain_long * q
     K = np.empty((5, 3))
     A = np.empty((5, 5))
     T = np.empty((5, 5))
     KR = np.empty((5, 3))
+    rejected = 0
     for r in range(n):
         ok = users[r] and gate_nis[r] <= gate
         accepted[r] = ok
         if not ok:
+            if users[r]:
+                rejected += 1
             continue
         for i in range(5):
             for j in range(dim):
@@ -203,4 +217,4 @@ def update(x, P, z, R, Rg, split, start, dim, is_pose, users, gate, nis, accepte
                     acc += KR[i, k] * K[j, k]
                 P[r, i, j] = acc
                 P[r, j, i] = acc
-    return True
+    return rejected

@@ -387,11 +387,11 @@ class FilterBank:
             rate_limits = np.array([float(r) for r in rate_limits])
             if rate_limits.shape != (2,) or not np.all(rate_limits > 0.0):
                 raise ValueError(f"rate_limits must be (accel_max, alpha_max) > 0, got {rate_limits}")
-        self._rate_limits = rate_limits
-        self._slip_gain = np.array([1.0 - float(slip[0]), 1.0 - float(slip[1])])
-        self._slip_sd2 = np.square(np.array([float(slip_sd[0]), float(slip_sd[1])]))
-        self._u: np.ndarray | None = None
-        self._profile = np.array([float(x0[3]), float(x0[4])])
+        self._rate_limits = None if rate_limits is None else (float(rate_limits[0]), float(rate_limits[1]))
+        self._slip_gain = (1.0 - float(slip[0]), 1.0 - float(slip[1]))
+        self._slip_sd2 = (float(slip_sd[0]) * float(slip_sd[0]), float(slip_sd[1]) * float(slip_sd[1]))
+        self._u: tuple[float, float] | None = None
+        self._profile = (float(x0[3]), float(x0[4]))
         self._kernels = _load_kernels(backend)
         #: ``"numba"`` or ``"numpy"``: which implementation runs the filters.
         self.backend = "numpy" if self._kernels is None else "numba"
@@ -531,19 +531,25 @@ class FilterBank:
         if dt <= 0.0:
             return
         if self._u is not None:
-            # the commanded profile: the command approached at the actuators' rate limits
-            step = self._rate_limits * dt
-            dvw = np.minimum(np.maximum(self._u - self._profile, -step), step)
-            self._profile = self._profile + dvw
-            dvw = dvw * self._slip_gain  # the ground follows the wheels less the nominal slip
+            # the commanded profile: the command approached at the actuators' rate limits (plain
+            # floats: the same arithmetic as on arrays, without numpy's per-call cost)
+            (u0, u1), (p0, p1), (r0, r1) = self._u, self._profile, self._rate_limits
+            s0, s1 = r0 * dt, r1 * dt
+            d0 = min(max(u0 - p0, -s0), s0)
+            d1 = min(max(u1 - p1, -s1), s1)
+            self._profile = (p0 + d0, p1 + d1)
+            g0, g1 = self._slip_gain
+            d0 *= g0  # the ground follows the wheels less the nominal slip
+            d1 *= g1
+            sd0, sd1 = self._slip_sd2
+            a0, a1 = sd0 * d0 * d0, sd1 * d1 * d1
         else:
-            dvw = self._zero_vw
+            d0 = d1 = a0 = a1 = 0.0
         if self._kernels is not None:
-            self._kernels.predict(self.x, self.P, dt, dvw, self._qdiag)
+            self._kernels.predict(self.x, self.P, dt, d0, d1, self._qdiag, a0, a1)
             self.t = float(t)
-            if dvw is not self._zero_vw:
-                self._slip_noise(dvw)
             return
+        dvw = np.array([d0, d1]) if self._u is not None else self._zero_vw
         # Written for few numpy calls: at 7-31 filters the cost is call overhead, not arithmetic.
         x = self.x
         F = self._F
@@ -574,17 +580,12 @@ class FilterBank:
         P += self._Qdt
         self.P = P
         self.t = float(t)
-        if dvw is not self._zero_vw:
-            self._slip_noise(dvw)
-
-    def _slip_noise(self, dvw: np.ndarray) -> None:
-        """The slip's uncertainty in a commanded change: its variance ``(slip_sd dv)^2`` on the
-        speed and turn rate (the slip ratio scales the change, so the error is in proportion)."""
-        add = self._slip_sd2 * dvw * dvw
-        if add[0] > 0.0:
-            self.P[:, 3, 3] += add[0]
-        if add[1] > 0.0:
-            self.P[:, 4, 4] += add[1]
+        # the slip's uncertainty in a commanded change: its variance ``(slip_sd dv)^2`` on the
+        # speed and turn rate (the slip ratio scales the change, so the error is in proportion)
+        if a0 > 0.0:
+            P[:, 3, 3] += a0
+        if a1 > 0.0:
+            P[:, 4, 4] += a1
 
     def set_control(self, t: float, v: float, omega: float) -> None:
         """Command-aware prediction: from time ``t`` (s) the rover is commanded speed ``v`` (m/s) and
@@ -597,7 +598,7 @@ class FilterBank:
         """
         self.predict(t)
         if self._rate_limits is not None:
-            self._u = np.array([float(v), float(omega)])
+            self._u = (float(v), float(omega))
 
     def update(self, m: Measurement) -> UpdateResult | None:
         """Predict to ``m.t``, then apply measurement ``m`` to every filter that uses its sensor.
@@ -631,15 +632,18 @@ class FilterBank:
             accepted = np.zeros(self.n_rows, dtype=bool)
             sl = self._kind_slice[kind]
             t_meas = float(m.t)
-            ok = self._kernels.update(
+            last = self._long_t[j]
+            rejected = self._kernels.update(
                 self.x, self.P, z, R, Rg, Rg is not R, sl.start, dim, kind == "pose", self._users_bool[j], self._gate[kind],
-                nis, accepted, self.nis_mean, j, self._nis_weight(j, t_meas), self.nis_clip * dim,
+                nis, accepted, self.nis_mean, j, self._nis_weight(j, t_meas), self.nis_clip * dim, self.nis_long,
+                1.0 if last == -math.inf else -math.expm1(-max(t_meas - last, 0.0) / self.long_time_constant),
             )
-            if not ok:
+            if rejected < 0:
                 return None
+            self._long_t[j] = t_meas
             self._record(j, t_meas, None, dim, R)
-            self._fold_long(j, t_meas, nis, dim)
-            self._watch_gate(j, t_meas, accepted)
+            if rejected or self._any_rejecting[j]:
+                self._watch_gate(j, t_meas, accepted)
             return UpdateResult(sensor=j, nis=nis, accepted=accepted)
 
         P = self.P
@@ -749,7 +753,10 @@ class FilterBank:
         self._last_meas_t[j] = t_meas
         if R is not self._last_R[j]:
             self._last_R[j] = R
-            self._last_trace_R[j] = float(np.trace(R))
+            tr = 0.0  # np.trace's sum, in its order, without its call
+            for i in range(dim):
+                tr += float(R[i, i])
+            self._last_trace_R[j] = tr
 
     # ------------------------------------------------------------------ selection
 
