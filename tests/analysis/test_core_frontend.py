@@ -94,6 +94,54 @@ goal B : achieve position at b
 """) == ["GN210"]
 
 
+def test_alternative_tactics_need_no_order_between_their_time_points():
+    """end(A) (tactic 1) and end(C), end(D) (tactic 2) never occur in one run: no GN202 between
+    them, and tactic 1's point does not split tactic 2's goals (no GN210)."""
+    report = analyse_text(HEADER + """
+goal Root : maintain position on route elaborates Pick
+goal Pick : maintain position on route
+    tactic A then B when health == GOOD
+    tactic C then D then E
+goal A : achieve position at a
+goal B : achieve position at b
+goal C : achieve position at b
+goal D : maintain position where x >= 1 and x <= 3
+    duration [1, 2]
+goal E : achieve position at c
+""", "t.gn")
+    assert report.valid
+    rank = report.schedule.rank
+    assert rank[ir.TimePoint("end", "A")] not in {rank[ir.TimePoint("end", g)] for g in "CD"}
+
+
+def test_time_points_of_one_tactic_are_still_ordered_across_the_other_tactics_points():
+    """Inside tactic 1, (A then B) with (C then D) leaves end(A) and end(C) unordered: GN202, even
+    though tactic 2's points may fall between them in the order tried."""
+    assert "GN202" in codes("""
+goal Pick : maintain position on route
+    tactic (A then B) with (C then D)
+    tactic E then F
+goal A : achieve position at a
+goal B : achieve position at b
+goal C : maintain health >= POOR duration [1, 5]
+goal D : maintain health >= POOR duration [1, 5]
+goal E : achieve position at b
+goal F : achieve position at c
+""")
+
+
+def test_a_tactic_still_cannot_split_a_goal_it_runs_with():
+    """Only the points of an alternative tactic are exempt: Pick's own achieve goal is split."""
+    assert codes("""
+goal Pick : achieve position
+    tactic A then B
+    tactic C
+goal A : achieve position at a
+goal B : achieve position at b
+goal C : achieve position at c
+""") == ["GN210"]
+
+
 def test_level_mergeability():
     assert codes("""
 goal A : achieve position at a during health == GOOD

@@ -2,7 +2,8 @@
 
 * **Splitability** — an achieve goal on a controllable state variable ends on completion and
   is *unsplitable*: no tactic whose goals constrain a controllable variable may introduce a
-  time point strictly inside its interval.
+  time point that can occur strictly inside its interval (the time points of an alternative
+  tactic never occur while it runs).
 * **Mergeability** — goals on one state variable that can be active together (same group,
   compatible tactic choices) must have a non-empty merged constraint: level sets intersect;
   continuous constraints (regions, targets with their tolerances) have a common point, an
@@ -39,11 +40,11 @@ def check_splitability(network: ir.GoalNetwork, schedule: Schedule) -> list[Diag
                    if g.kind == "achieve" and g.var in csv and schedule.start(g.name) < schedule.end(g.name)]
     if not unsplitable:
         return []
-    # For every class index, the narrowest unsplitable goal strictly containing it (a sweep).
-    inside: dict[int, ir.Goal] = {}
-    for goal in sorted(unsplitable, key=lambda g: schedule.end(g.name) - schedule.start(g.name), reverse=True):
+    # For every class index, the unsplitable goals strictly containing it, narrowest first.
+    inside: dict[int, list[ir.Goal]] = {}
+    for goal in sorted(unsplitable, key=lambda g: schedule.end(g.name) - schedule.start(g.name)):
         for r in range(schedule.start(goal.name) + 1, schedule.end(goal.name)):
-            inside[r] = goal  # narrower goals overwrite wider ones
+            inside.setdefault(r, []).append(goal)
     out: list[Diagnostic] = []
     reported: set[tuple[str, int]] = set()
     for owner in network.goals.values():
@@ -56,7 +57,8 @@ def check_splitability(network: ir.GoalNetwork, schedule: Schedule) -> list[Diag
             for g in direct:
                 for point in (ir.TimePoint("start", g), ir.TimePoint("end", g)):
                     r = schedule.rank[point]
-                    victim = inside.get(r)
+                    # a goal of an alternative tactic never runs when this point occurs
+                    victim = next((v for v in inside.get(r, ()) if schedule.compatible(v.name, g)), None)
                     if victim is None or (victim.name, r) in reported:
                         continue
                     reported.add((victim.name, r))

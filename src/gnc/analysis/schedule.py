@@ -57,8 +57,7 @@ class Schedule:
 
     def compatible(self, a: str, b: str) -> bool:
         """Can goals ``a`` and ``b`` be elaborated together (no conflicting tactic choice)?"""
-        chosen = {c.goal: c.tactic for c in self.contexts[a]}
-        return all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.contexts[b])
+        return _compatible(self.contexts[a], self.contexts[b])
 
 
 @dataclass(frozen=True)
@@ -303,36 +302,81 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         if data["weight"] <= 0 and u != v:
             order_graph.add_edge(v, u)
     lengths_cache: dict = {}
+    exclusive = _exclusion(members, contexts)
+
+    def unordered(a, b) -> bool:
+        """Is neither order of classes ``a`` and ``b`` entailed?  (Else the entailed edge is added.)"""
+        if numeric and _entailed_before(dist, potentials, a, b, lengths_cache):
+            order_graph.add_edge(a, b)
+            return False
+        if numeric and _entailed_before(dist, potentials, b, a, lengths_cache):
+            order_graph.add_edge(b, a)
+            raise _Reorder
+        return True
+
     while True:
         order = list(nx.topological_sort(order_graph))
-        open_pairs = [(a, b) for a, b in zip(order, order[1:]) if not order_graph.has_edge(a, b)]
-        progressed = False
-        for a, b in open_pairs:
-            if numeric and _entailed_before(dist, potentials, a, b, lengths_cache):
-                order_graph.add_edge(a, b)
-                continue
-            if numeric and _entailed_before(dist, potentials, b, a, lengths_cache):
-                order_graph.add_edge(b, a)
-                progressed = True
-                break
-            pa, pb = _representative(members[a]), _representative(members[b])
-            diagnostics.append(Diagnostic(
-                "GN202",
-                f"time points {pa} and {pb} are not uniquely ordered: the temporal constraints allow either "
-                "to come first",
-                _span_of(network, pa),
-                label=f"{pa} is here",
-                notes=(Note(f"{pb} is here", _span_of(network, pb)),),
-                help="goals must have a unique ordering (the paper's Section IV): put the goals in sequence "
-                     "('then'), in parallel ('with'), or add a 'timing' constraint",
-            ))
-        if not progressed:
-            break
+        try:
+            if not exclusive:
+                open_pairs = [(a, b) for a, b in zip(order, order[1:]) if not order_graph.has_edge(a, b)]
+            else:
+                # Time points of alternative tactics of one goal never occur in one run: they need
+                # no order between them (their classes then interleave in ``order``, and a
+                # configuration crosses the other tactic's boundaries without event).  Every pair
+                # that can occur together must be ordered, adjacent in ``order`` or not.
+                open_pairs = [(a, b) for i, a in enumerate(order) for b in order[i + 1:]
+                              if frozenset((a, b)) not in exclusive and not nx.has_path(order_graph, a, b)]
+            reported: set = set()
+            for a, b in open_pairs:
+                if a in reported or not unordered(a, b):
+                    continue
+                reported.add(a)
+                diagnostics.append(_not_ordered(network, members, a, b))
+        except _Reorder:
+            diagnostics = [d for d in diagnostics if d.code != "GN202"]
+            continue
+        break
     if any(d.severity == "error" for d in diagnostics):
         return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
     classes = [sorted(members[c], key=point_key) for c in order]
     rank = {p: i for i, cls in enumerate(classes) for p in cls}
     return Schedule(network, classes, rank, contexts, diagnostics=diagnostics)
+
+
+class _Reorder(Exception):
+    """An entailed order contradicts the topological order tried: sort again."""
+
+
+def _not_ordered(network, members, a, b) -> Diagnostic:
+    pa, pb = _representative(members[a]), _representative(members[b])
+    return Diagnostic(
+        "GN202",
+        f"time points {pa} and {pb} are not uniquely ordered: the temporal constraints allow either "
+        "to come first",
+        _span_of(network, pa),
+        label=f"{pa} is here",
+        notes=(Note(f"{pb} is here", _span_of(network, pb)),),
+        help="goals must have a unique ordering (the paper's Section IV): put the goals in sequence "
+             "('then'), in parallel ('with'), or add a 'timing' constraint",
+    )
+
+
+def _exclusion(members, contexts) -> set[frozenset]:
+    """Pairs of classes no run has together: every point of one is only in tactics that exclude
+    every point of the other (alternative tactics of one goal)."""
+    ctx = {c: {contexts.get(p.goal, ()) for p in pts} for c, pts in members.items()}
+    alternatives = [c for c, cs in ctx.items() if () not in cs]
+    out: set[frozenset] = set()
+    for i, a in enumerate(alternatives):
+        for b in alternatives[i + 1:]:
+            if not any(_compatible(x, y) for x in ctx[a] for y in ctx[b]):
+                out.add(frozenset((a, b)))
+    return out
+
+
+def _compatible(a: tuple[Choice, ...], b: tuple[Choice, ...]) -> bool:
+    chosen = {c.goal: c.tactic for c in a}
+    return all(chosen.get(c.goal, c.tactic) == c.tactic for c in b)
 
 
 def _tighten(graph, u, v, w, why=None) -> None:

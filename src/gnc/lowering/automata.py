@@ -566,6 +566,8 @@ class _Lowering:
         arrived: list[ha.Constraint] = []
         forced_arrival: list[ha.Constraint] = []
         branches = set(self._branches(config.running))
+        group = self.sched.groups[config.group]
+        rank_end = group.end
         for var in self.csv:
             leg_goal = next((g for g in running if g.name in branches and g.var == var.name
                              and isinstance(g.constraint, ir.AtPoint)), None)
@@ -578,12 +580,15 @@ class _Lowering:
                 r = still
             rates += r
             invariant += inv
+            if self.sched.end(leg_goal.name) != rank_end:
+                # the leg goes on past this boundary (a time point of another goal, or of an
+                # alternative tactic: nothing happens at it in this configuration): leaving the
+                # group does not wait for the arrival, as the executive does not
+                continue
             arrived += arr
             if arr and self._forced(var):
                 forced_arrival += arr
                 forced.append((leg_goal.name, arr, r, still))
-        group = self.sched.groups[config.group]
-        rank_end = group.end
         # timed goals and timing constraints: clocks with upper bounds (invariants, timeouts) and
         # lower bounds (part of the completion)
         uppers: list[tuple[str, Fraction, bool, object, str]] = []  # clock, ub, ends here, span, what
