@@ -90,3 +90,17 @@ def test_a_campaign_samples_the_scenarios_unsafe_timing(tmp_path, capsys):
     table = read_table(out)  # the nominal runs are these cases (no fault), so the store has 2 rows
     assert len(table) == 2 and all(4.5 <= r["reached"] <= 5.5 for r in table)
     assert main(["campaign", str(UNSAFE / "tight_timeout.gn"), "--scenario", str(path), "--sweep"]) == 2
+
+
+def test_a_scenario_follows_its_faults_into_the_other_tactic(tmp_path, capsys):
+    """The nominal flight takes tactic 1; the counterexample's second degradation is in Wait, which
+    only the flight with its first fault (the LADAR degraded: tactic 2) enters.  The flight reaches
+    the unsafe set through its FAILED disjunct (the counterexample ends in POOR)."""
+    path = _scenario(tmp_path, "other_tactic", capsys)
+    data = json.loads(path.read_text())
+    assert [d["location"] for d in data["degradations"]] == ["ToA", "Wait"]
+    assert {"goals": "Wait", "odometry_health": "FAILED"} in data["region"]["any"]
+    assert main(["run", str(UNSAFE / "other_tactic.gn"), "--scenario", str(path), "--format", "json"]) == 1
+    flown = json.loads(capsys.readouterr().out)["scenario"]
+    assert flown["reached"] is True
+    assert [p.get("problem") for p in flown["placements"]] == [None, None]

@@ -84,8 +84,14 @@ def _err(code: str, message: str, help: str | None = None) -> GncError:
 # ---------------------------------------------------------------------------- writing (gnc check)
 
 
-def make_scenario(report, result_json: dict, region_index: int | None, unsafe_reasons, file: str) -> dict:
-    """The scenario of a checker answer (``CheckResult.to_json()``), or raise ``RT041``."""
+def make_scenario(report, result_json: dict, region_index: int | None, unsafe_reasons, file: str,
+                  unsafe_locations: Sequence[dict] | None = None) -> dict:
+    """The scenario of a checker answer (``CheckResult.to_json()``), or raise ``RT041``.
+
+    ``unsafe_locations`` (per unsafe disjunct, the locations it names) lets a flight reach the
+    region through any disjunct of the same unsafe set (``odometry_health <= POOR`` is one disjunct
+    per level; the counterexample ends in one of them).
+    """
     from gnc.lowering.elaboration import Env, Semantics
 
     cex = result_json.get("counterexample")
@@ -146,7 +152,7 @@ def make_scenario(report, result_json: dict, region_index: int | None, unsafe_re
         "format": FORMAT,
         "mission": {"file": os.path.basename(file), "sha256": _sha256(file)},
         "verdict": "unsafe",
-        "region": _region(region_index, reason, last),
+        "region": _region(region_index, reason, last, unsafe_reasons, unsafe_locations),
         "parameters": dict(cex.get("parameters") or {}),
         "path": path,
         "runs": [{"location": loc, "t": str(s), "dwell": str(d)} for loc, s, d in runs],
@@ -156,13 +162,15 @@ def make_scenario(report, result_json: dict, region_index: int | None, unsafe_re
     }
 
 
-def _region(index, reason, last) -> dict:
+def _region(index, reason, last, reasons=(), unsafe_locations=None) -> dict:
     """The region a flight is compared with.
 
-    Most derived regions are location tuples the run must enter.  A region of a safing that no fault
-    justifies is the *pre-state* of the jump to Safing (a goal location with the timeout's or the
-    constraint's guard); what the flight must show is that jump, so the target is Safing with the
-    same levels.
+    Most derived regions are location tuples the run must enter: the counterexample's last one
+    (``locations``) and, under ``any``, the locations named by each unsafe disjunct of the same
+    set (the flight may reach the set in another of its disjuncts).  A region of a safing that no
+    fault justifies is the *pre-state* of the jump to Safing (a goal location with the timeout's or
+    the constraint's guard); what the flight must show is that jump, so the target is Safing with
+    the same levels.
     """
     locations = dict(last)
     region = {"index": index, "reason": reason, "locations": locations}
@@ -171,6 +179,8 @@ def _region(index, reason, last) -> dict:
     if reason and reason.endswith(UNJUSTIFIED_SUFFIX):
         region["from"] = locations.get(GOALS)
         locations[GOALS] = SAFING
+    elif reason is not None and unsafe_locations is not None:
+        region["any"] = [dict(locs) for r, locs in zip(reasons, unsafe_locations) if r == reason]
     return region
 
 
@@ -208,9 +218,10 @@ def _sha256(path) -> str | None:
         return None
 
 
-def write_scenario(path, report, result_json: dict, region_index, unsafe_reasons, file: str) -> dict:
+def write_scenario(path, report, result_json: dict, region_index, unsafe_reasons, file: str,
+                   unsafe_locations: Sequence[dict] | None = None) -> dict:
     """Write the scenario of an unsafe answer to ``path`` (atomically) and return it."""
-    data = make_scenario(report, result_json, region_index, unsafe_reasons, file)
+    data = make_scenario(report, result_json, region_index, unsafe_reasons, file, unsafe_locations)
     write_atomic(path, json.dumps(data, indent=2) + "\n")
     return data
 
@@ -224,7 +235,8 @@ def check_hook(path, report, result, lowered) -> None:
               file=sys.stderr)
         return
     write_scenario(path, report, result.to_json(), result.counterexample.unsafe_disjunct,
-                   lowered.unsafe_reasons, report.network.file)
+                   lowered.unsafe_reasons, report.network.file,
+                   [dict(d.locations) for d in lowered.system.unsafe.disjuncts])
     print(f"gnc: scenario written to {path} (fly it with gnc run {report.network.file} --scenario {path})",
           file=sys.stderr)
 
@@ -281,8 +293,10 @@ class Flown:
                          f"model, placed at {p['placed']:.0%} of it: target t = {p['t_target']:.2f} s, "
                          f"{p['sensor']}_{p['mode']} detected {p['latency']:.2f} s after injection")
         if self.reached:
-            lines.append(f"scenario: reached the unsafe region ({where}) at t = {self.t_reached:.2f} s, "
-                         "as the counterexample does")
+            alternatives = self.region.get("any") or []
+            what = f"the unsafe region ({where})" if len(alternatives) <= 1 else \
+                f"{self.region['reason']} (the counterexample ends in ({where}))"
+            lines.append(f"scenario: reached {what} at t = {self.t_reached:.2f} s, as the counterexample does")
         else:
             lines.append(f"scenario: did NOT reach the unsafe region ({where})")
         lines += [f"  why: {e}" for e in self.explanation]
@@ -304,8 +318,10 @@ def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0, fra
             nominal=None, latencies: dict | None = None, backend: str = "auto"):
     """The injections of ``scenario`` in simulated time, and how each was placed.
 
-    A nominal flight locates the counterexample's goal-location runs; a calibration flight per
-    fault measures its detection latency; each fault is injected that much before its target.
+    A nominal flight locates the counterexample's goal-location runs (a run it never enters is
+    looked for again on the flight with the faults placed so far: they may lead to another
+    tactic); a calibration flight per fault measures its detection latency; each fault is
+    injected that much before its target.
     ``fraction`` places every degradation at that fraction of its location instead of the
     counterexample's; ``nominal`` and ``latencies`` (a cache, sensor -> s) save flights; ``backend``
     is the filter bank's (:class:`~gnc.runtime.driver.DriverConfig`).
@@ -318,24 +334,23 @@ def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0, fra
     if nominal is None:
         nominal = mission.fly((), seed=seed, config=config)
     latencies = {} if latencies is None else latencies
-    spans = _visit_spans(nominal)
     runs = scenario.get("runs", [])
-    # match the counterexample's runs of goal locations to the nominal flight's, in order
-    matched: dict[int, tuple[float, float]] = {}
-    k = 0
-    for i, r in enumerate(runs):
-        for j in range(k, len(spans)):
-            if spans[j][0] == r["location"]:
-                matched[i] = (spans[j][1], spans[j][2])
-                k = j + 1
-                break
+    matched = _match(runs, nominal)
     injections, placements = [], []
     done: set[str] = set()
+    refined = 0  # injections the current ``matched`` was flown with
     for d in scenario.get("degradations", []):
         span = matched.get(d["run"])
+        if span is None and len(injections) > refined:
+            # the faults placed so far may lead where the nominal flight does not go (another
+            # tactic): locate the remaining runs on the flight with those faults
+            refined = len(injections)
+            matched = _match(runs, mission.fly(tuple(injections), seed=seed, config=config))
+            span = matched.get(d["run"])
         if span is None:
+            flight = "the nominal flight" if not refined else "the flight with the faults placed before"
             placements.append({**_pl(d), "t_target": float("nan"), "latency": 0.0,
-                               "problem": f"the nominal flight never enters {d['location']}"})
+                               "problem": f"{flight} never enters {d['location']}"})
             continue
         t0, t1 = span
         dur = max(t1 - t0, 0.0)
@@ -354,6 +369,20 @@ def resolve(mission, scenario: dict, seed: int = 0, max_time: float = 600.0, fra
             placements.append({**_pl(d), "placed": frac, "sensor": f["sensor"], "mode": f["mode"], "t_target": t_target,
                                "latency": latency, "t_injected": t_inj, "span": [t0, t1]})
     return tuple(injections), placements, nominal
+
+
+def _match(runs: list[dict], flight) -> dict[int, tuple[float, float]]:
+    """The counterexample's runs of goal locations matched, in order, to ``flight``'s visits."""
+    spans = _visit_spans(flight)
+    matched: dict[int, tuple[float, float]] = {}
+    k = 0
+    for i, r in enumerate(runs):
+        for j in range(k, len(spans)):
+            if spans[j][0] == r["location"]:
+                matched[i] = (spans[j][1], spans[j][2])
+                k = j + 1
+                break
+    return matched
 
 
 def sample_cases(mission, scenario: dict, n: int, seeds: Sequence[int], max_time: float = 600.0):
@@ -410,28 +439,30 @@ def _level_names(net, var: str) -> dict[int, str]:
 
 
 def reached_at(result, net, region: dict) -> float | None:
-    """The first time the flight is in the region's location tuple (goal location and levels)."""
+    """The first time the flight is in the region: the counterexample's location tuple, or any
+    disjunct of the same unsafe set (``region["any"]``; goal location and levels)."""
     cols = result.trace.columns
     ts = cols["t"]
     loc_col = cols.get("location")
     visits = list(result.visits)
-    want = region["locations"]
-    names = {v: _level_names(net, v) for v in want if v != GOALS and v in net.states}
+    wants = [region["locations"]] + list(region.get("any") or [])
+    names = {v: _level_names(net, v) for want in wants for v in want if v != GOALS and v in net.states}
     for i, t in enumerate(ts):
         goal_loc = SAFING if result.t_fail is not None and t >= result.t_fail - 1e-9 else (
             visits[int(loc_col[i])].name if loc_col is not None and 0 <= int(loc_col[i]) < len(visits) else None)
-        if GOALS in want and goal_loc != want[GOALS]:
-            continue
-        ok = True
-        for v, level in want.items():
-            if v == GOALS:
+        for want in wants:
+            if GOALS in want and goal_loc != want[GOALS]:
                 continue
-            col = cols.get(f"level_{v}")
-            if col is None or names[v].get(int(col[i])) != level:
-                ok = False
-                break
-        if ok:
-            return float(t)
+            ok = True
+            for v, level in want.items():
+                if v == GOALS:
+                    continue
+                col = cols.get(f"level_{v}")
+                if col is None or names[v].get(int(col[i])) != level:
+                    ok = False
+                    break
+            if ok:
+                return float(t)
     return None
 
 
