@@ -118,6 +118,11 @@ class _Flight:
         self._pending_key: tuple | None = None
         self._pending: list[str] = []
         self._base_now: dict[str, str] = {}
+        # the discrete levels are a function of the base levels, the running goals and safing
+        # unless a rule reads a continuous value (then also of the estimate): memoised then
+        self._levels_memo: dict[tuple, dict[str, str]] | None = None if _rules_read_values(self.net) else {}
+        self._end_rank = {name: self.sched.end(name) for name in self.net.goals}
+        self._by_order: tuple[frozenset[str], list[str]] = (frozenset(), [])
 
     # ------------------------------------------------------------------ levels
     def _base(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
@@ -136,8 +141,23 @@ class _Flight:
 
     def _compute_levels(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
         """Every discrete level under ``sensor_levels`` (whose base levels become the current ones)."""
-        self._base_now = self._base(sensor_levels)
-        return self.logic.levels(self._env(sensor_levels, base=self._base_now))
+        self._base_now = base = self._base(sensor_levels)
+        memo = self._levels_memo
+        if memo is None:
+            return self.logic.levels(self._env(sensor_levels, base=base))
+        key = (tuple(base.values()), self.running, self.failure is not None)
+        levels = memo.get(key)
+        if levels is None:
+            levels = memo[key] = self.logic.levels(self._env(sensor_levels, base=base))
+        return dict(levels)
+
+    def _ordered_running(self) -> list[str]:
+        """The running goals in the network's order (computed once per set of running goals)."""
+        running, ordered = self._by_order
+        if running is not self.running:
+            ordered = sorted(self.running, key=self.logic.order.__getitem__)
+            self._by_order = (self.running, ordered)
+        return ordered
 
     def _current(self) -> Env:
         """The current levels (as last computed) with the estimate, the running goals and safing.
@@ -292,7 +312,7 @@ class _Flight:
 
     # ------------------------------------------------------------------ monitoring
     def _monitor(self, t: float) -> None:
-        for name in sorted(self.running, key=self.logic.order.__getitem__):
+        for name in self._ordered_running():
             g = self.net.goals[name]
             if not self._ok(name):
                 if self.logic.response(g) == "safe":
@@ -338,7 +358,8 @@ class _Flight:
             if timer.target == rank and timer.name in self.timer_t0 and timer.lo \
                     and t - self.timer_t0[timer.name] < float(timer.lo) - _EPS:
                 return False
-        return all(self._complete(g, t) for g in self.running if self.sched.end(g) == rank)
+        end = self._end_rank
+        return all(self._complete(g, t) for g in self.running if end[g] == rank)
 
     def _stop_driving(self, t: float, arrived: bool) -> None:
         if self.drive is None:
@@ -561,6 +582,23 @@ class _Flight:
         self.log(t, "fail", safe.reason, safe.goal)
         self.log(t, "safing", "Safing: stop and hold", safe.goal)
         self.visits.append(Visit(t, -1, frozenset(), ("Safing",)))
+
+
+def _reads_values(cond) -> bool:
+    """Does a condition read a continuous value (a linear constraint) anywhere inside?"""
+    if isinstance(cond, ir.Linear):
+        return True
+    if isinstance(cond, (ir.AllOf, ir.AnyOf)):
+        return any(_reads_values(c) for c in cond.items)
+    if isinstance(cond, ir.Negation):
+        return _reads_values(cond.item)
+    return False
+
+
+def _rules_read_values(net: ir.GoalNetwork) -> bool:
+    """Does a discrete variable's rule read a continuous value (then its level depends on the estimate)?"""
+    return any(isinstance(v.rule, tuple) and any(case.when is not None and _reads_values(case.when) for case in v.rule)
+               for v in net.states.values() if v.is_discrete)
 
 
 def _ranks(domain: ir.LevelType) -> dict[str, int]:
