@@ -232,12 +232,14 @@ def _rotation(px, py, c_x, c_y, mask):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, nogil=True)
 def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, tol_xy, tol_theta, window,
-        reject_floor, reject_cap, need, use_idc, inliers, qx, qy):  # pragma: no cover - compiled
+        reject_floor, reject_cap, need, use_idc, inliers, qx, qy, cos_b, sin_b, info):  # pragma: no cover - compiled
     """The iterations of :func:`gnc.runtime.scanmatch.match_scans` (rules ``"idc"``, ``"closest"``).
 
-    ``pose`` (the initial guess) is updated in place. Returns ``(it, converged, rms, n_in)``; when
+    ``pose`` (the initial guess) is updated in place; ``cos_b``, ``sin_b`` are the cosine and sine
+    of every beam's bearing ``angle_min + inc j``. Returns ``(it, converged, rms, n_in)``; when
     ``n_in >= need`` the final pairing is written: ``inliers`` (mask) and ``qx``, ``qy`` (the scan
-    points moved by the pose).
+    points moved by the pose), and ``info`` receives ``J^T J`` of the final inlier pairs (each pair's
+    rows ``[1, 0, -r_y]``, ``[0, 1, r_x]`` with ``r`` the rotated scan point).
     """
     m = px.shape[0]
     nr = ref.shape[0]
@@ -301,9 +303,8 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
                     bj = j
                     br = r
                     first = False
-            a = angle_min + inc * bj
-            c_mx[i] = br * math.cos(a)
-            c_my[i] = br * math.sin(a)
+            c_mx[i] = br * cos_b[bj]
+            c_my[i] = br * sin_b[bj]
             dr[i] = abs(br - r_q)
             if math.isfinite(dr[i]):
                 buf[n_fin] = dr[i]
@@ -355,8 +356,28 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
         qy[i] = si * px[i] + co * py[i] + pose[1]
     _closest(qx, qy, ref, xs, order, link, foot, d_cp)
     thr = _threshold(d_cp, m, reject_floor, reject_cap)
+    k = 0
+    sx = 0.0
+    sy = 0.0
+    srr = 0.0
     for i in range(m):
         inliers[i] = d_cp[i] <= thr
+        if inliers[i]:
+            rx = qx[i] - pose[0]
+            ry = qy[i] - pose[1]
+            k += 1
+            sx += rx
+            sy += ry
+            srr += ry * ry + rx * rx
+    info[0, 0] = k
+    info[0, 1] = 0.0
+    info[0, 2] = -sy
+    info[1, 0] = 0.0
+    info[1, 1] = k
+    info[1, 2] = sx
+    info[2, 0] = -sy
+    info[2, 1] = sx
+    info[2, 2] = srr
     return it, converged, rms, n_in
 
 

@@ -782,6 +782,22 @@ def _idc_kernel():
     return _IDC[0]
 
 
+_BEARINGS: dict[tuple[float, float, int], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _bearings(angle_min: float, inc: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Cosine and sine of the bearings ``angle_min + inc j`` of a fan (numpy's, as the numpy path
+    computes them), cached per fan."""
+    key = (angle_min, inc, n)
+    out = _BEARINGS.get(key)
+    if out is None:
+        if len(_BEARINGS) > 64:
+            _BEARINGS.clear()
+        a = angle_min + inc * np.arange(n)
+        out = _BEARINGS[key] = (np.cos(a), np.sin(a))
+    return out
+
+
 def _match_scans_compiled(kernel, reference: Scan, ref_ok: np.ndarray, ref_pts: np.ndarray, pts: np.ndarray,
                           link: np.ndarray, pose: np.ndarray, sigma: float, max_iterations: int, tol_xy: float,
                           tol_theta: float, window: float, reject_floor: float, reject_cap: float, need: int,
@@ -794,22 +810,18 @@ def _match_scans_compiled(kernel, reference: Scan, ref_ok: np.ndarray, ref_pts: 
     qy = np.empty(m)
     px = np.ascontiguousarray(pts[:, 0])
     py = np.ascontiguousarray(pts[:, 1])
+    info = np.zeros((3, 3))
     it, converged, rms, n_in = kernel(
         px, py, np.ascontiguousarray(ref_pts), link, ref_r, float(reference.angle_min),
         float(reference.angle_increment), reference.full_circle, pose, int(max_iterations), float(tol_xy),
         float(tol_theta), float(window), float(reject_floor), float(reject_cap), int(need), use_idc, inliers, qx, qy,
+        *_bearings(float(reference.angle_min), float(reference.angle_increment), len(reference.ranges)), info,
     )
     if n_in < need:
         return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
-    rpx = qx[inliers] - pose[0]
-    rpy = qy[inliers] - pose[1]
-    k = len(rpx)
-    jac = np.zeros((2 * k, 3))
-    jac[0::2, 0] = 1.0
-    jac[1::2, 1] = 1.0
-    jac[0::2, 2] = -rpy
-    jac[1::2, 2] = rpx
-    return MatchResult(pose, _covariance(jac, 2.0 * sigma**2), it, converged, rms, k)
+    # _covariance's sigma^2 (J^T J + ridge)^-1, from the kernel's J^T J, by the adjugate
+    return MatchResult(pose, _covariance_from_info(info.tolist(), 2.0 * sigma**2), it, converged, rms,
+                       int(info[0, 0]))
 
 
 def _match_polyline(
