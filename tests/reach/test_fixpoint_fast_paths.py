@@ -58,3 +58,35 @@ def test_native_reset_declines_chained_and_rational_maps():
     assert polyhedra.native_affine_image(P, rational, INDEX, {}) is None
     # ... and the general path still computes the simultaneous swap exactly
     assert polyhedra.affine_image(P, chained, INDEX, 3) == polyhedra.generator_affine_image(P, chained, INDEX, 3)
+
+
+def _generator_box(P):
+    """The bounding box of ``P``'s closure read off its generators (the reference)."""
+    from fractions import Fraction as F
+
+    inf = float("inf")
+    d = P.space_dimension()
+    lo, hi = [inf] * d, [-inf] * d
+    for g in P.minimized_generators():
+        c = g.coefficients()
+        if g.is_point() or g.is_closure_point():
+            for i in range(d):
+                v = float(F(int(c[i]), int(g.divisor())))
+                lo[i], hi[i] = min(lo[i], v), max(hi[i], v)
+        else:
+            for i in range(d):
+                if c[i] > 0 or (g.is_line() and c[i] != 0):
+                    hi[i] = inf
+                if c[i] < 0 or (g.is_line() and c[i] != 0):
+                    lo[i] = -inf
+    return tuple(lo), tuple(hi)
+
+
+@settings(max_examples=60, deadline=None)
+@given(rows, rows, st.integers(-2, 2))
+def test_bounding_box_is_the_closure_box_and_a_sound_prefilter(cons, more, k0):
+    P = _poly(cons, k0)
+    Q = _poly(cons + more, k0)  # Q <= P
+    assert polyhedra.bounding_box(P) == _generator_box(P)
+    if not Q.is_empty():
+        assert polyhedra.box_within(polyhedra.bounding_box(Q), polyhedra.bounding_box(P))

@@ -322,31 +322,26 @@ _INF = float("inf")
 def bounding_box(P) -> tuple:
     """The bounding box of the closure of ``P`` in floats, as ``(lows, highs)``: a containment prefilter.
 
-    Correctly rounded division is monotone, so for rationals ``a <= b`` the floats satisfy
-    ``fl(a) <= fl(b)``: ``P <= Q`` implies ``box_within(bounding_box(P), bounding_box(Q))``, and a box that is not
-    within the other proves non-containment without asking PPL.  Only a negative answer is used.
+    Each bound is PPL's exact infimum or supremum of one coordinate (a linear program PPL solves
+    on its generators, in C++: cheaper than reading the generators into Python), divided into a
+    float.  Correctly rounded division is monotone, so for rationals ``a <= b`` the floats satisfy
+    ``fl(a) <= fl(b)``: ``P <= Q`` implies ``box_within(bounding_box(P), bounding_box(Q))``, and a
+    box that is not within the other proves non-containment without asking PPL.  Only a negative
+    answer is used.  An empty ``P`` has the empty box (every low above every high).
     """
+    from ppl import Linear_Expression, Variable
+
     d = P.space_dimension()
-    lo = [_INF] * d
-    hi = [-_INF] * d
-    for g in P.generators():  # not minimised: redundant generators do not change the box
-        c = g.coefficients()
-        if g.is_point() or g.is_closure_point():
-            div = int(g.divisor())
-            for i in range(d):
-                v = int(c[i]) / div
-                if v < lo[i]:
-                    lo[i] = v
-                if v > hi[i]:
-                    hi[i] = v
-        else:
-            line = g.is_line()
-            for i in range(d):
-                a = c[i]
-                if a > 0 or (line and a != 0):
-                    hi[i] = _INF
-                if a < 0 or (line and a != 0):
-                    lo[i] = -_INF
+    if P.is_empty():
+        return (_INF,) * d, (-_INF,) * d
+    lo = []
+    hi = []
+    for i in range(d):
+        e = Linear_Expression(Variable(i))
+        m = P.minimize(e)
+        lo.append(int(m["inf_n"]) / int(m["inf_d"]) if m["bounded"] else -_INF)
+        m = P.maximize(e)
+        hi.append(int(m["sup_n"]) / int(m["sup_d"]) if m["bounded"] else _INF)
     return tuple(lo), tuple(hi)
 
 

@@ -537,12 +537,25 @@ class Targets:
                 self.all.append((n, d, pattern, polyhedron(product.space.dim,
                                                             constraints_to_ppl(d.constraints, product.index))))
         self._by_tuple: dict[tuple[str, ...], list] = {}
+        # each target filed under one (automaton, location) of its pattern (or none): a tuple
+        # looks up only the targets filed under its own locations
+        self._anywhere: list[int] = []
+        self._filed: dict[tuple[int, str], list[int]] = {}
+        for k, t in enumerate(self.all):
+            if t[2]:
+                self._filed.setdefault(min(t[2].items()), []).append(k)
+            else:
+                self._anywhere.append(k)
 
     def at(self, locs: tuple[str, ...]) -> list:
-        """The targets whose location pattern matches ``locs`` (computed once per tuple)."""
+        """The targets whose location pattern matches ``locs``, in order (computed once per tuple)."""
         got = self._by_tuple.get(locs)
         if got is None:
-            got = [t for t in self.all if all(locs[i] == loc for i, loc in t[2].items())]
+            ks = list(self._anywhere)
+            for i, loc in enumerate(locs):
+                ks.extend(self._filed.get((i, loc), ()))
+            got = [self.all[k] for k in sorted(ks)
+                   if all(locs[i] == loc for i, loc in self.all[k][2].items())]
             self._by_tuple[locs] = got
         return got
 
