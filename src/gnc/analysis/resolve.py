@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Callable
 
+from gnc.analysis.digraph import DiGraph, find_cycle
 from gnc.diagnostics import DiagnosticBag, GncError, Note, Span, did_you_mean
 from gnc.ir import ast
 from gnc.ir import goalnet as ir
@@ -493,9 +494,7 @@ class _Resolver:
                                             var.controller, var.initial, rule, module=var.module, span=var.span)
 
     def _check_dependent_cycles(self) -> None:
-        import networkx as nx
-
-        graph = nx.DiGraph()
+        graph = DiGraph()
         for var in self.states.values():
             if var.rule is None:
                 continue
@@ -505,9 +504,8 @@ class _Resolver:
                 deps = set().union(*(ir.condition_vars(c.when) for c in var.rule if c.when is not None))
             for dep in deps:
                 graph.add_edge(var.name, dep)
-        try:
-            cycle = nx.find_cycle(graph)
-        except nx.NetworkXNoCycle:
+        cycle = find_cycle(graph)
+        if cycle is None:
             return
         names = [a for a, _ in cycle] + [cycle[0][0]]
         self.bag.error("GN146", "dependent state variables are defined in a cycle: " + " -> ".join(names),
@@ -851,10 +849,8 @@ class _Resolver:
         raise TypeError(f"not an elaboration: {e!r}")
 
     def _check_tree(self, goal_decls: list[ast.GoalDecl]) -> list[str]:
-        import networkx as nx
-
         parent: dict[str, tuple[str, Span | None]] = {}
-        graph = nx.DiGraph()
+        graph = DiGraph()
         for goal in self.goals.values():
             graph.add_node(goal.name)
             for tactic in goal.tactics:
@@ -869,10 +865,7 @@ class _Resolver:
                                             "second use")
                     else:
                         parent[ref.goal] = (goal.name, ref.span)
-        try:
-            cycle = nx.find_cycle(graph)
-        except nx.NetworkXNoCycle:
-            cycle = None
+        cycle = find_cycle(graph)
         if cycle:
             names = [a for a, _ in cycle] + [cycle[0][0]]
             self.bag.error("GN127", "goals elaborate each other in a cycle: " + " -> ".join(names),

@@ -23,6 +23,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from fractions import Fraction
 
+from gnc.analysis.digraph import (
+    DiGraph,
+    bellman_ford_potentials,
+    dijkstra_lengths,
+    has_path,
+    strongly_connected_components,
+    topological_sort,
+)
 from gnc.diagnostics import Diagnostic, Note
 from gnc.ir import goalnet as ir
 
@@ -218,15 +226,13 @@ def _starts_with(elab: ir.Elaboration, target: str) -> bool:
 
 
 def _solve(network, net: _Network, points, contexts) -> Schedule:
-    import networkx as nx
-
     uf = _UnionFind()
     for p in points:
         uf.find(p)
     for a, b, _ in net.equal:
         uf.union(a, b)
     # Zero-lower-bound orderings that form cycles force equality too.
-    prec = nx.DiGraph()
+    prec = DiGraph()
     prec.add_nodes_from({uf.find(p) for p in points})
     for s, e, lo, hi, why in net.bounds:
         a, b = uf.find(s), uf.find(e)
@@ -234,14 +240,14 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
             prec.add_edge(a, b)
         if hi is not None and hi <= 0 and a != b:
             prec.add_edge(b, a)
-    for scc in nx.strongly_connected_components(prec):
+    for scc in strongly_connected_components(prec):
         scc = list(scc)
         for other in scc[1:]:
             uf.union(scc[0], other)
     diagnostics: list[Diagnostic] = []
     point_key = _point_key(network)
     # Bounds between merged classes: the distance graph (edge u -> v, weight w: v - u <= w).
-    dist = nx.DiGraph()
+    dist = DiGraph()
     members: dict = {}
     for p in points:
         members.setdefault(uf.find(p), []).append(p)
@@ -262,7 +268,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         return Schedule(network, [], {}, contexts, diagnostics=diagnostics)
     potentials = None
     if numeric:
-        dist.remove_edges_from([(u, v) for u, v in dist.edges if u == v and dist[u][v]["weight"] >= 0])
+        dist.remove_edges_from([(u, v) for u, v in dist.edges() if u == v and dist[u][v]["weight"] >= 0])
         potentials = _potentials(dist)
         if potentials is None:
             diagnostics.append(_negative_cycle_diagnostic(network, dist, members))
@@ -270,12 +276,12 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         # Entailed equalities lie on zero-weight cycles: the components strongly connected through
         # edges of zero reduced weight w(u, v) + p(u) - p(v) are rigid (every distance inside is
         # fixed, d(u, v) = p(v) - p(u)), so their nodes of equal potential are equal time points.
-        zero = nx.DiGraph()
+        zero = DiGraph()
         zero.add_nodes_from(dist)
         zero.add_edges_from((u, v) for u, v, d in dist.edges(data=True)
                             if d["weight"] + potentials[u] - potentials[v] == 0)
         rep: dict = {}
-        for scc in nx.strongly_connected_components(zero):
+        for scc in strongly_connected_components(zero):
             by_potential: dict = {}
             for c in scc:
                 by_potential.setdefault(potentials[c], []).append(c)
@@ -288,7 +294,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
             for c, pts in members.items():
                 merged_members.setdefault(rep[c], []).extend(pts)
             members = merged_members
-            contracted = nx.DiGraph()
+            contracted = DiGraph()
             contracted.add_nodes_from(members)
             for u, v, d in dist.edges(data=True):
                 if rep[u] != rep[v]:
@@ -296,7 +302,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
             dist = contracted
             potentials = {rep[c]: p for c, p in potentials.items()}
     # Precedence: an edge u -> v of weight w <= 0 bounds v - u <= 0, so v comes no later than u.
-    order_graph = nx.DiGraph()
+    order_graph = DiGraph()
     order_graph.add_nodes_from(members)
     for u, v, data in dist.edges(data=True):
         if data["weight"] <= 0 and u != v:
@@ -315,7 +321,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
         return True
 
     while True:
-        order = list(nx.topological_sort(order_graph))
+        order = topological_sort(order_graph)
         try:
             if not exclusive:
                 open_pairs = [(a, b) for a, b in zip(order, order[1:]) if not order_graph.has_edge(a, b)]
@@ -325,7 +331,7 @@ def _solve(network, net: _Network, points, contexts) -> Schedule:
                 # configuration crosses the other tactic's boundaries without event).  Every pair
                 # that can occur together must be ordered, adjacent in ``order`` or not.
                 open_pairs = [(a, b) for i, a in enumerate(order) for b in order[i + 1:]
-                              if frozenset((a, b)) not in exclusive and not nx.has_path(order_graph, a, b)]
+                              if frozenset((a, b)) not in exclusive and not has_path(order_graph, a, b)]
             reported: set = set()
             for a, b in open_pairs:
                 if a in reported or not unordered(a, b):
@@ -396,21 +402,12 @@ def _potentials(dist):
     """
     import math
 
-    import networkx as nx
-
     scale = 1
     for _, _, w in dist.edges(data="weight"):
         scale = math.lcm(scale, Fraction(w).denominator)
-    aug = nx.DiGraph()
-    aug.add_nodes_from(dist.nodes)
-    aug.add_weighted_edges_from((u, v, int(w * scale)) for u, v, w in dist.edges(data="weight"))
-    aug.add_node(_SOURCE)
-    aug.add_weighted_edges_from((_SOURCE, n, 0) for n in dist.nodes)
-    try:
-        lengths = nx.single_source_bellman_ford_path_length(aug, _SOURCE, weight="weight")
-    except nx.NetworkXUnbounded:
+    lengths = bellman_ford_potentials(dist, [(u, v, int(w * scale)) for u, v, w in dist.edges(data="weight")])
+    if lengths is None:
         return None
-    lengths.pop(_SOURCE, None)
     return {n: Fraction(d, scale) for n, d in lengths.items()}
 
 
@@ -419,13 +416,11 @@ def _entailed_before(dist, potentials, a, b, cache) -> bool:
 
     Dijkstra on the reduced weights (non-negative thanks to the potentials), cached per source.
     """
-    import networkx as nx
-
     if b not in cache:
         def reduced(u, v, d):
             return d["weight"] + potentials[u] - potentials[v]
 
-        cache[b] = nx.single_source_dijkstra_path_length(dist, b, weight=reduced)
+        cache[b] = dijkstra_lengths(dist, b, reduced)
     d = cache[b].get(a)
     return d is not None and d - potentials[b] + potentials[a] <= 0
 
@@ -433,7 +428,7 @@ def _entailed_before(dist, potentials, a, b, cache) -> bool:
 def _negative_cycle_diagnostic(network, dist, members) -> Diagnostic:
     import networkx as nx
 
-    aug = dist.copy()
+    aug = dist.to_networkx().copy()  # (the copy networkx made of its own graph, as before)
     aug.add_node(_SOURCE)
     aug.add_edges_from((_SOURCE, n, {"weight": 0}) for n in dist.nodes)
     cycle = [n for n in nx.find_negative_cycle(aug, _SOURCE, weight="weight") if n != _SOURCE]
