@@ -45,7 +45,9 @@ def load_ppl() -> bool:
             if number is not None:
                 saved[number] = signal.getsignal(number)
     try:
-        import ppl  # noqa: F401
+        from gnc.backends.reach.ppl_import import import_ppl
+
+        import_ppl()  # (gmpy2's version string without importing importlib.metadata: 25-35 ms)
     except ImportError:
         return False
     for number, handler in saved.items():
