@@ -5,19 +5,25 @@ Usage::
     PYTHONPATH=src python bench/bench_startup.py              # 9 runs per command
     PYTHONPATH=src python bench/bench_startup.py --runs 21 --imports
 
-Each command runs ``--runs`` times as a fresh ``python -m gnc`` process (the LALR tables come
-from the user cache after the first run, as they do for a user).  Printed per command: the
-median wall time, the median CPU time of the process (user + system: on a loaded machine the wall
-time mostly measures the other processes), the target, and the ratio CPU / target.  The baseline
-``python -c pass`` is the interpreter's own start, which no change to gnc can remove.
-``--imports`` adds the ten slowest imports of one run (``python -X importtime``, self time).
+Each command runs ``--runs`` times as a fresh ``python -m gnc`` process, measured the way a user
+gets it: an installed package has its bytecode compiled (pip does it), so gnc's modules are
+compiled first (``compileall`` into ``src/gnc/**/__pycache__``) and ``PYTHONDONTWRITEBYTECODE``
+is removed from the children's environment (with it set and no bytecode, every start compiles
+every module again: ``--no-bytecode`` measures that instead).  The LALR tables come from the
+user cache after the first run, as they do for a user.  Printed per command: the median wall
+time, the median CPU time of the process (user + system: on a loaded machine the wall time mostly
+measures the other processes), the target, and the ratio CPU / target.  The baseline ``python -c
+pass`` is the interpreter's own start, which no change to gnc can remove.  ``--imports`` adds
+the ten slowest imports of one run (``python -X importtime``, self time).
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -64,10 +70,22 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=9)
     ap.add_argument("--imports", action="store_true", help="also list the slowest imports of each gnc command")
+    ap.add_argument("--no-bytecode", action="store_true",
+                    help="measure without gnc's compiled bytecode (PYTHONDONTWRITEBYTECODE=1, __pycache__ removed)")
     args = ap.parse_args(argv)
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    package = ROOT / "src" / "gnc"
+    if args.no_bytecode:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+        for cache in package.rglob("__pycache__"):
+            shutil.rmtree(cache, ignore_errors=True)
+        how = "without bytecode (every start compiles gnc's modules)"
+    else:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        compileall.compile_dir(str(package), quiet=1)
+        how = "with compiled bytecode, as installed"
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"{args.runs} runs per command; load average at start {load:.2f} on {os.cpu_count()} cores")
+    print(f"{args.runs} runs per command, {how}; load average at start {load:.2f} on {os.cpu_count()} cores")
     print(f"{'command':26s} {'wall s':>8s} {'cpu s':>8s} {'target':>7s} {'cpu/target':>10s}  exit")
     for name, cmd, target in COMMANDS:
         wall, cpu, code = measure(cmd, args.runs, env)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-import traceback
 from typing import Callable, Sequence
 
 from gnc import __version__, exit_codes
@@ -152,6 +151,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             report_diagnostics(missing, getattr(args, "format", "text"))
             return exit_codes.INVALID  # a missing or broken third-party package: a hint, not a bug
         if debug:
+            import traceback
+
             traceback.print_exc()
         print(internal_error_message(exc), file=sys.stderr)
         return exit_codes.INTERNAL

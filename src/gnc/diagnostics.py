@@ -24,7 +24,6 @@ Stable codes are grouped by range:
 
 from __future__ import annotations
 
-import difflib
 import os
 import sys
 import unicodedata
@@ -297,6 +296,8 @@ def render_all(diagnostics: Iterable[Diagnostic], sources: SourceMap | None = No
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
     """A 'did you mean' hint for a misspelt name, or ``None``."""
+    import difflib  # (only for a misspelt name: 3 ms of every start otherwise)
+
     matches = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     return f"did you mean '{matches[0]}'?" if matches else None
 

@@ -26,7 +26,6 @@ same initial region are united.  Without an analysis section there is no questio
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
 from itertools import product as cartesian
@@ -67,89 +66,144 @@ def _parser():
 # ---- expression nodes (the grammar's one expression language, before typing) -------------------
 
 
-@dataclass(frozen=True)
 class _Node:
-    span: Span | None
+    """An expression node.  Plain classes with slots, compared like frozen dataclasses (by type
+    and fields, spans included): fourteen dataclass definitions cost about 10 ms of every start."""
+
+    __slots__ = ("span",)
+    _fields: tuple[str, ...] = ("span",)
+
+    def __init__(self, span: Span | None) -> None:
+        self.span = span
+
+    def _values(self) -> tuple:
+        return tuple(getattr(self, f) for f in self._fields)
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return self._values() == other._values()  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash(self._values())
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({', '.join(f'{f}={getattr(self, f)!r}' for f in self._fields)})"
 
 
-@dataclass(frozen=True)
 class _Num(_Node):
-    value: Fraction
+    __slots__ = ("value",)
+    _fields = ("span", "value")
+
+    def __init__(self, span: Span | None, value: Fraction) -> None:
+        self.span, self.value = span, value
 
 
-@dataclass(frozen=True)
 class _Name(_Node):
-    name: str
+    __slots__ = ("name",)
+    _fields = ("span", "name")
+
+    def __init__(self, span: Span | None, name: str) -> None:
+        self.span, self.name = span, name
 
 
-@dataclass(frozen=True)
 class _Primed(_Node):
-    name: str
+    __slots__ = ("name",)
+    _fields = ("span", "name")
+
+    def __init__(self, span: Span | None, name: str) -> None:
+        self.span, self.name = span, name
 
 
-@dataclass(frozen=True)
 class _Bin(_Node):
-    op: str
-    left: _Node
-    right: _Node
+    __slots__ = ("op", "left", "right")
+    _fields = ("span", "op", "left", "right")
+
+    def __init__(self, span: Span | None, op: str, left: _Node, right: _Node) -> None:
+        self.span, self.op, self.left, self.right = span, op, left, right
 
 
-@dataclass(frozen=True)
 class _Neg(_Node):
-    operand: _Node
+    __slots__ = ("operand",)
+    _fields = ("span", "operand")
+
+    def __init__(self, span: Span | None, operand: _Node) -> None:
+        self.span, self.operand = span, operand
 
 
-@dataclass(frozen=True)
 class _Relation(_Node):
-    operands: tuple[_Node, ...]
-    rels: tuple[tuple[str, Span | None], ...]
+    __slots__ = ("operands", "rels")
+    _fields = ("span", "operands", "rels")
+
+    def __init__(self, span: Span | None, operands: tuple[_Node, ...],
+                 rels: tuple[tuple[str, Span | None], ...]) -> None:
+        self.span, self.operands, self.rels = span, operands, rels
 
 
-@dataclass(frozen=True)
 class _Bool(_Node):
-    value: bool
+    __slots__ = ("value",)
+    _fields = ("span", "value")
+
+    def __init__(self, span: Span | None, value: bool) -> None:
+        self.span, self.value = span, value
 
 
-@dataclass(frozen=True)
 class _And(_Node):
-    left: _Node
-    right: _Node
+    __slots__ = ("left", "right")
+    _fields = ("span", "left", "right")
+
+    def __init__(self, span: Span | None, left: _Node, right: _Node) -> None:
+        self.span, self.left, self.right = span, left, right
 
 
-@dataclass(frozen=True)
 class _Or(_Node):
-    left: _Node
-    right: _Node
+    __slots__ = ("left", "right")
+    _fields = ("span", "left", "right")
+
+    def __init__(self, span: Span | None, left: _Node, right: _Node) -> None:
+        self.span, self.left, self.right = span, left, right
 
 
-@dataclass(frozen=True)
 class _Not(_Node):
-    operand: _Node
+    __slots__ = ("operand",)
+    _fields = ("span", "operand")
+
+    def __init__(self, span: Span | None, operand: _Node) -> None:
+        self.span, self.operand = span, operand
 
 
-@dataclass(frozen=True)
 class _LocAtom(_Node):
-    automaton: str
-    automaton_span: Span | None
-    location: str
-    location_span: Span | None
+    __slots__ = ("automaton", "automaton_span", "location", "location_span")
+    _fields = ("span", "automaton", "automaton_span", "location", "location_span")
+
+    def __init__(self, span: Span | None, automaton: str, automaton_span: Span | None, location: str,
+                 location_span: Span | None) -> None:
+        self.span, self.automaton, self.automaton_span = span, automaton, automaton_span
+        self.location, self.location_span = location, location_span
 
 
-@dataclass(frozen=True)
 class _Reach(_Node):
-    direction: str
-    operand: _Node
+    __slots__ = ("direction", "operand")
+    _fields = ("span", "direction", "operand")
+
+    def __init__(self, span: Span | None, direction: str, operand: _Node) -> None:
+        self.span, self.direction, self.operand = span, direction, operand
 
 
-@dataclass(frozen=True)
 class _Hide(_Node):
-    variables: tuple[str, ...] | None  # None: non_parameters
-    operand: _Node
+    __slots__ = ("variables", "operand")
+    _fields = ("span", "variables", "operand")
+
+    def __init__(self, span: Span | None, variables: tuple[str, ...] | None, operand: _Node) -> None:
+        self.span, self.variables, self.operand = span, variables, operand  # variables None: non_parameters
 
 
-@dataclass(frozen=True)
 class _Empty(_Node):
-    operand: _Node
+    __slots__ = ("operand",)
+    _fields = ("span", "operand")
+
+    def __init__(self, span: Span | None, operand: _Node) -> None:
+        self.span, self.operand = span, operand
 
 
 # ---- region values ---------------------------------------------------------------------------
@@ -158,18 +212,20 @@ class _Empty(_Node):
 _Disj = tuple[dict[str, frozenset[str]], tuple[Constraint, ...], "Span | None"]
 
 
-@dataclass
 class _ReachValue:
     """``(reach forward from init endreach) & restrict`` -- the shape of a safety question."""
 
-    init: list[_Disj]
-    restrict: list[_Disj]
-    span: Span | None
+    __slots__ = ("init", "restrict", "span")
+
+    def __init__(self, init: list[_Disj], restrict: list[_Disj], span: Span | None) -> None:
+        self.init, self.restrict, self.span = init, restrict, span
 
 
-@dataclass
 class _Analysis:
-    questions: list[tuple[_ReachValue, Span | None]] = field(default_factory=list)
+    __slots__ = ("questions",)
+
+    def __init__(self) -> None:
+        self.questions: list[tuple[_ReachValue, Span | None]] = []
 
 
 # ---- the reader ------------------------------------------------------------------------------
