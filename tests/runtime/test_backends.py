@@ -79,3 +79,48 @@ def test_without_numba_auto_flies_numpy(monkeypatch):
     monkeypatch.delattr(gnc.runtime, "_bank_numba", raising=False)  # a loaded submodule is a package attribute
     bank = FilterBank([("gps", "position")], [0, 0, 0, 0, 0], np.eye(5), backend="auto")
     assert bank.backend == "numpy"
+
+
+_NO_COMPILE_IN_LOOP = """
+import sys
+import gnc.runtime.loop as loop_module
+from gnc.pipeline import analyse_file
+from gnc.runtime.driver import DriverConfig
+from gnc.runtime.executive import ExecutiveConfig, prepare
+from gnc.runtime.faults import parse_injection
+
+def signatures():
+    from gnc.runtime import _bank_numba, _raycast_numba, _scanmatch_numba
+    out = {}
+    for module in (_bank_numba, _raycast_numba, _scanmatch_numba):
+        for name, obj in vars(module).items():
+            if hasattr(obj, "signatures") and hasattr(obj, "py_func"):
+                out[module.__name__ + "." + name] = len(obj.signatures)
+    return out
+
+seen = []
+run = loop_module.RoverLoop.run
+def observed(self, flight):
+    before = signatures()
+    run(self, flight)
+    seen.append((before, signatures()))
+loop_module.RoverLoop.run = observed
+for mission, used in ((sys.argv[1], "point_to_line"), (sys.argv[2], "idc")):
+    m = prepare(analyse_file(mission))
+    config = ExecutiveConfig(driver=DriverConfig(backend="numba"), max_time=6.0)
+    m.fly([parse_injection("gps_noise(5)@t=2")], seed=0, config=config)
+    before, after = seen.pop()
+    assert before == after, (mission, before, after)
+    assert before["gnc.runtime._scanmatch_numba." + used] >= 1 and before["gnc.runtime._bank_numba.update"] >= 1
+"""
+
+
+def test_a_numba_flight_compiles_nothing_inside_its_loop():
+    """Every compiled kernel a numba flight calls is loaded (or compiled) by the loop's constructor,
+    before the timed loop: no kernel gains a signature while the loop runs (map and scan LADAR, in
+    a fresh process, so that nothing was loaded before the first flight)."""
+    pytest.importorskip("numba")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    out = subprocess.run([sys.executable, "-c", _NO_COMPILE_IN_LOOP, str(ROOT / "examples" / "two_sites.gn"),
+                          str(ROOT / "examples" / "two_sites_scan.gn")], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr[-3000:]
