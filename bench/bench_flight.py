@@ -14,11 +14,15 @@ It prints
    seconds per second spent in it): the true rover, ray casting, scan matching, the other sensors,
    the bank's update and prediction, the health vote, the executive's step, the trace;
 3. ``gnc run examples/two_sites.gn`` end to end as a subprocess (median of N runs), against the
-   target 1 s, and where its time goes in one process (imports, parsing and analysis, mission
-   preparation, the loop's one-time loading, the flight);
-4. the cold case: the numba kernels compiled from an empty cache (``NUMBA_CACHE_DIR`` a fresh
-   directory): the one-time compile time and the flight loop's RTF afterwards (the compile is
-   never inside the timed loop: the loop's constructor loads the kernels).
+   target 1 s, as a user gets it: the package copied as ``pip install .`` lays it out and
+   byte-compiled (``compileall``; ``PYTHONDONTWRITEBYTECODE`` cleared for the children), run through
+   its console entry point, and from the source tree for comparison; then where its time goes in
+   one process (imports, parsing and analysis, mission preparation, the loop's one-time loading,
+   the flight);
+4. the cold case, per LADAR mode: the numba kernels compiled from an empty cache
+   (``NUMBA_CACHE_DIR`` a fresh directory), then loaded from the cache just written: the one-time
+   loading, the first flight's time in all and its loop's RTF (the compile is never inside the timed
+   loop: the loop's constructor loads the kernels).
 
 The machine is shared: compare ratios between rows, repeat, and read the load average printed
 first.
@@ -60,19 +64,36 @@ def _config(backend: str):
     return ExecutiveConfig(driver=DriverConfig(backend=backend))
 
 
-def _rtf(mission, backend: str, repeats: int) -> tuple[float, float, float]:
-    """Median real-time factors over seeds 0..repeats-1: of the flight loop's wall time, and of this
-    process's CPU time over the whole flight (set-up included; robust to other load); the simulated time."""
+def _rtf(mission, backend: str, repeats: int) -> tuple[float, float, float, float]:
+    """Real-time factors over seeds 0..repeats-1: the median of the flight loop's wall time, the
+    best of its CPU time (this process's, around ``RoverLoop.run``: the least disturbed by other
+    load), the median of the CPU time of the whole flight (set-up and results included); the
+    simulated time."""
+    import gnc.runtime.loop as loop
+
     config = _config(backend)
     mission.fly(config=config)  # the process's first flight: imports, kernel loading
-    rtfs, cpus, t_end = [], [], 0.0
-    for seed in range(repeats):
+    spent: list[float] = []
+    run = loop.RoverLoop.run
+
+    def timed(self, flight):
         c0 = time.process_time()
-        result = mission.fly(seed=seed, config=config)
-        cpus.append(result.t_end / (time.process_time() - c0))
-        rtfs.append(result.real_time_factor)
-        t_end = result.t_end
-    return statistics.median(rtfs), statistics.median(cpus), t_end
+        run(self, flight)
+        spent.append(time.process_time() - c0)
+
+    loop.RoverLoop.run = timed
+    rtfs, loops, cpus, t_end = [], [], [], 0.0
+    try:
+        for seed in range(repeats):
+            c0 = time.process_time()
+            result = mission.fly(seed=seed, config=config)
+            cpus.append(result.t_end / (time.process_time() - c0))
+            loops.append(result.t_end / spent[-1])
+            rtfs.append(result.real_time_factor)
+            t_end = result.t_end
+    finally:
+        loop.RoverLoop.run = run
+    return statistics.median(rtfs), max(loops), statistics.median(cpus), t_end
 
 
 class _Components:
@@ -151,10 +172,25 @@ def _component_table(mission, backend: str) -> None:
         print(f"    {label:<34} {spent * 1e3:8.1f} {spent / wall:6.1%} {per} {rtf:9.0f}x {rtf / TARGET_RTF:9.2f}")
 
 
-def _env() -> dict:
-    """The subprocesses' environment: this source tree, and byte-code caching on (as an installed
-    package has its modules compiled; ``PYTHONDONTWRITEBYTECODE`` would recompile every module)."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+def _installed_copy() -> str:
+    """The package as ``pip install .`` lays it out (``src/gnc``: pure Python, its grammars, standard
+    library and templates inside), copied to a temporary directory and byte-compiled with
+    ``compileall``: what a user's installed ``gnc`` imports. Returns the directory to put on ``sys.path``."""
+    import compileall
+    import shutil
+
+    where = tempfile.mkdtemp(prefix="gnc-installed-")
+    shutil.copytree(ROOT / "src" / "gnc", Path(where) / "gnc", ignore=shutil.ignore_patterns("__pycache__"))
+    if not compileall.compile_dir(where, quiet=1):
+        raise SystemExit("compileall failed on the installed copy")
+    return where
+
+
+def _env(path: str) -> dict:
+    """The subprocesses' environment: ``path`` first on ``sys.path``, byte-code caching on (this
+    environment may set ``PYTHONDONTWRITEBYTECODE``, which an installed package does not have: its
+    modules are compiled at install time)."""
+    env = dict(os.environ, PYTHONPATH=path)
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
@@ -164,24 +200,29 @@ def _child_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _startup(runs: int) -> None:
-    env = _env()
-    command = [sys.executable, "-m", "gnc", "run", str(PAPER)]
-    subprocess.run(command, check=True, capture_output=True, env=env)  # writes the byte-code caches
-    walls, cpus = [], []
-    for _ in range(runs):
-        t0, c0 = time.perf_counter(), _child_cpu()
-        subprocess.run(command, check=True, capture_output=True, env=env)
-        walls.append(time.perf_counter() - t0)
-        cpus.append(_child_cpu() - c0)
-    med, cpu = statistics.median(walls), statistics.median(cpus)
-    print(f"  gnc run examples/two_sites.gn: median {med:.2f} s wall, {cpu:.2f} s CPU over {runs} runs "
-          f"(wall min {min(walls):.2f}, max {max(walls):.2f}); target {TARGET_STARTUP:g} s: ratio "
-          f"{med / TARGET_STARTUP:.2f} (wall), {cpu / TARGET_STARTUP:.2f} (CPU)")
+# the console script ``gnc`` (``gnc.entry:console``), as a user runs it
+_CONSOLE = "import sys; from gnc.entry import console; sys.argv[0] = 'gnc'; console()"
+
+
+def _startup(runs: int, installed: str) -> None:
+    for label, path in (("installed copy, byte-compiled", installed), ("source tree (PYTHONPATH=src)", str(ROOT / "src"))):
+        env = _env(path)
+        command = [sys.executable, "-c", _CONSOLE, "run", str(PAPER)]
+        subprocess.run(command, check=True, capture_output=True, env=env)  # warm: the OS cache, the LALR tables
+        walls, cpus = [], []
+        for _ in range(runs):
+            t0, c0 = time.perf_counter(), _child_cpu()
+            subprocess.run(command, check=True, capture_output=True, env=env)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(_child_cpu() - c0)
+        med, cpu = statistics.median(walls), statistics.median(cpus)
+        print(f"  gnc run examples/two_sites.gn, {label}: median {med:.2f} s wall, {cpu:.2f} s CPU over {runs} "
+              f"runs (wall min {min(walls):.2f}, max {max(walls):.2f}); target {TARGET_STARTUP:g} s: ratio "
+              f"{med / TARGET_STARTUP:.2f} (wall), {cpu / TARGET_STARTUP:.2f} (CPU)")
     code = (
         "import time, sys\n"
         "t0 = time.perf_counter()\n"
-        "import gnc.cli, gnc.commands.run\n"
+        "import gnc.entry, gnc.cli, gnc.commands.run\n"
         "from gnc.parser.loader import load_file\n"
         "from gnc.pipeline import analyse\n"
         "from gnc.runtime.executive import prepare, ExecutiveConfig\n"
@@ -201,7 +242,7 @@ def _startup(runs: int) -> None:
         "t4 = time.perf_counter()\n"
         "print(t1 - t0, t2 - t1, t3 - t2, spent[0], result.wall_time, t4 - t3 - spent[0] - result.wall_time)\n"
     )
-    env = _env()
+    env = _env(installed)
     rows = []
     for _ in range(runs):
         t0 = time.perf_counter()
@@ -212,14 +253,17 @@ def _startup(runs: int) -> None:
     med = [statistics.median(col) for col in zip(*rows)]
     names = ["imports (cli, parser, pipeline, runtime)", "parse and analyse", "prepare the mission",
              "loop's one-time loading (numpy bank)", "flight loop", "flight set-up and results"]
-    print("  where one `gnc run`'s time goes (medians, in one process; the interpreter's own start is the rest):")
+    print("  where one `gnc run`'s time goes (installed copy; medians, wall, in one process; the interpreter's "
+          "own start is the rest):")
     for name, value in zip(names, med):
         print(f"    {name:<42} {value:6.3f} s")
     print(f"    {'interpreter and everything (wall)':<42} {med[-1]:6.3f} s")
 
 
-def _cold() -> None:
-    env = _env()
+def _cold(installed: str) -> None:
+    """The numba kernels from an empty cache (compiled: once per machine and numba version) and from
+    the cache just written, per LADAR mode: the one-time loading in the loop's constructor, then the
+    flight loop's real-time factor (wall), which the loading never enters."""
     code = (
         "import time, sys\n"
         "from gnc.pipeline import analyse_file\n"
@@ -232,17 +276,22 @@ def _cold() -> None:
         "def warm(self):\n"
         "    a = time.perf_counter(); orig(self); spent.append(time.perf_counter() - a)\n"
         "L.RoverLoop.warm_up = warm\n"
+        "t0 = time.perf_counter()\n"
         "r = m.fly(config=ExecutiveConfig(driver=DriverConfig(backend='numba')))\n"
-        "print(spent[0], r.real_time_factor)\n"
+        "t1 = time.perf_counter()\n"
+        "r2 = m.fly(seed=1, config=ExecutiveConfig(driver=DriverConfig(backend='numba')))\n"
+        "print(spent[0], r.real_time_factor, t1 - t0, r2.real_time_factor)\n"
     )
-    for label, cache in (("cold (empty numba cache)", None), ("warm (the cache just written)", "reuse")):
-        if cache is None:
-            tmp = tempfile.mkdtemp(prefix="gnc-numba-")
+    env = _env(installed)
+    for mission in (PAPER, SCAN):
+        tmp = tempfile.mkdtemp(prefix="gnc-numba-")
         env["NUMBA_CACHE_DIR"] = tmp
-        out = subprocess.run([sys.executable, "-c", code, str(PAPER)], check=True, capture_output=True, env=env,
-                             text=True).stdout.split()
-        print(f"  {label:<30} one-time kernel loading {float(out[0]):6.2f} s, then the flight loop at "
-              f"{float(out[1]):.0f}x")
+        for label in ("cold (empty numba cache)", "warm (the cache just written)"):
+            out = subprocess.run([sys.executable, "-c", code, str(mission)], check=True, capture_output=True,
+                                 env=env, text=True).stdout.split()
+            load, rtf, first, rtf2 = (float(v) for v in out)
+            print(f"  {mission.name:<18} {label:<30} kernel loading {load:6.2f} s, first flight {first:5.2f} s in "
+                  f"all, its loop at {rtf:5.0f}x; the next flight's loop {rtf2:5.0f}x")
 
 
 def main() -> None:
@@ -262,19 +311,21 @@ def main() -> None:
     print(f"1. flight loop, real-time factor (median of {args.repeats} seeds; target {TARGET_RTF:.0f}x)")
     for name, mission in missions.items():
         for backend in backends:
-            rtf, cpu, t_end = _rtf(mission, backend, args.repeats)
-            print(f"  {name:<32} {backend:<6} {rtf:7.0f}x wall, {cpu:5.0f}x CPU  ({t_end:.1f} s simulated; "
-                  f"ratio to target {rtf / TARGET_RTF:.2f} wall, {cpu / TARGET_RTF:.2f} CPU)")
+            rtf, loop_cpu, cpu, t_end = _rtf(mission, backend, args.repeats)
+            print(f"  {name:<32} {backend:<6} loop {rtf:6.0f}x wall (median), {loop_cpu:6.0f}x CPU (best); "
+                  f"whole flight {cpu:5.0f}x CPU ({t_end:.1f} s simulated; ratio to target: loop "
+                  f"{rtf / TARGET_RTF:.2f} wall, {loop_cpu / TARGET_RTF:.2f} CPU)")
     print("2. per component (one instrumented flight, seed 0)")
     for name, mission in missions.items():
         for backend in backends:
             print(f"  {name}, {backend} bank")
             _component_table(mission, backend)
+    installed = _installed_copy()
     print("3. start-up")
-    _startup(args.startup_runs)
+    _startup(args.startup_runs, installed)
     if not args.no_cold and "numba" in backends:
-        print("4. numba kernels, cold and warm cache")
-        _cold()
+        print("4. numba kernels, cold and warm cache (installed copy)")
+        _cold(installed)
 
 
 if __name__ == "__main__":
