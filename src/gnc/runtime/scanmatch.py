@@ -41,8 +41,11 @@ covariance is the Gauss-Newton one::
     Sigma = sigma^2 (sum_i J_i^T J_i)^-1                       (m^2, m^2 rad, rad^2)
 
 which grows without bound in the directions the geometry leaves unobserved (a featureless corridor).
-For scan-to-scan matching both scans are noisy, so ``sigma^2`` doubles; the closed-form rules have
-no normals and count both coordinates of each pair (``J_i`` is 2x3).
+For scan-to-scan matching both scans are noisy and the reference is sampled (its polyline cuts
+corners, a lone return stands for a whole surface), so ``sigma^2`` is the inliers' mean squared
+residual, at least twice the range noise's variance; every rule's covariance is the point-to-line
+one, with the normals of the reference polyline's pieces (counting both coordinates of each pair,
+as a point-to-point alignment would, claimed the along-corridor translation known).
 """
 
 from __future__ import annotations
@@ -595,6 +598,7 @@ def match_scans(
     reject_cap: float = 0.5,
     min_inliers: int = 10,
     link_max: float = 0.2,
+    link_slope: float = 2.0,
     rule: str = "idc",
     compiled: bool = False,
 ) -> MatchResult:
@@ -635,9 +639,11 @@ def match_scans(
         Outlier threshold ``min(max(3 median, floor), cap)`` (m).
     min_inliers : int
         Fewer inlier pairs than this ends the match as not converged.
-    link_max : float
-        Returns of adjacent beams whose ranges differ by at most this (m) are joined into the
-        reference polyline the closest-point rule projects onto.
+    link_max, link_slope : float
+        Returns of adjacent beams whose ranges differ by at most ``link_max + link_slope r dphi``
+        (m; ``r`` the nearer range, ``dphi`` the beam spacing) are joined into the reference
+        polyline the closest-point rule projects onto: one surface seen at up to
+        ``atan(link_slope)`` (63 degrees) from its normal.
     rule : {"idc", "closest", "point-to-line"}
         The correspondence and alignment rule (above).
     compiled : bool
@@ -663,7 +669,10 @@ def match_scans(
     beam = np.flatnonzero(ref_ok)
     adjacent = np.diff(beam) == 1
     rr_ok = reference.ranges[beam]
-    link = adjacent & (np.abs(np.diff(rr_ok)) <= link_max)
+    # (a wall seen at incidence a has adjacent ranges r dphi tan(a) apart: a fixed limit left every
+    # oblique wall a row of lone points, centimetres of sampling error per pair)
+    gap = link_max + link_slope * reference.angle_increment * np.minimum(rr_ok[:-1], rr_ok[1:])
+    link = adjacent & (np.abs(np.diff(rr_ok)) <= gap)
     pose = np.zeros(3) if initial is None else np.array(initial, dtype=float).reshape(3)
     kernel = _idc_kernel() if compiled and rule != "point-to-line" else None
     if kernel is not None:
@@ -723,9 +732,10 @@ def match_scans(
         j = cand[np.arange(len(q)), best]
         r_mr = rr[np.arange(len(q)), best]
         a_mr = reference.angle_min + inc * j
-        c_mr = np.column_stack([r_mr * np.cos(a_mr), r_mr * np.sin(a_mr)])
         dr = np.abs(r_mr - r_q)
         finite = np.isfinite(dr)
+        r_fin = np.where(finite, r_mr, 0.0)  # no candidate: inf * cos(a) could be nan
+        c_mr = np.column_stack([r_fin * np.cos(a_mr), r_fin * np.sin(a_mr)])
         in_mr = finite & (dr <= _threshold(dr[finite], reject_floor, reject_cap) if finite.any() else finite)
         n_in = int(in_cp.sum())
         if n_in < max(min_inliers, 2) or int(in_mr.sum()) < max(min_inliers, 2):
@@ -756,16 +766,18 @@ def match_scans(
     co, si = math.cos(pose[2]), math.sin(pose[2])
     q = np.column_stack([co * pts[:, 0] - si * pts[:, 1] + pose[0], si * pts[:, 0] + co * pts[:, 1] + pose[1]])
     _, i_cp = tree.query(q)
-    _, d_cp, _ = _closest_on_polyline(q, ref_pts, link, i_cp)
+    _, d_cp, nrm = _closest_on_polyline(q, ref_pts, link, i_cp)
     inl = d_cp <= _threshold(d_cp, reject_floor, reject_cap)
     rp = q[inl] - pose[:2]
+    n = nrm[inl]
     m = int(inl.sum())
-    jac = np.zeros((2 * m, 3))
-    jac[0::2, 0] = 1.0
-    jac[1::2, 1] = 1.0
-    jac[0::2, 2] = -rp[:, 1]
-    jac[1::2, 2] = rp[:, 0]
-    return MatchResult(pose, _covariance(jac, 2.0 * sigma**2), it, converged, rms, m)
+    # point-to-line information: a pair constrains the motion only along its surface's normal, so
+    # a corridor's bare walls leave the along-corridor translation unobserved (the point-to-point
+    # count of both coordinates claimed it known); the variance per pair is the residual's own
+    # (noise of both scans and the reference's sampling), at least the two scans' noise
+    jac = np.column_stack([n[:, 0], n[:, 1], n[:, 1] * rp[:, 0] - n[:, 0] * rp[:, 1]])
+    rms_in = float(np.sqrt(np.mean(d_cp[inl] ** 2))) if m else math.inf
+    return MatchResult(pose, _covariance(jac, max(2.0 * sigma**2, rms_in**2)), it, converged, rms, m)
 
 
 _IDC: list = []  # the compiled kernel once looked up (None without numba)

@@ -293,8 +293,9 @@ class Ladar:
     ``diag(R_floor^2)``; ``R_scale`` and ``R_floor`` are calibrated on the simulated errors
     (``bench/calibrate_consistency.py``: the point-to-line covariance overstates the error ~2x
     because the matcher's point pairs are better than independent). Scan mode advertises the
-    calibrated increment noise ``scan_sigma`` (``(m/s, rad/s)``; IDC's own covariance ignores the
-    reference scan's sampling, which dominates) plus the interval-mean lag: the output is the mean
+    match's own uncertainty, from its geometry and its residual (:meth:`_scan_rate_variance`; a
+    fixed increment noise was too small in sparse corridors, where the match is 3-7 of its
+    standard deviations off along the corridor) plus the interval-mean lag: the output is the mean
     rate over ``[t - dt, t]``, off the rate at ``t`` by about half the change between successive
     outputs, whose excess over the noise is added to ``R``. Faults act on the output (range noise
     ``k sigma_r`` for noise and degradation).
@@ -320,8 +321,10 @@ class Ladar:
         Gauss-Newton covariance omits (correspondence errors near corners, linearisation).
     R_scale : float
         Factor on the Gauss-Newton covariance (map mode).
-    scan_sigma : tuple of float
-        Advertised noise of the scan-mode rates ``(m/s, rad/s)``.
+    scan_noise : tuple of float
+        Scan mode: the factor on the match's point-to-line covariance and the rotation's standard
+        deviation per metre of match residual (rad/m), calibrated on nominal random routes
+        (:meth:`_scan_rate_variance`).
     degradation : Degradation
         The ``degrade`` fault (default ``k = 5``, bias ``(0.2 m, -0.15 m, 0.03 rad)``).
     max_iterations : int
@@ -343,7 +346,7 @@ class Ladar:
         degradation: Degradation | None = None,
         max_iterations: int = 8,
         R_scale: float = 0.55,
-        scan_sigma: tuple[float, float] = (0.025, 0.055),
+        scan_noise: tuple[float, float] = (1.5, 0.5),
     ) -> None:
         if mode not in ("map", "scan"):
             raise ValueError(f"mode must be 'map' or 'scan', got {mode!r}")
@@ -359,7 +362,7 @@ class Ladar:
         self.kind = "pose" if mode == "map" else "velocity"
         self.max_iterations = int(max_iterations)
         self.R_scale = float(R_scale)
-        self.scan_sigma = (float(scan_sigma[0]), float(scan_sigma[1]))
+        self.scan_noise = (float(scan_noise[0]), float(scan_noise[1]))
         default_bias = (0.2, -0.15, 0.03) if mode == "map" else (0.1, 0.05)
         self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, default_bias),
                                     3 if mode == "map" else 2)
@@ -379,7 +382,7 @@ class Ladar:
         self._prior: np.ndarray | None = None
         self._last_scan: Scan | None = None
         self._ref_pose: np.ndarray | None = None
-        self._scan_R = _frozen(np.diag(np.square(self.scan_sigma)))
+        self._scan_R = _frozen(np.diag([0.025**2, 0.055**2]))  # the advertised R of a failed LADAR's garbage
         self._last_rate: tuple[float, float] | None = None
         #: The last match (for diagnostics and benchmarks); ``None`` before the first scan.
         self.last_match: MatchResult | None = None
@@ -503,11 +506,33 @@ class Ladar:
         """A match explains the scan: most returns paired and a residual at the noise level (a
         match stuck in a wrong local optimum fails one or the other)."""
         sigma_now = self.sigma_r * noise_scale
+        # scan-to-scan residuals include the reference's sampling (centimetres on oblique walls
+        # and at corners), which the advertised R follows (_scan_rate_variance): only a residual
+        # far beyond it marks a wrong optimum
+        slack = 0.08 if self.mode == "scan" else 0.005
         return bool(
             result.inliers >= max(10, n_returns // 2)
-            and result.rms <= 4.0 * sigma_now + 0.005
+            and result.rms <= 4.0 * sigma_now + slack
             and np.all(np.isfinite(result.pose))
         )
+
+    def _scan_rate_variance(self, result: MatchResult, inc: np.ndarray, chord: float, dt: float) -> tuple[float, float]:
+        """Variances ``(m^2/s^2, rad^2/s^2)`` of the scan-mode rates from the match itself.
+
+        The increment's covariance is the point-to-line one at the match's residual level
+        (:func:`~gnc.runtime.scanmatch.match_scans`: it follows the geometry, so the along-corridor
+        translation a corridor's bare walls leave free reads as uncertain) times
+        ``scan_noise[0]**2``, plus ``(scan_noise[1] rms)^2`` on the rotation: the matching-range
+        rule's rotation is limited by the reference's angular sampling, which the point-to-line
+        information (hundreds of rad^-2 from ~60 points metres away) does not see. The speed's
+        variance is the increment's along its own direction (the arc), both divided by ``dt^2``.
+        """
+        cov = result.covariance
+        u = np.array([inc[0], inc[1]]) / chord if chord > 1e-9 else np.array([1.0, 0.0])
+        scale, per_rms = self.scan_noise
+        var_arc = scale * scale * float(u @ cov[:2, :2] @ u)
+        var_theta = scale * scale * float(cov[2, 2]) + (per_rms * result.rms) ** 2
+        return var_arc / (dt * dt), var_theta / (dt * dt)
 
     def _measure_scan(self, state: RoverState, scan: Scan, guess: np.ndarray, noise_scale: float,
                       rng: np.random.Generator) -> Measurement | None:
@@ -532,8 +557,7 @@ class Ladar:
         arc = chord * (half / math.sin(half)) if abs(half) > 1e-9 else chord
         v = math.copysign(arc, float(inc[0])) / dt
         w = float(inc[2]) / dt
-        sv, sw = self.scan_sigma
-        Rv, Rw = sv * sv, sw * sw
+        Rv, Rw = self._scan_rate_variance(result, inc, chord, dt)
         if self._last_rate is not None:
             # lag of an interval mean: about half the change since the last output, less its noise
             lv, lw = 0.5 * (v - self._last_rate[0]), 0.5 * (w - self._last_rate[1])
