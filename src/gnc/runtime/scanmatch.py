@@ -763,6 +763,24 @@ def match_scans(
     pose[2] = _wrap(pose[2])
     if n_in < max(min_inliers, 2):
         return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
+    return _scan_result(pts, ref_pts, link, tree, pose, sigma, it, converged, rms, reject_floor, reject_cap)
+
+
+def _scan_result(pts: np.ndarray, ref_pts: np.ndarray, link: np.ndarray, tree, pose: np.ndarray, sigma: float,
+                 it: int, converged: bool, rms: float, reject_floor: float, reject_cap: float) -> MatchResult:
+    """The :class:`MatchResult` of a scan-to-scan alignment ending at ``pose``, with its covariance.
+
+    Point-to-line information: a pair constrains the motion only along its surface's normal (the
+    reference polyline's piece, or the direction to a lone return), so a corridor's bare walls leave
+    the along-corridor translation unobserved (counting both coordinates of each pair, as the
+    point-to-point alignment does, claimed it known). The variance per pair is the inliers' mean
+    squared residual at ``pose`` (noise of both scans and the reference's sampling), at least the
+    two scans' noise ``2 sigma^2``. ``tree`` is a KD-tree of ``ref_pts`` (built here if ``None``).
+    """
+    if tree is None:
+        from scipy.spatial import cKDTree
+
+        tree = cKDTree(ref_pts)
     co, si = math.cos(pose[2]), math.sin(pose[2])
     q = np.column_stack([co * pts[:, 0] - si * pts[:, 1] + pose[0], si * pts[:, 0] + co * pts[:, 1] + pose[1]])
     _, i_cp = tree.query(q)
@@ -771,10 +789,6 @@ def match_scans(
     rp = q[inl] - pose[:2]
     n = nrm[inl]
     m = int(inl.sum())
-    # point-to-line information: a pair constrains the motion only along its surface's normal, so
-    # a corridor's bare walls leave the along-corridor translation unobserved (the point-to-point
-    # count of both coordinates claimed it known); the variance per pair is the residual's own
-    # (noise of both scans and the reference's sampling), at least the two scans' noise
     jac = np.column_stack([n[:, 0], n[:, 1], n[:, 1] * rp[:, 0] - n[:, 0] * rp[:, 1]])
     rms_in = float(np.sqrt(np.mean(d_cp[inl] ** 2))) if m else math.inf
     return MatchResult(pose, _covariance(jac, max(2.0 * sigma**2, rms_in**2)), it, converged, rms, m)
@@ -831,9 +845,9 @@ def _match_scans_compiled(kernel, reference: Scan, ref_ok: np.ndarray, ref_pts: 
     )
     if n_in < need:
         return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
-    # _covariance's sigma^2 (J^T J + ridge)^-1, from the kernel's J^T J, by the adjugate
-    return MatchResult(pose, _covariance_from_info(info.tolist(), 2.0 * sigma**2), it, converged, rms,
-                       int(info[0, 0]))
+    # the covariance is the point-to-line one at the final pose (_scan_result), as on the numpy
+    # path; the kernel's point-to-point J^T J (info) is not used
+    return _scan_result(pts, ref_pts, link, None, pose, sigma, it, converged, rms, reject_floor, reject_cap)
 
 
 def _match_polyline(
