@@ -297,9 +297,14 @@ class FilterBank:
         cannot dominate the statistics for longer than a few time constants.
     slip, slip_sd : (float, float)
         The nominal slip ratios of speed and turn rate (commanded changes are scaled by
-        ``1 - slip``) and their uncertainty (variance ``(slip_sd dv)^2`` added per change ``dv``).
+        ``1 - slip``) and their standard deviations (the default rover's, ``RoverTruth``): a
+        commanded change ``D`` made within ``slip_tau`` adds the variance ``(slip_sd D)^2``
+        (:meth:`_slip_noise`).
     long_time_constant : float
         Time constant (s) of the slow statistics ``nis_long`` (the health vote's blame).
+    slip_tau : float
+        Correlation time (s) of the slip ratios: the slip's errors in the commanded changes made
+        within it are one error (:meth:`_slip_noise`).
     reinit_after : float
         Seconds of continuous gate rejections of a sensor after which a filter's covariance is
         reset to ``P0`` (:meth:`_watch_gate`).
@@ -338,9 +343,10 @@ class FilterBank:
         rate_limits: tuple[float, float] | None = None,
         backend: str = "auto",
         slip: tuple[float, float] = (0.02, 0.03),
-        slip_sd: tuple[float, float] = (0.02, 0.03),
+        slip_sd: tuple[float, float] = (0.01, 0.02),
         reinit_after: float = 1.0,
         long_time_constant: float = 10.0,
+        slip_tau: float = 3.0,
     ) -> None:
         sensors = [(str(name), str(kind)) for name, kind in sensors]
         n = len(sensors)
@@ -390,6 +396,11 @@ class FilterBank:
         self._rate_limits = None if rate_limits is None else (float(rate_limits[0]), float(rate_limits[1]))
         self._slip_gain = (1.0 - float(slip[0]), 1.0 - float(slip[1]))
         self._slip_sd2 = (float(slip_sd[0]) * float(slip_sd[0]), float(slip_sd[1]) * float(slip_sd[1]))
+        if not slip_tau > 0.0:
+            raise ValueError(f"slip_tau must be positive, got {slip_tau}")
+        self.slip_tau = float(slip_tau)
+        self._ramp = (0.0, 0.0)  # the recent commanded change, |dv| and |dw| (slip_tau memory) ...
+        self._ramp_t = float(t0)  # ... at this time
         self._u: tuple[float, float] | None = None
         self._profile = (float(x0[3]), float(x0[4]))
         self._kernels = _load_kernels(backend)
@@ -541,8 +552,7 @@ class FilterBank:
             g0, g1 = self._slip_gain
             d0 *= g0  # the ground follows the wheels less the nominal slip
             d1 *= g1
-            sd0, sd1 = self._slip_sd2
-            a0, a1 = sd0 * d0 * d0, sd1 * d1 * d1
+            a0, a1 = self._slip_noise(d0, d1, float(t))
         else:
             d0 = d1 = a0 = a1 = 0.0
         if self._kernels is not None:
@@ -580,12 +590,33 @@ class FilterBank:
         P += self._Qdt
         self.P = P
         self.t = float(t)
-        # the slip's uncertainty in a commanded change: its variance ``(slip_sd dv)^2`` on the
-        # speed and turn rate (the slip ratio scales the change, so the error is in proportion)
+        # the slip's uncertainty in a commanded change (_slip_noise)
         if a0 > 0.0:
             P[:, 3, 3] += a0
         if a1 > 0.0:
             P[:, 4, 4] += a1
+
+    def _slip_noise(self, d0: float, d1: float, t: float) -> tuple[float, float]:
+        """The slip's variance in a commanded change ``(d0, d1)`` of speed and turn rate made up
+        to time ``t``: the slip ratio scales the change, so its error is in proportion,
+        ``slip_sd d``, and the same ratio scales every step of a ramp, so the errors of the steps
+        made within ``slip_tau`` add up, not their variances. With ``c`` the recent change
+        (``|d|`` summed, forgotten with time constant ``slip_tau``), a step adds
+        ``slip_sd^2 ((c + |d|)^2 - c^2)``: a quick ramp of ``D`` adds ``(slip_sd D)^2`` in all.
+        (Adding ``(slip_sd d)^2`` per step, as before, gave a turn in place from rest to 1 rad/s,
+        ramped over 30 steps, a thirtieth of that variance: the all-sensor filter, 0.8 mrad sure
+        of its heading, gated out a LADAR 9 mrad off and lost it for a second, a false alarm on
+        a random route.)"""
+        c0, c1 = self._ramp
+        if c0 or c1:
+            decay = math.exp(-(t - self._ramp_t) / self.slip_tau)
+            c0 *= decay
+            c1 *= decay
+        g0, g1 = c0 + abs(d0), c1 + abs(d1)
+        self._ramp = (g0, g1)
+        self._ramp_t = t
+        sd0, sd1 = self._slip_sd2
+        return sd0 * (g0 * g0 - c0 * c0), sd1 * (g1 * g1 - c1 * c1)
 
     def set_control(self, t: float, v: float, omega: float) -> None:
         """Command-aware prediction: from time ``t`` (s) the rover is commanded speed ``v`` (m/s) and

@@ -288,11 +288,15 @@ class Ladar:
     ``4 sigma + 5 mm`` with ``sigma`` the range noise in effect) yields ``None``: nothing to report;
     the prediction carries on.
 
-    Advertised ``R`` (map mode) is ``R_scale`` times the match's Gauss-Newton covariance computed
-    with the *nominal* ``sigma_r`` (so it reflects the geometry, not the fault) plus
-    ``diag(R_floor^2)``; ``R_scale`` and ``R_floor`` are calibrated on the simulated errors
-    (``bench/calibrate_consistency.py``: the point-to-line covariance overstates the error ~2x
-    because the matcher's point pairs are better than independent). Scan mode advertises the
+    Advertised ``R`` (map mode) is the match's Gauss-Newton covariance computed with the
+    *nominal* ``sigma_r`` (so it reflects the geometry, not the fault), scaled per component,
+    ``D Sigma D`` with ``D = diag(sqrt(R_scale))``, plus ``diag(R_floor^2)``; ``R_scale`` and
+    ``R_floor`` are calibrated on the simulated errors (``bench/calibrate_consistency.py``): the
+    Gauss-Newton covariance overstates the position error ~1.3x and the heading error ~2x in
+    variance (the matcher's point pairs are better than independent, most of all in rotation,
+    where points metres away pin it); a regression of the squared heading errors on it leaves no
+    floor (a single factor 0.55 with a 0.3 mrad heading floor left the heading at 0.8 of its
+    advertised deviation and the filters' pose NEES at 2.5 of an expected 3). Scan mode advertises the
     match's own uncertainty, from its geometry and its residual (:meth:`_scan_rate_variance`; a
     fixed increment noise was too small in sparse corridors, where the match is 3-7 of its
     standard deviations off along the corridor) plus the interval-mean lag: the output is the mean
@@ -319,8 +323,8 @@ class Ladar:
     R_floor : tuple of float
         Standard deviations ``(m, m, rad)`` added in quadrature to the advertised ones; they cover what the
         Gauss-Newton covariance omits (correspondence errors near corners, linearisation).
-    R_scale : float
-        Factor on the Gauss-Newton covariance (map mode).
+    R_scale : tuple of float
+        Factors on the Gauss-Newton variances of ``(x, y, theta)`` (map mode).
     scan_noise : tuple of float
         Scan mode: the factor on the match's point-to-line covariance and the rotation's standard
         deviation per metre of match residual (rad/m), calibrated on nominal random routes
@@ -342,10 +346,10 @@ class Ladar:
         max_range: float = 10.0,
         sigma_r: float = 0.01,
         mode: str = "map",
-        R_floor: tuple[float, float, float] = (0.0005, 0.0005, 0.0003),
+        R_floor: tuple[float, float, float] = (0.0005, 0.0005, 0.0001),
         degradation: Degradation | None = None,
         max_iterations: int = 8,
-        R_scale: float = 0.55,
+        R_scale: tuple[float, float, float] = (0.55, 0.55, 0.45),
         scan_noise: tuple[float, float] = (1.5, 0.5),
     ) -> None:
         if mode not in ("map", "scan"):
@@ -361,7 +365,9 @@ class Ladar:
         self.mode = mode
         self.kind = "pose" if mode == "map" else "velocity"
         self.max_iterations = int(max_iterations)
-        self.R_scale = float(R_scale)
+        self.R_scale = tuple(float(v) for v in R_scale)
+        self._R_d = np.sqrt(np.array(self.R_scale))
+        self._R_dd = np.outer(self._R_d, self._R_d)
         self.scan_noise = (float(scan_noise[0]), float(scan_noise[1]))
         default_bias = (0.2, -0.15, 0.03) if mode == "map" else (0.1, 0.05)
         self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, default_bias),
@@ -496,7 +502,7 @@ class Ladar:
             self._rate = step / (state.t - self._t)
         self._pose = pose.copy()
         self._t = state.t
-        R = self.R_scale * result.covariance + self._floor
+        R = self._R_dd * result.covariance + self._floor
         z = pose.copy()
         if not faults.faults:
             return Measurement(self.name, self.kind, state.t, z, R, True)
