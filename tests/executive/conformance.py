@@ -139,8 +139,21 @@ class Run:
 
 
 def location_names(lowered, result) -> list[str]:
-    by_config = {(c.group, c.running): name for name, c in lowered.locations.items() if name not in lowered.holds}
-    names = [SAFING if v.branches == ("Safing",) else by_config[(v.group, v.running)] for v in result.visits]
+    """The model's location of each visit: its configuration (group, running goals, planned
+    positions, tactic choices) looked up in the lowering, which the visit's own name must agree with."""
+    from gnc.runtime.executive.results import configuration_key
+
+    by_config = {configuration_key(c.group, c.running, c.position, c.decided): name
+                 for name, c in lowered.locations.items() if name not in lowered.holds}
+    names = []
+    for v in result.visits:
+        if v.branches == ("Safing",):
+            names.append(SAFING)
+            continue
+        (name,) = [n for k, n in by_config.items() if k[:2] == (v.group, v.running) and n == v.name] or [None]
+        assert name is not None, f"the flight names its visit {v.name}, which is no configuration of the model " \
+                                 f"with group {v.group} and running {sorted(v.running)}"
+        names.append(name)
     if result.outcome == "completed":
         names.append(SUCCESS)
     return names
@@ -209,14 +222,12 @@ def model_path(report, lowered, result) -> list[str]:
 
 def admitted(report, lowered, result) -> bool:
     """The run's level changes are ones the model's degradation models can make: every variable that
-    changed has a model or is read by a variable with one (through its rule), and a modelled variable
-    only takes levels its model reaches."""
+    changed has a model or is read only by a variable with one (through its rule:
+    ``Semantics.covered``), and a modelled variable only takes levels its model reaches."""
     from gnc.lowering.elaboration import Semantics
 
     sem = Semantics(report)
-    modelled = set()
-    for name in lowered.degrading:
-        modelled |= sem.depends(name)
+    modelled = sem.covered()
     for name, ranks in lowered_levels(result).items():
         if len(set(ranks)) <= 1:
             continue

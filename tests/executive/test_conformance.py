@@ -147,8 +147,8 @@ def missions(draw):
         text, end = leg(t2, where)
         goals.append(text)
         ends.append(end)
-        if len(set(ends)) > 1:  # the next leg's start must not depend on the choice
-            break
+        # the next leg starts where the tactic taken ended: one configuration per end (a leg of
+        # length zero when the next site is another tactic's end)
         where = ends[0]
     lines.append("goal Mission : maintain position on route\n    elaborates " + " then ".join(steps))
     lines += goals

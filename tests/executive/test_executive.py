@@ -234,6 +234,33 @@ def test_a_dependent_variable_follows_the_variables_it_reads(sensor, noted):
     assert notes == noted
 
 
+def test_a_sensor_health_read_directly_is_not_covered_by_a_degrading_system_health():
+    """``system_health`` degrading stands for the sensors' healths only where its rule reads them: a
+    ``before gps_health == GOOD`` sees GOOD for ever in the model, so a GPS fault leaves the model's
+    assumptions (found by the conformance property: the flight took a tactic the model never has)."""
+    text = """use rover
+site a = (4, 0)
+state system_health : dependent Health =
+    GOOD if gps_health == GOOD and ladar_health >= FAIR
+    FAIR if ladar_health >= FAIR
+    POOR otherwise
+goal Mission : maintain position on route
+    elaborates Go
+goal Go : achieve position
+    tactic Careful
+    tactic Plain
+goal Careful : achieve position at a within 0.5
+    before gps_health == GOOD
+goal Plain : achieve position at a within 0.5
+verify
+    system_health degrades GOOD -> FAIR at s >= 10, FAIR -> POOR at s >= 20, ds in [0, 1], s = 0 initially
+"""
+    m = prepare(analyse_text(text, str(ROOT / "examples" / "direct.gn")))
+    assert m.modelled == {"system_health", "ladar_health"}
+    r = m.fly([Injection("gps", "fail", 0.0)], seed=0)
+    assert [e.message.split()[0] for e in r.events if "verified model" in e.message] == ["gps_health"]
+
+
 def test_a_region_left_by_the_estimate_is_a_fault_and_the_model_says_unsafe():
     """Formerly the executive only noted a region left by the estimate and the model drove the centre
     line, so the two agreed on 'completed' and 'safe' while the rover did cross y = 0.  A region is a

@@ -278,6 +278,31 @@ class Semantics:
                 stack.extend(x.split(".")[0] for x in rule.variables)
         return frozenset(out)
 
+    def covered(self) -> frozenset[str]:
+        """The level variables whose changes the lowered model covers.
+
+        A variable with a degradation model; and a variable that a degrading dependent variable's
+        rule reads (``system_health`` degrading stands for its sensors' healths) as long as nothing
+        else reads it: a goal, a tactic guard, another rule or an unsafe set that reads it directly
+        sees its initial level in the model (it has no automaton of its own), so a change of it is
+        outside the model's assumptions.
+        """
+        degrading = {d.var for d in self.net.verify.degradations}
+        proxied = set().union(*(self.depends(v) for v in degrading)) - degrading
+        direct: set[str] = set()
+        for goal in self.net.goals.values():
+            if isinstance(goal.constraint, ir.LevelSet):
+                direct.add(goal.var)
+            for tactic in goal.tactics:
+                if tactic.guard is not None:
+                    direct |= ir.condition_vars(tactic.guard)
+        for var in self.net.states.values():
+            if var.name not in degrading and isinstance(var.rule, tuple):
+                direct |= {n for case in var.rule if case.when is not None for n in ir.condition_vars(case.when)}
+        for unsafe in self.net.verify.unsafe:
+            direct |= ir.condition_vars(unsafe.when)
+        return frozenset(degrading | (proxied - direct))
+
     def reads(self, goal: ir.Goal) -> frozenset[str]:
         """The state variables ``goal``'s constraint reads (through rules)."""
         if isinstance(goal.constraint, ir.Region):

@@ -23,7 +23,8 @@ from gnc.analysis.schedule import Choice
 from gnc.runtime.bindings import process_noise, rover_limits, rover_truth
 from gnc.runtime.consistency import Consistency
 from gnc.runtime.driver import DriverConfig
-from gnc.runtime.executive.results import COMPLETED, SAFED, TIMEOUT, Event, LegReport, RunResult, Visit
+from gnc.runtime.executive.results import (COMPLETED, SAFED, TIMEOUT, Event, LegReport, RunResult, Visit,
+                                          configuration_key)
 from gnc.runtime.envelope import CRUISE, envelope_warnings, speed_envelope_warnings
 from gnc.runtime.faults import Injection, detection_report, late_injection_warnings
 from gnc.runtime.health import Health
@@ -100,6 +101,10 @@ class _Flight:
         self.before_failed: set[str] = set()
         self.timer_t0: dict[str, float] = {}  # timing constraints started (source time point crossed) -> when
         self.where = mission.start  # the pose's planned point at the current group's start
+        # every controllable variable's planned value at the current group's start, as the
+        # lowering's configurations hold it (to name the visits as the model does)
+        self.planned = {v.name: tuple(v.initial) for v in self.net.states.values()
+                        if v.category == "controllable" and v.initial is not None and not isinstance(v.initial, str)}
         self.drive: tuple[str, WaypointController, LegSpec] | None = None
         self.axis = {name: value for name, (value, _) in mission.axes.items()}
         self.axis_goal: dict[str, tuple[str, float, float]] = {}  # var -> (goal, target, tolerance)
@@ -224,6 +229,7 @@ class _Flight:
             raise _Safe(c.goal, f"{c.goal} does not hold at its start: {self._why(c.goal)}")
         group, running, starting = c.group, c.running, c.starting
         self.group, self.running, self.decided = group, running, c.decided
+        self.planned = self.logic.position_after(self.planned, ending)
         for timer in self.logic.timers():
             if timer.target == c.rank:
                 self.timer_t0.pop(timer.name, None)
@@ -235,7 +241,8 @@ class _Flight:
             if goal.tactics and len(goal.tactics) == 1:
                 self.log(t, "elaborate", f"{g} elaborated ({_elab_text(goal.tactics[0].body)})", g)
             self.log(t, "start", f"{g} started" + (f" ({goal.owner} {goal.origin})" if goal.is_implicit else ""), g)
-        visit = Visit(t, group, running, self.logic.branches(running))
+        key = configuration_key(group, running, self.planned.items(), c.decided)
+        visit = Visit(t, group, running, self.logic.branches(running), self.m.locations.get(key, ""))
         self.visits.append(visit)
         self.log(t, "note", f"location {visit.name} (group {group + 1})")
         for name in visit.branches:
@@ -480,7 +487,7 @@ class _Flight:
                     and m.network.states[name].category != "dependent":
                 self.unmodelled.add(name)
                 self.log(t, "note", f"{name} changed, but the verified model keeps it at its initial "
-                         "level (no 'degrades' for it, or for a variable derived from it, in 'verify')")
+                         "level wherever a condition reads it (it has no 'degrades' of its own in 'verify')")
         self.levels = new_levels
         self._version += 1
 

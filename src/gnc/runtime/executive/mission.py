@@ -20,7 +20,7 @@ from gnc.analysis.report import StaticReport
 from gnc.analysis.schedule import Choice
 from gnc.runtime.bindings import binding_problems, build_sensors, mission_injections, rover_truth
 from gnc.runtime.executive.flight import ExecutiveConfig, fly
-from gnc.runtime.executive.results import RunResult
+from gnc.runtime.executive.results import RunResult, configuration_key
 from gnc.runtime.faults import Injection
 from gnc.runtime.health import Health
 from gnc.runtime.types import Sensor
@@ -74,9 +74,13 @@ class Mission:
         ``|dx/dt| <= hi`` of their ``rate in [lo, hi]``.  Each is a rate-limited integrator driven
         straight at its goal's target, ``x <- x + clip(target - x, -hi dt, hi dt)`` every control
         step, known exactly (no sensor: its estimate is its commanded value).
+    locations : mapping of configuration key to str
+        The lowered model's location name of each configuration (:func:`configuration_key`): the
+        flight's visits carry the names the checker's counterexamples use.  Empty when the network
+        does not lower (the visits are then named after their branch goals).
     modelled : frozenset of str
-        Level variables whose changes the verified model covers: those with a ``degrades`` model
-        and those a modelled dependent variable reads, transitively (``Semantics.depends``).  The
+        Level variables whose changes the verified model covers (``Semantics.covered``): those
+        with a ``degrades`` model, and those only a degrading dependent variable's rule reads.  The
         log notes a change of any other, except of a dependent variable without a model of its
         own: the model evaluates its rule on the levels it tracks, so its change is noted through
         the unmodelled variable it reads (as the conformance oracle judges runs).
@@ -91,6 +95,7 @@ class Mission:
     speed: tuple[float, float]
     axes: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     modelled: frozenset[str] = frozenset()
+    locations: Mapping[tuple, str] = field(default_factory=dict)
 
     @property
     def network(self) -> ir.GoalNetwork:
@@ -223,8 +228,19 @@ def prepare(report: StaticReport) -> Mission:
         leg = world.leg(point_name[a], point_name[b]) if a != b else None
         legs[(goal, a)] = LegSpec(goal, a, b, leg, checked)
     speed = tuple(float(s) for s in (pose.speed or (Fraction(1, 10), Fraction(1))))
-    modelled = frozenset().union(*(logic.depends(d.var) for d in net.verify.degradations))
-    return Mission(report, world, pose.name, start, legs, usv_sensor, speed, axes, modelled)
+    modelled = logic.covered()
+    return Mission(report, world, pose.name, start, legs, usv_sensor, speed, axes, modelled, _location_names(report))
+
+
+def _location_names(report: StaticReport) -> dict[tuple, str]:
+    from gnc.lowering.automata import LoweringError, lower
+
+    try:
+        lowered = lower(report)
+    except LoweringError:  # the flight still flies; its visits are named after their branch goals
+        return {}
+    return {configuration_key(c.group, c.running, c.position, c.decided): name
+            for name, c in lowered.locations.items() if name not in lowered.holds}
 
 
 def _conditions(net: ir.GoalNetwork) -> list[ir.Condition]:

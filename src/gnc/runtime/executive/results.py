@@ -45,6 +45,13 @@ class Event:
         return {"t": round(self.t, 6), "kind": self.kind, "message": self.message, "goal": self.goal}
 
 
+def configuration_key(group: int, running, position, decided) -> tuple:
+    """A configuration's identity, as the lowering's ``Config`` and the flight both know it: the
+    group, the running goals, the controllable variables' planned values at its start and the
+    tactic choices made."""
+    return group, frozenset(running), tuple(sorted(position)), frozenset(decided)
+
+
 @dataclass(frozen=True, slots=True)
 class Visit:
     """A configuration the executive entered: group ``group`` (0-based) with its running goals."""
@@ -53,11 +60,13 @@ class Visit:
     group: int
     running: frozenset[str]
     branches: tuple[str, ...]
+    location: str = ""  # the lowered model's name of this configuration ("": none was lowered)
 
     @property
     def name(self) -> str:
-        """The location's name as the lowering spells it (branch goals joined by ``_``)."""
-        return "_".join(self.branches) or f"Group{self.group + 1}"
+        """The location's name in the lowered model (``ToB2_2``: the second configuration whose branch
+        goal is ``ToB2``); without a model, the branch goals joined by ``_``."""
+        return self.location or "_".join(self.branches) or f"Group{self.group + 1}"
 
 
 @dataclass(frozen=True, slots=True)
