@@ -75,8 +75,10 @@ class LinExpr:
             if type(c) is not Fraction:
                 c = as_fraction(c)
             acc[name] = acc[name] + c if name in acc else c
-        return LinExpr(tuple(sorted((n, c) for n, c in acc.items() if c != 0)),
-                       const if type(const) is Fraction else as_fraction(const), span)
+        terms = [(n, c) for n, c in acc.items() if c]
+        if len(terms) > 1:
+            terms.sort()
+        return LinExpr(tuple(terms), const if type(const) is Fraction else as_fraction(const), span)
 
     @staticmethod
     def var(name: str, coeff: Number = 1, span: Span | None = None) -> "LinExpr":

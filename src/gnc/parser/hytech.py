@@ -257,7 +257,7 @@ def read_hytech_fast(text: str, file: str = "<input>") -> System | None:
         return None
     try:
         return _Reader(file).build(tree)
-    except (GncError, RecursionError):
+    except Exception:  # an error (GncError), deep recursion, or a bug of the fast path: LALR decides
         return None
 
 

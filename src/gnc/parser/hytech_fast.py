@@ -155,6 +155,8 @@ def parse(text: str, file: str):
         return _Parser(text, file).program()
     except (Reject, RecursionError):
         return None
+    except Exception:  # a bug of the fast path must not be the user's: the LALR path reads the text
+        return None
 
 
 class _Parser:
