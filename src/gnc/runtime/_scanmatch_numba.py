@@ -290,7 +290,13 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
             for o in range(-k, k + 1):
                 j = c0 + o
                 if wraps:
-                    j = j % n_beams
+                    # j % n_beams without an integer division (c0 is in [0, n_beams], |o| small)
+                    if j < 0:
+                        j += n_beams
+                    elif j >= n_beams:
+                        j -= n_beams
+                    if j < 0 or j >= n_beams:
+                        j = j % n_beams
                     r = ref_r[j]
                 elif j < 0 or j >= n_beams:
                     j = min(max(j, 0), n_beams - 1)
