@@ -33,14 +33,15 @@ SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[Healt
 BOUND = 400
 
 
-def _phase1(system):
+def _phase1(system, closed=False):
     product = search.Product(system)
     passed = search.Search(product, discrete_dims=tuple(
         i for i, k in enumerate(product.space.kinds) if k == "discrete"))
-    return product, overapproximate(system, product, passed, search.Targets(product, system), 2000, None)
+    return product, overapproximate(system, product, passed, search.Targets(product, system), 2000, None,
+                                    closed=closed)
 
 
-def _point(product, values):
+def _point(product, values, closed=False):
     from math import lcm
 
     from ppl import Generator_System, Linear_Expression, Variable, point
@@ -53,19 +54,24 @@ def _point(product, values):
         expr += int(values[n] * m) * Variable(i)
     gs = Generator_System()
     gs.insert(point(expr, m))
+    if closed:
+        from ppl import C_Polyhedron
+
+        return polyhedra.from_generators(gs, product.space.dim, C_Polyhedron)
     return polyhedra.from_generators(gs, product.space.dim)
 
 
 @SETTINGS
-@given(small_systems(), st.integers(0, 2**32 - 1))
-def test_the_hull_contains_every_simulated_state(system, seed):
-    product, hull = _phase1(system)
+@given(small_systems(), st.integers(0, 2**32 - 1), st.booleans())
+def test_the_hull_contains_every_simulated_state(system, seed, closed):
+    """Both variants of phase 1, NNC and closed (:class:`~.overapprox.ClosedView`), contain every run."""
+    product, hull = _phase1(system, closed)
     if not hull.complete:
         return
     rng = np.random.default_rng(seed)
     for _ in range(6):
         for visit in simulate(system, rng):
-            pt = _point(product, visit.values)
+            pt = _point(product, visit.values, closed)
             assert any(locs == visit.locs and H.contains(pt) for (locs, _), H in hull.polyhedra.items()), visit
             if in_unsafe(system, visit):
                 assert not hull.safe
@@ -90,6 +96,27 @@ def test_two_phase_answers_exactly_as_the_exact_fixpoint(system):
     assert both.unsafe_parameters == exact.unsafe_parameters
     if both.counterexample is not None:
         assert replay(system, both.counterexample) == []
+
+
+@SETTINGS
+@given(small_systems())
+def test_a_closed_phase_one_proof_is_never_contradicted(system):
+    _product, hull = _phase1(system, closed=True)
+    if not (hull.complete and hull.safe):
+        return
+    exact = fixpoint.check(system, max_states=BOUND, timeout=5.0, two_phase=False)
+    assert exact.verdict != "unsafe"
+
+
+def test_closed_phase_one_answers_the_lowered_multi_fault_mission():
+    from gnc.lowering.automata import lower
+    from gnc.pipeline import analyse_file
+
+    system = lower(analyse_file(ROOT / "examples" / "multi_fault.gn")).system
+    assert fixpoint.closed_first(system)
+    _product, hull = _phase1(system, closed=True)
+    assert hull.complete and hull.safe
+    assert not fixpoint.closed_first(read_hytech_file(str(ROOT / "examples" / "hytech" / "fischer_safe.hy")))
 
 
 def test_phase_one_answers_the_shipped_safe_models():

@@ -99,7 +99,15 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
         search = Search(product, discrete_dims=tuple(
             i for i, k in enumerate(product.space.kinds) if k == "discrete"))
         deadline = None if timeout is None else t0 + timeout / 2
-        hull = overapproximate(system, product, search, Targets(product, system), max_states, deadline)
+        targets = Targets(product, system)
+        hull = None
+        if closed_first(system):
+            # closed polyhedra first (a coarser over-approximation, several times cheaper), up to
+            # the first bucket that meets the unsafe region; then the NNC one
+            hull = overapproximate(system, product, search, targets, max_states, deadline, closed=True,
+                                   stop_at_hit=True)
+        if hull is None or not (hull.complete and hull.safe):
+            hull = overapproximate(system, product, search, targets, max_states, deadline)
         info.update(hull_polyhedra=hull.buckets, hull_iterations=hull.processed,
                     hull_widenings=hull.widened, hull_seconds=round(hull.seconds, 6))
         if hull.complete and hull.safe:
@@ -114,6 +122,19 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
     info["phase"] = PHASES[1]
     out = explore(system, max_states=max_states, timeout=timeout, relevant=relevant, product=product, t0=t0)
     return out, info
+
+
+def closed_first(system: System) -> bool:
+    """Whether phase 1 tries closed polyhedra first: no guard has a strict constraint.
+
+    The closure of a strict guard meets its complement's on the boundary (``g < 8`` and ``g >= 8``
+    both hold at ``g = 8``), so the closed hulls of such models grow more and widen (the platoon
+    family: twice the iterations) or meet the unsafe region where the NNC ones do not (the chain:
+    ``s < alpha``).  Strictness in the initial region, the invariants or the unsafe region costs
+    the closures little (``examples/multi_fault.gn``: ``alpha < beta``, ``0 < gamma``).
+    """
+    return not any(c.rel in ("<", ">") for a in system.automata for loc in a.locations
+                   for t in loc.transitions for c in t.guard)
 
 
 def check(system: System, max_states: int = 100_000, timeout: float | None = None, two_phase: bool = True):

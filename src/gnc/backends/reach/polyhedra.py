@@ -164,28 +164,29 @@ def moving_invariant(inv: Sequence[Constraint], rays, index: Mapping[str, int], 
     return polyhedron(dim, constraints_to_ppl(keep, index)) if keep else None
 
 
-def from_generators(gs, dim: int):
-    """An NNC polyhedron of exactly ``dim`` dimensions from generators.
+def from_generators(gs, dim: int, cls=None):
+    """A polyhedron (NNC, or of class ``cls``) of exactly ``dim`` dimensions from generators.
 
     ``NNC_Polyhedron(gs)`` would infer the dimension from the highest non-zero coefficient, and
     embedding the missing ones would leave them unconstrained instead of at their zero value.
     """
-    from ppl import NNC_Polyhedron
+    if cls is None:
+        from ppl import NNC_Polyhedron as cls
 
-    P = NNC_Polyhedron(dim, "empty")
+    P = cls(dim, "empty")
     P.add_generators(gs)
     return P
 
 
 def elapse(P, rays):
     """``P (+) cone(R)`` from generators; ``rays is None``: time cannot pass."""
-    from ppl import Generator_System, NNC_Polyhedron
+    from ppl import Generator_System
 
     if rays is None or not rays or P.is_empty():
-        return NNC_Polyhedron(P)
+        return type(P)(P)
     # Adding the rays to P's own generators inside PPL: no round trip of P's generators through
     # Python objects (which costs more than the elapse itself on 10-dimensional states).
-    E = NNC_Polyhedron(P)
+    E = type(P)(P)
     gs = Generator_System()
     for r in rays:
         gs.insert(r)
@@ -226,10 +227,8 @@ def affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, i
     ``fixed``: variables known to take one value throughout ``P`` (the discrete values of the
     state's key), which makes a constant reset of them an invertible translation.
     """
-    from ppl import NNC_Polyhedron
-
     if not resets:
-        return NNC_Polyhedron(P)
+        return type(P)(P)
     fast = native_affine_image(P, resets, index, fixed or {})
     if fast is not None:
         return fast
@@ -238,10 +237,10 @@ def affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, i
 
 def generator_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int):
     """The reset image of ``P`` computed generator by generator (any rational affine reset)."""
-    from ppl import Generator_System, NNC_Polyhedron, closure_point, line, point, ray
+    from ppl import Generator_System, closure_point, line, point, ray
 
     if not resets or P.is_empty():
-        return NNC_Polyhedron(P)
+        return type(P)(P)
     assigned = {index[v]: e for v, e in resets}
     gs = Generator_System()
     for g in P.minimized_generators():
@@ -267,7 +266,7 @@ def generator_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapp
                 gs.insert(ray(expr))
         elif not expr.is_zero():
             gs.insert(line(expr))
-    return from_generators(gs, dim)
+    return from_generators(gs, dim, type(P))  # a closed P has no closure points: its image neither
 
 
 def native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int],
@@ -283,7 +282,7 @@ def native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping
     a conversion to generators (the discrete-level resets of a lowered goal network).  Anything else (rational coefficients, chained reads) returns
     ``None`` and is mapped generator by generator by :func:`affine_image`.
     """
-    from ppl import NNC_Polyhedron, Variable
+    from ppl import Variable
 
     constant = [(v, e.const) for v, e in resets if e.is_constant()]
     moving = [(v, e) for v, e in resets if not e.is_constant()]
@@ -293,7 +292,7 @@ def native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping
             return None
         if any(n in assigned and n != v for n, _ in e.coeffs):
             return None
-    Q = NNC_Polyhedron(P)
+    Q = type(P)(P)
     for v, e in moving:
         Q.affine_image(Variable(index[v]), ppl_expr({index[n]: int(q) for n, q in e.coeffs}, int(e.const)))
     for v, c in constant:
@@ -311,11 +310,32 @@ def native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping
 
 
 def intersect(P, Q):
-    from ppl import NNC_Polyhedron
-
-    R = NNC_Polyhedron(P)
+    R = type(P)(P)
     R.intersection_assign(Q)
     return R
+
+
+def closed_constraint(c):
+    """The topological closure of a PPL constraint (``e > 0`` becomes ``e >= 0``)."""
+    from ppl import Linear_Expression, Variable
+
+    e = Linear_Expression(c.inhomogeneous_term())
+    for i, a in enumerate(c.coefficients()):
+        if a != 0:
+            e += a * Variable(i)
+    return e == 0 if c.is_equality() else e >= 0
+
+
+def closure(P):
+    """The topological closure of an NNC polyhedron, as a closed (``C_Polyhedron``) polyhedron."""
+    from ppl import C_Polyhedron
+
+    C = C_Polyhedron(P.space_dimension(), "universe")
+    if P.is_empty():
+        return C_Polyhedron(P.space_dimension(), "empty")
+    for c in P.minimized_constraints():
+        C.add_constraint(closed_constraint(c))
+    return C
 
 
 _INF = float("inf")

@@ -183,7 +183,7 @@ class Probe:
         """The supremum of the dwell in ``node`` when it is bounded (a time-lock), else ``None``."""
         from ppl import Linear_Expression, NNC_Polyhedron, Variable
 
-        from gnc.backends.reach.polyhedra import constraints_to_ppl, ppl_constraint
+        from gnc.backends.reach.polyhedra import closed_constraint, constraints_to_ppl, ppl_constraint
 
         if self.modes(node.locs) == ("zero",):
             return Fraction(0)
@@ -193,7 +193,7 @@ class Probe:
         # the closure of the path engine's "general" step: y (exit), delta (n..2n-1), t (2n)
         Z = NNC_Polyhedron(n, "universe")
         for c in node.entry.minimized_constraints():
-            Z.add_constraint(_closed(c))
+            Z.add_constraint(closed_constraint(c))
         Z.add_space_dimensions_and_embed(n + 1)
         for i in range(n):
             Z.affine_image(Variable(i), Variable(i) + Variable(n + i))
@@ -204,7 +204,7 @@ class Probe:
             Z.add_constraint(ppl_constraint(coeffs, Fraction(0), {"<": "<=", ">": ">="}.get(c.rel, c.rel)))
         Z.add_constraint(Variable(2 * n) >= 0)
         for c in constraints_to_ppl(data.invariant_constraints, index):
-            Z.add_constraint(_closed(c))
+            Z.add_constraint(closed_constraint(c))
         if Z.is_empty():
             return None
         got = Z.maximize(Linear_Expression(Variable(2 * n)))
@@ -311,17 +311,6 @@ class Probe:
             if not G.is_empty():
                 return True
         return False
-
-
-def _closed(c):
-    """The non-strict version of a PPL constraint."""
-    from ppl import Linear_Expression, Variable
-
-    e = Linear_Expression(c.inhomogeneous_term())
-    for i, a in enumerate(c.coefficients()):
-        if a != 0:
-            e += a * Variable(i)
-    return e == 0 if c.is_equality() else e >= 0
 
 
 def explore(system: System, limits, watch_blocking: bool = True, hits: bool = True):

@@ -173,6 +173,10 @@ class Product:
         shared = frozenset(e for e, n in uses.items() if n > 1)
         return LocData(invariant, tuple(inv), tuple(rates), cone, jumps, closed_bounded, moving, shared)
 
+    def invariant_of(self, locs: tuple[str, ...]):
+        """The invariant polyhedron of ``locs`` (the view :func:`jump_image` asks; see :mod:`.overapprox`)."""
+        return self.data(locs).invariant
+
     def ppl(self, constraints: Iterable[Constraint]) -> list:
         """PPL constraints of IR constraints, each converted once per product."""
         out = []
@@ -262,12 +266,10 @@ def time_pieces(P, data: "LocData", index: Mapping[str, int], dim: int) -> list[
     ``"positive"``: ``P`` itself and the positive-time successors, when ``cone(R)`` from
     generators would add closure points (``R`` unbounded or with strict constraints).
     """
-    from ppl import NNC_Polyhedron
-
     if data.rate_rays is None:
         return [("zero", P)]
     if not data.rate_rays:
-        return [("any", NNC_Polyhedron(P))]  # R = {0}: time passes and nothing moves; P <= I
+        return [("any", type(P)(P))]  # R = {0}: time passes and nothing moves; P <= I
     if data.closed_bounded:
         E = elapse(P, data.rate_rays)
         if data.moving_invariant is not None:
@@ -280,7 +282,7 @@ def time_pieces(P, data: "LocData", index: Mapping[str, int], dim: int) -> list[
     return pieces
 
 
-def moves_possible(poly, jump, cache: dict, product, shared: frozenset) -> bool:
+def moves_possible(poly, jump, cache: dict, product, shared: frozenset, view=None) -> bool:
     """``False`` when the guard of one automaton's edge in the joint ``jump`` is disjoint from ``poly``.
 
     The joint guard is the conjunction of the moving automata's guards, so the jump's image is
@@ -292,15 +294,14 @@ def moves_possible(poly, jump, cache: dict, product, shared: frozenset) -> bool:
     """
     if len(jump.moves) < 2 or not shared:
         return True
-    from ppl import NNC_Polyhedron
-
+    view = product if view is None else view
     for _, t in jump.moves:
         if not t.guard or id(t) not in shared:
             continue
         ok = cache.get(id(t))
         if ok is None:
-            G = NNC_Polyhedron(poly)
-            for c in product.edge_guard(t):
+            G = type(poly)(poly)
+            for c in view.edge_guard(t):
                 G.add_constraint(c)
             ok = cache[id(t)] = not G.is_empty()
         if not ok:
@@ -308,7 +309,7 @@ def moves_possible(poly, jump, cache: dict, product, shared: frozenset) -> bool:
     return True
 
 
-def jump_image(poly, jump, guards: dict, product, dim: int, fixed, images: dict | None = None):
+def jump_image(poly, jump, guards: dict, product, dim: int, fixed, images: dict | None = None, view=None):
     """The states a jump leads to from ``poly``: guard, resets, then the target's invariant.
 
     One operator for both phases (the exact search and the over-approximation).  ``guards``
@@ -320,10 +321,10 @@ def jump_image(poly, jump, guards: dict, product, dim: int, fixed, images: dict 
     ``G_pre``: the joint jumps of a synchronised label (the edge choices of every automaton,
     which reset the same clock) cost one reset image instead of one each.  No emptiness test
     before the image: the image of an empty set is empty, and the caller's one test afterwards
-    saves a conversion per jump.
+    saves a conversion per jump.  ``view`` (default: ``product``) gives the PPL constraints and the
+    target invariant (phase 1's closed variant passes closed ones, with ``guards`` of its own).
     """
-    from ppl import NNC_Polyhedron
-
+    view = product if view is None else view
     split = guards.get(id(jump))
     if split is None:
         assigned = {v for v, _ in jump.resets}
@@ -331,21 +332,21 @@ def jump_image(poly, jump, guards: dict, product, dim: int, fixed, images: dict 
         post = tuple(c for c in jump.guard if c not in pre)
         # one small integer per distinct (resets, G_pre): the key of the shared reset images
         keys = guards.setdefault("reset keys", {})
-        split = guards[id(jump)] = (keys.setdefault((jump.resets, pre), len(keys)), product.ppl(pre),
-                                    product.ppl(post))
+        split = guards[id(jump)] = (keys.setdefault((jump.resets, pre), len(keys)), view.ppl(pre),
+                                    view.ppl(post))
     key, pre_ppl, post_ppl = split
     R = images.get(key) if images is not None and jump.resets else None
     if R is None:
-        G = NNC_Polyhedron(poly)
+        G = type(poly)(poly)
         for c in pre_ppl:
             G.add_constraint(c)
         R = affine_image(G, jump.resets, product.index, dim, fixed)
         if images is not None and jump.resets:
             images[key] = R
-    P = NNC_Polyhedron(R)
+    P = type(R)(R)
     for c in post_ppl:
         P.add_constraint(c)
-    P.intersection_assign(product.data(jump.target).invariant)
+    P.intersection_assign(view.invariant_of(jump.target))
     return P
 
 
