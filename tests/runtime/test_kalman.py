@@ -172,6 +172,32 @@ def test_empty_healthy_set_dead_reckons_from_the_last_estimate():
     assert later.P[0, 0] > dr.P[0, 0]
 
 
+def test_losing_every_position_sensor_reseeds_the_rate_only_filter_from_the_last_estimate():
+    # scan mode: gps (position) and two rate sensors; the filter of the rate sensors has
+    # dead-reckoned from the start, the all-sensor filter had the GPS until the vote dropped it
+    sensors = [("gps", "position"), ("ladar", "velocity"), ("odometry", "velocity")]
+    bank = FilterBank(sensors, [0.0, 0.0, 0.0, 0.5, 0.0], np.eye(5) * 0.01)
+    for k in range(1, 30):
+        t = 0.1 * k
+        bank.update(_meas("gps", "position", t, [0.5 * t + 0.3, 0.2], np.eye(2) * 1e-4))
+    full = bank.select({"gps", "ladar", "odometry"})
+    rates = bank.mask_of({"ladar", "odometry"})
+    assert abs(bank.x[rates, 0] - full.x[0]) > 0.2  # never saw the GPS
+    est = bank.select({"ladar", "odometry"})
+    np.testing.assert_allclose(est.x, full.x)
+    np.testing.assert_allclose(est.P, full.P)
+    # a filter that observes position keeps its own state; so does a switch between rate filters
+    bank.update(_meas("gps", "position", 3.0, [1.8, 0.2], np.eye(2) * 1e-4))
+    gps_only = bank.mask_of({"gps"})
+    before = bank.x[gps_only].copy()
+    bank.select({"gps"})
+    np.testing.assert_array_equal(bank.x[gps_only], before)
+    odo = bank.mask_of({"odometry"})
+    before = bank.x[odo].copy()
+    bank.select({"odometry"})  # {gps} -> {odometry}: not a subset, not re-seeded
+    np.testing.assert_array_equal(bank.x[odo], before)
+
+
 def test_chi2_quantile_matches_known_values():
     # Tabulated chi-square quantiles.
     assert chi2_quantile(0.95, 1) == pytest.approx(3.841459, rel=1e-6)

@@ -403,6 +403,8 @@ class FilterBank:
         self._ramp_t = float(t0)  # ... at this time
         self._u: tuple[float, float] | None = None
         self._profile = (float(x0[3]), float(x0[4]))
+        #: the sensors that observe position (a bitmask): a filter without any dead-reckons
+        self._absolute_mask = sum(1 << j for j, (_, kind) in enumerate(sensors) if kind in ("position", "pose"))
         self._kernels = _load_kernels(backend)
         #: ``"numba"`` or ``"numpy"``: which implementation runs the filters.
         self.backend = "numpy" if self._kernels is None else "numba"
@@ -797,13 +799,22 @@ class FilterBank:
         When ``healthy`` is empty, the dead-reckoning row ``0`` is used: on entering that state it is
         re-seeded from the previously selected filter, then propagated without measurements, and the
         estimate is flagged ``dead_reckoning``.
+
+        Likewise a switch to a filter of some of the previous filter's sensors none of which
+        observes position (speed and turn-rate sensors only: odometry, a scan-to-scan LADAR)
+        re-seeds it from the previous filter: its own position has been dead-reckoned since the
+        start, while the previous filter's had the lost absolute sensor until the vote dropped it
+        (scan mode, GPS failing at 8 s: the filter of LADAR and odometry took over with 8 s more of
+        dead reckoning, 6/50 runs left a corridor, 3/50 after re-seeding).
         """
         index = int(healthy) if isinstance(healthy, (int, np.integer)) else self.mask_of(healthy)
         if not 0 <= index < self.n_rows:
             raise ValueError(f"healthy: bitmask {index} out of range for {self.n_sensors} sensors")
-        if index == 0 and self._selected != 0:
-            self.x[0] = self.x[self._selected]
-            self.P[0] = self.P[self._selected]
+        prev = self._selected
+        if index != prev and (index == 0 or (index & self._absolute_mask == 0 and prev & self._absolute_mask
+                                             and index & prev == index)):
+            self.x[index] = self.x[prev]
+            self.P[index] = self.P[prev]
         self._selected = index
         x = self.x[index].copy()
         x[_THETA] = wrap_angle(x[_THETA])

@@ -329,6 +329,13 @@ class Ladar:
         Scan mode: the factor on the match's point-to-line covariance and the rotation's standard
         deviation per metre of match residual (rad/m), calibrated on nominal random routes
         (:meth:`_scan_rate_variance`).
+    scan_residual_max : float
+        Scan mode: the largest match residual (m) the advertised ``R`` grants the scene (the
+        reference's sampling: 90-95% of nominal matches on random routes stay below 3 cm); the
+        filters' gain weighs a match by its whole residual (``R_gain``), the vote's statistics
+        by at most this one, so that a noisy or degraded LADAR, whose residual grows with its
+        noise, still reads as too far from the others (a degradation's 0.1 m/s bias was within
+        one advertised deviation when ``R`` followed the whole residual: 0/50 detected).
     degradation : Degradation
         The ``degrade`` fault (default ``k = 5``, bias ``(0.2 m, -0.15 m, 0.03 rad)``).
     max_iterations : int
@@ -351,6 +358,7 @@ class Ladar:
         max_iterations: int = 8,
         R_scale: tuple[float, float, float] = (0.55, 0.55, 0.45),
         scan_noise: tuple[float, float] = (1.5, 0.5),
+        scan_residual_max: float = 0.03,
     ) -> None:
         if mode not in ("map", "scan"):
             raise ValueError(f"mode must be 'map' or 'scan', got {mode!r}")
@@ -369,6 +377,7 @@ class Ladar:
         self._R_d = np.sqrt(np.array(self.R_scale))
         self._R_dd = np.outer(self._R_d, self._R_d)
         self.scan_noise = (float(scan_noise[0]), float(scan_noise[1]))
+        self.scan_residual_max = float(scan_residual_max)
         default_bias = (0.2, -0.15, 0.03) if mode == "map" else (0.1, 0.05)
         self.degradation = _checked(degradation if degradation is not None else Degradation(5.0, default_bias),
                                     3 if mode == "map" else 2)
@@ -563,12 +572,19 @@ class Ladar:
         arc = chord * (half / math.sin(half)) if abs(half) > 1e-9 else chord
         v = math.copysign(arc, float(inc[0])) / dt
         w = float(inc[2]) / dt
-        Rv, Rw = self._scan_rate_variance(result, inc, chord, dt)
+        # the gain weighs the match by its whole residual (R_gain); the vote reads a residual beyond
+        # scan_residual_max as the sensor's, not the scene's (R at that residual level)
+        Gv, Gw = self._scan_rate_variance(result, inc, chord, dt)
+        cap = self.scan_residual_max
+        f = min(1.0, cap * cap / max(result.rms * result.rms, 2.0 * self.sigma_r**2))
+        Rv, Rw = Gv * f, Gw * f
         if self._last_rate is not None:
             # lag of an interval mean: about half the change since the last output, less its noise
             lv, lw = 0.5 * (v - self._last_rate[0]), 0.5 * (w - self._last_rate[1])
             Rv += max(0.0, lv * lv - Rv)
             Rw += max(0.0, lw * lw - Rw)
+            Gv += max(0.0, lv * lv - Gv)
+            Gw += max(0.0, lw * lw - Gw)
         self._last_rate = (v, w)
         pose = compose(self._ref_pose, inc)
         if self._pose is not None:
@@ -578,9 +594,10 @@ class Ladar:
         self._last_scan, self._ref_pose, self._t, self._pose = scan, guess, t, pose
         z = np.array([v, w])
         R = np.array([[Rv, 0.0], [0.0, Rw]])
+        R_gain = None if f == 1.0 else np.array([[Gv, 0.0], [0.0, Gw]])
         if not self.faults.faults:
-            return Measurement(self.name, self.kind, t, z, R, True)
-        return self.faults.apply(self.name, self.kind, t, z, R, rng)
+            return Measurement(self.name, self.kind, t, z, R, True, R_gain)
+        return self.faults.apply(self.name, self.kind, t, z, R, rng, R_gain=R_gain)
 
 
 def _propagate(a: np.ndarray, inc: np.ndarray, cov_a: np.ndarray, cov_inc: np.ndarray) -> np.ndarray:
