@@ -255,7 +255,11 @@ goal Plain : achieve position at a within 0.5
 verify
     system_health degrades GOOD -> FAIR at s >= 10, FAIR -> POOR at s >= 20, ds in [0, 1], s = 0 initially
 """
-    m = prepare(analyse_text(text, str(ROOT / "examples" / "direct.gn")))
+    from gnc.lowering.automata import lower
+
+    report = analyse_text(text, str(ROOT / "examples" / "direct.gn"))
+    assert [n.split()[0] for n in lower(report).notes] == ["'gps_health'"]  # the check says so too
+    m = prepare(report)
     assert m.modelled == {"system_health", "ladar_health"}
     r = m.fly([Injection("gps", "fail", 0.0)], seed=0)
     assert [e.message.split()[0] for e in r.events if "verified model" in e.message] == ["gps_health"]

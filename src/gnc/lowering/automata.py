@@ -500,6 +500,13 @@ class _Lowering:
             raise LoweringError(refusals)
         self._setup_variables()
         self._setup_degrading()
+        for name in sorted(self.sem.stands_in()):
+            by = sorted(d.var for d in self.net.verify.degradations if name in self.sem.depends(d.var))
+            initial = self.net.states[name].initial
+            self.notes.append(f"'{name}' has no 'degrades' of its own: {' and '.join(by)} stands for it where "
+                              f"{'their rules read' if len(by) > 1 else 'its rule reads'} it, but the "
+                              f"conditions that read '{name}' directly see it at {initial} in the model "
+                              f"(add '{name} degrades ...' to 'verify' to verify its faults there)")
         if self.errors:
             raise LoweringError(self.errors)
         labels = [(d, level, label) for d in self.degrading.values() for level, label in d.labels.items()]

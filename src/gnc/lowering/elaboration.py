@@ -288,7 +288,20 @@ class Semantics:
         outside the model's assumptions.
         """
         degrading = {d.var for d in self.net.verify.degradations}
-        proxied = set().union(*(self.depends(v) for v in degrading)) - degrading
+        return frozenset(degrading | (self._proxied() - self._read_directly()))
+
+    def stands_in(self) -> frozenset[str]:
+        """Variables that a degrading dependent variable stands for but a condition reads directly
+        (the model keeps them at their initial level there: the lowering notes it)."""
+        return frozenset(self._proxied() & self._read_directly())
+
+    def _proxied(self) -> set[str]:
+        degrading = {d.var for d in self.net.verify.degradations}
+        return set().union(*(self.depends(v) for v in degrading)) - degrading
+
+    def _read_directly(self) -> set[str]:
+        """Variables read by a goal, a tactic guard, a non-degrading rule or an unsafe set."""
+        degrading = {d.var for d in self.net.verify.degradations}
         direct: set[str] = set()
         for goal in self.net.goals.values():
             if isinstance(goal.constraint, ir.LevelSet):
@@ -301,7 +314,7 @@ class Semantics:
                 direct |= {n for case in var.rule if case.when is not None for n in ir.condition_vars(case.when)}
         for unsafe in self.net.verify.unsafe:
             direct |= ir.condition_vars(unsafe.when)
-        return frozenset(degrading | (proxied - direct))
+        return direct
 
     def reads(self, goal: ir.Goal) -> frozenset[str]:
         """The state variables ``goal``'s constraint reads (through rules)."""
