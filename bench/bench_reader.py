@@ -10,7 +10,8 @@ Per model: its tokens, then for each path (``lalr``: lark's parser and the reade
 ``read_hytech_fast``) the CPU seconds of one read (the best of ``--repeat``, ``time.process_time``,
 lark's tables already loaded) and the microseconds per token, split into parsing (text to the
 reader's tree) and the rest (tree to IR, the same code for both); the last column is lalr / fast.
-``chain N=133`` has the 400-disjunct unsafe region (1 + 3N disjuncts).
+``chain N=133`` has the 400-disjunct unsafe region (1 + 3N disjuncts); "asked twice" adds the
+``print ... hide non_parameters in ... endhide`` of the same question, as HyTech files often do.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ def models() -> list[tuple[str, str]]:
 
     out = [(f"chain N={n}", families.chain(n)) for n in (32, 64, 128, 256)]
     out.append(("chain N=133 (400 disjuncts)", families.chain(133)))
+    out.append(("the same, asked twice", families.chain(133) + "print omit all locations hide non_parameters in "
+                "reach forward from init_reg endreach & final_reg endhide;\n"))
     out.append(("chain-u N=128", families.chain(128, unsafe=True)))
     out.append(("ttes N=20 (380 disjuncts)", families.ttes(20)))
     out.append(("fischer N=6", families.fischer(6)))

@@ -849,6 +849,7 @@ class _Reader:
             return Region(), Region()
         init = questions[0][0].init
         unsafe: list[_Disj] = list(questions[0][0].restrict)
+        known = {_disjunct_key(u) for u in unsafe}
         for value, span in questions[1:]:
             if _canon(value.init) != _canon(init):
                 self.bag.error("HY117", "reachability questions from different initial regions; gnc checks one "
@@ -856,7 +857,9 @@ class _Reader:
                 continue
             # the same question asked twice (`if empty(...)` and `print ... hide`) is asked once
             for d in value.restrict:
-                if _canon([d]) not in [_canon([u]) for u in unsafe]:
+                key = _disjunct_key(d)
+                if key not in known:  # (a set: a list scan made 400 disjuncts asked twice cost 0.4 s)
+                    known.add(key)
                     unsafe.append(d)
         return (self._to_region(init, automata, questions[0][0].span),
                 self._to_region(unsafe, automata, questions[0][1]))
@@ -891,6 +894,12 @@ def _canon(disjuncts: list[_Disj]) -> list:
         (sorted((a, sorted(ls)) for a, ls in locs.items()), sorted(repr(c) for c in cons))
         for locs, cons, _span in disjuncts
     )
+
+
+def _disjunct_key(disjunct: _Disj) -> tuple:
+    """``_canon([disjunct])`` as a hashable value, with the same equality."""
+    locs, cons, _span = disjunct
+    return (tuple(sorted((a, tuple(sorted(ls))) for a, ls in locs.items())), tuple(sorted(repr(c) for c in cons)))
 
 
 def _kind(node: _Node) -> str:
