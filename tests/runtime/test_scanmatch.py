@@ -201,6 +201,38 @@ def test_paper_world_makes_every_pose_along_the_route_observable():
             assert sd[:2].max() < 0.005 and sd[2] < 0.003, (leg.name, s, sd)
 
 
+def _fan_scan(world: World, pose: np.ndarray, sigma: float, rng: np.random.Generator, fov: float, beams: int,
+              max_range: float) -> Scan:
+    """A scan of a fan of ``beams`` over ``fov`` centred on the heading (the Ladar's geometry)."""
+    full = abs(fov - 2.0 * math.pi) < 1e-12
+    inc = fov / beams if full else fov / (beams - 1)
+    lo = -math.pi if full else -0.5 * fov
+    r = world.cast_fan(pose[:2], pose[2] + lo, inc, beams, max_range) + sigma * rng.standard_normal(beams)
+    r[r <= 0.0] = np.inf
+    return Scan(lo, inc, r)
+
+
+@pytest.mark.parametrize("rule", ["idc", "closest"])
+@pytest.mark.parametrize("fov, beams, max_range", [(1.5 * math.pi, 135, 10.0), (2.0 * math.pi, 180, 4.0)])
+def test_compiled_scan_matching_agrees_with_numpy_on_other_fans(rule, fov, beams, max_range):
+    """The same agreement on a 270-degree fan (no wrap-around of the bearing window) and on a fine,
+    short-range full circle (many beams without a return)."""
+    pytest.importorskip("numba")
+    w = paper_world()
+    rng = np.random.default_rng(13)
+    for _ in range(25):
+        a = np.array([rng.uniform(-1.0, 7.0), rng.uniform(-4.0, 4.0), rng.uniform(-3.0, 3.0)])
+        inc = np.array([0.15, 0.05, 0.1]) * rng.standard_normal(3)
+        s1 = _fan_scan(w, a, 0.01, rng, fov, beams, max_range)
+        s2 = _fan_scan(w, compose(a, inc), 0.01, rng, fov, beams, max_range)
+        guess = inc + 0.02 * rng.standard_normal(3)
+        ref = match_scans(s1, s2, guess, rule=rule, sigma=0.01)
+        got = match_scans(s1, s2, guess, rule=rule, sigma=0.01, compiled=True)
+        assert (got.iterations, got.inliers, got.converged) == (ref.iterations, ref.inliers, ref.converged)
+        np.testing.assert_allclose(got.pose, ref.pose, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-9, atol=1e-18)
+
+
 @pytest.mark.parametrize("rule", ["idc", "closest"])
 def test_compiled_scan_matching_agrees_with_numpy(rule):
     """The compiled iterations (numba) reach the numpy path's match: the same iterations, inliers and
