@@ -123,9 +123,30 @@ def _pairwise(a, n):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _closest(qx, qy, ref, xs, order, link, foot, dist):  # pragma: no cover - compiled
+def _nearest_side(ref, xs, order, x, y, start, step, best, bi):  # pragma: no cover - compiled
+    """Walk the ``x``-sorted reference from ``start`` in direction ``step`` while a closer point is
+    still possible; the nearest so far ``(best, bi)`` (squared distance, index; ties: lower index)."""
+    nr = xs.shape[0]
+    j = start
+    while 0 <= j < nr:
+        dx = xs[j] - x
+        if dx * dx > best:
+            break
+        k = order[j]
+        dy = ref[k, 1] - y
+        d2 = dx * dx + dy * dy
+        if d2 < best or (d2 == best and k < bi):
+            best = d2
+            bi = k
+        j += step
+    return best, bi
+
+
+@numba.njit(cache=True, nogil=True)
+def _closest(qx, qy, ref, xs, order, link, foot, dist, normal, want_normal):  # pragma: no cover - compiled
     """Per query: the nearest reference point (searched outwards in ``x``), then the closest point
-    on the linked polyline pieces next to it (:func:`gnc.runtime.scanmatch._closest_on_polyline`)."""
+    on the linked polyline pieces next to it (:func:`gnc.runtime.scanmatch._closest_on_polyline`),
+    with its unit normal when ``want_normal``."""
     nr = ref.shape[0]
     last = nr - 1
     n_link = link.shape[0]
@@ -133,38 +154,22 @@ def _closest(qx, qy, ref, xs, order, link, foot, dist):  # pragma: no cover - co
         x = qx[m]
         y = qy[m]
         pos = np.searchsorted(xs, x)
-        best = math.inf
-        bi = -1
-        hi = pos
-        while hi < nr:
-            dx = xs[hi] - x
-            if dx * dx > best:
-                break
-            k = order[hi]
-            dy = ref[k, 1] - y
-            d2 = dx * dx + dy * dy
-            if d2 < best or (d2 == best and k < bi):
-                best = d2
-                bi = k
-            hi += 1
-        lo = pos - 1
-        while lo >= 0:
-            dx = xs[lo] - x
-            if dx * dx > best:
-                break
-            k = order[lo]
-            dy = ref[k, 1] - y
-            d2 = dx * dx + dy * dy
-            if d2 < best or (d2 == best and k < bi):
-                best = d2
-                bi = k
-            lo -= 1
+        best, bi = _nearest_side(ref, xs, order, x, y, pos, 1, math.inf, -1)
+        best, bi = _nearest_side(ref, xs, order, x, y, pos - 1, -1, best, bi)
         i = bi
         bx = ref[i, 0]
         by = ref[i, 1]
         gx = x - bx
         gy = y - by
         best_d2 = gx ** 2 + gy ** 2
+        if want_normal:
+            gl = math.sqrt(best_d2)
+            if gl > 0.0:
+                nx = gx / gl
+                ny = gy / gl
+            else:
+                nx = 1.0
+                ny = 0.0
         for lo_ in (i - 1, i):
             ok = lo_ >= 0 and lo_ < last
             lo_c = min(max(lo_, 0), max(last - 1, 0))
@@ -186,9 +191,16 @@ def _closest(qx, qy, ref, xs, order, link, foot, dist):  # pragma: no cover - co
                 bx = fx
                 by = fy
                 best_d2 = d2
+                if want_normal:
+                    root = math.sqrt(len2)
+                    nx = -aby / root
+                    ny = abx / root
         foot[m, 0] = bx
         foot[m, 1] = by
         dist[m] = math.sqrt(best_d2)
+        if want_normal:
+            normal[m, 0] = nx
+            normal[m, 1] = ny
 
 
 @numba.njit(cache=True, nogil=True)
@@ -236,10 +248,11 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
     """The iterations of :func:`gnc.runtime.scanmatch.match_scans` (rules ``"idc"``, ``"closest"``).
 
     ``pose`` (the initial guess) is updated in place; ``cos_b``, ``sin_b`` are the cosine and sine
-    of every beam's bearing ``angle_min + inc j``. Returns ``(it, converged, rms, n_in)``; when
-    ``n_in >= need`` the final pairing is written: ``inliers`` (mask) and ``qx``, ``qy`` (the scan
-    points moved by the pose), and ``info`` receives ``J^T J`` of the final inlier pairs (each pair's
-    rows ``[1, 0, -r_y]``, ``[0, 1, r_x]`` with ``r`` the rotated scan point).
+    of every beam's bearing ``angle_min + inc j``. Returns ``(it, converged, rms, n_in, rms_in)``;
+    when ``n_in >= need`` the final pairing at the pose is written: ``inliers`` (mask), ``qx``,
+    ``qy`` (the scan points moved by the pose), ``info`` (the point-to-line ``J^T J`` of the inlier
+    pairs, as :func:`gnc.runtime.scanmatch._scan_result` builds it) and ``rms_in`` (their RMS
+    distance; ``inf`` without one).
     """
     m = px.shape[0]
     nr = ref.shape[0]
@@ -249,6 +262,7 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
     for i in range(nr):
         xs[i] = ref[order[i], 0]
     foot = np.empty((m, 2))
+    nrm = np.empty((m, 2))
     d_cp = np.empty(m)
     in_cp = np.empty(m, dtype=np.bool_)
     in_mr = np.empty(m, dtype=np.bool_)
@@ -268,7 +282,7 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
         for i in range(m):
             qx[i] = co * px[i] - si * py[i] + pose[0]
             qy[i] = si * px[i] + co * py[i] + pose[1]
-        _closest(qx, qy, ref, xs, order, link, foot, d_cp)
+        _closest(qx, qy, ref, xs, order, link, foot, d_cp, nrm, False)
         thr = _threshold(d_cp, m, reject_floor, reject_cap)
         n_in = 0
         for i in range(m):
@@ -354,37 +368,45 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
             break
     pose[2] = _wrap(pose[2])
     if n_in < need:
-        return it, converged, rms, n_in
+        return it, converged, rms, n_in, math.inf
     co = math.cos(pose[2])
     si = math.sin(pose[2])
     for i in range(m):
         qx[i] = co * px[i] - si * py[i] + pose[0]
         qy[i] = si * px[i] + co * py[i] + pose[1]
-    _closest(qx, qy, ref, xs, order, link, foot, d_cp)
+    _closest(qx, qy, ref, xs, order, link, foot, d_cp, nrm, True)
     thr = _threshold(d_cp, m, reject_floor, reject_cap)
-    k = 0
-    sx = 0.0
-    sy = 0.0
-    srr = 0.0
+    # point-to-line information of the final inlier pairs (gnc.runtime.scanmatch._scan_result):
+    # J_i = [n_x, n_y, n_y r_x - n_x r_y] with r the rotated scan point, n the piece's normal
+    i00 = i01 = i02 = i11 = i12 = i22 = 0.0
+    n_sq = 0
     for i in range(m):
         inliers[i] = d_cp[i] <= thr
         if inliers[i]:
             rx = qx[i] - pose[0]
             ry = qy[i] - pose[1]
-            k += 1
-            sx += rx
-            sy += ry
-            srr += ry * ry + rx * rx
-    info[0, 0] = k
-    info[0, 1] = 0.0
-    info[0, 2] = -sy
-    info[1, 0] = 0.0
-    info[1, 1] = k
-    info[1, 2] = sx
-    info[2, 0] = -sy
-    info[2, 1] = sx
-    info[2, 2] = srr
-    return it, converged, rms, n_in
+            j0 = nrm[i, 0]
+            j1 = nrm[i, 1]
+            j2 = j1 * rx - j0 * ry
+            i00 += j0 * j0
+            i01 += j0 * j1
+            i02 += j0 * j2
+            i11 += j1 * j1
+            i12 += j1 * j2
+            i22 += j2 * j2
+            sq[n_sq] = d_cp[i] ** 2
+            n_sq += 1
+    info[0, 0] = i00
+    info[0, 1] = i01
+    info[0, 2] = i02
+    info[1, 0] = i01
+    info[1, 1] = i11
+    info[1, 2] = i12
+    info[2, 0] = i02
+    info[2, 1] = i12
+    info[2, 2] = i22
+    rms_in = math.sqrt(_pairwise(sq, n_sq) / n_sq) if n_sq else math.inf
+    return it, converged, rms, n_in, rms_in
 
 
 @numba.njit(cache=True, nogil=True)

@@ -837,7 +837,7 @@ def _match_scans_compiled(kernel, reference: Scan, ref_ok: np.ndarray, ref_pts: 
     px = np.ascontiguousarray(pts[:, 0])
     py = np.ascontiguousarray(pts[:, 1])
     info = np.zeros((3, 3))
-    it, converged, rms, n_in = kernel(
+    it, converged, rms, n_in, rms_in = kernel(
         px, py, np.ascontiguousarray(ref_pts), link, ref_r, float(reference.angle_min),
         float(reference.angle_increment), reference.full_circle, pose, int(max_iterations), float(tol_xy),
         float(tol_theta), float(window), float(reject_floor), float(reject_cap), int(need), use_idc, inliers, qx, qy,
@@ -845,9 +845,11 @@ def _match_scans_compiled(kernel, reference: Scan, ref_ok: np.ndarray, ref_pts: 
     )
     if n_in < need:
         return MatchResult(pose, np.eye(3) * 1e6, it, False, rms, n_in)
-    # the covariance is the point-to-line one at the final pose (_scan_result), as on the numpy
-    # path; the kernel's point-to-point J^T J (info) is not used
-    return _scan_result(pts, ref_pts, link, None, pose, sigma, it, converged, rms, reject_floor, reject_cap)
+    # the covariance is _scan_result's, the point-to-line one at the final pose: its J^T J and the
+    # inliers' RMS come from the kernel (the same pairs; the sums in the kernel's order), the
+    # inverse by the adjugate
+    return MatchResult(pose, _covariance_from_info(info.tolist(), max(2.0 * sigma**2, rms_in**2)), it, converged,
+                       rms, int(np.count_nonzero(inliers)))
 
 
 def _match_polyline(
