@@ -3,6 +3,7 @@
 Run from the repository root::
 
     PYTHONPATH=src python bench/fault_campaign.py [--runs 50] [--workers 1] [--cases "[map] nominal,ladar_drift" ...]
+    PYTHONPATH=src python bench/fault_campaign.py --runs 20 --extra "map:gps_drift(0.05)@t=8" ...
 
 For every case (a fault injected into ``examples/two_sites.gn`` (map-matching LADAR) or
 ``examples/two_sites_scan.gn`` (scan-to-scan LADAR), or none) it flies ``--runs`` seeds and
@@ -109,8 +110,21 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=50)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--cases", default="", help="comma-separated substrings of case names (default: all)")
+    ap.add_argument("--extra", action="append", default=[], metavar="MODE:INJECTION",
+                    help="an extra case, e.g. 'map:gps_drift(0.05)@t=8' or 'scan:gps_drift(0.1)@t=8' "
+                         "(repeatable; with --extra only, just those cases run)")
     args = ap.parse_args()
-    wanted = [c for c in CASES if not args.cases or any(w in c for w in args.cases.split(","))]
+    extra = {}
+    for text in args.extra:
+        tag, _, inj = text.partition(":")
+        if tag not in ("map", "scan") or not inj:
+            ap.error(f"--extra {text!r}: expected map:INJECTION or scan:INJECTION")
+        extra[f"[{tag}] {inj.replace('@t=', '@')}"] = (MAP if tag == "map" else SCAN, (inj,))
+    CASES.update(extra)
+    if extra and not args.cases:
+        wanted = list(extra)
+    else:
+        wanted = [c for c in CASES if not args.cases or any(w in c for w in args.cases.split(","))]
     print("| case | runs | detection rate | wrong-blame rate | latency median (s) | latency 95th (s) "
           "| outcomes | left corridor | worst est. error (m) |")
     print("|---|---|---|---|---|---|---|---|---|")

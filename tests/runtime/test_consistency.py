@@ -57,31 +57,34 @@ def _fraction_inside(values: np.ndarray, dof: int) -> float:
     return float(np.mean((avg >= lo) & (avg <= hi)))
 
 
-# Measured (seeds 0..runs-1): map 96% of rows inside, scan 91%; 20-seed batches 84% / 80% with
-# their narrower interval (docs/runtime.md: the filters are slightly conservative, ANEES ~2.5).
-@pytest.mark.parametrize("mission, runs, inside", [("examples/two_sites.gn", 4, 0.9),
-                                                   pytest.param("examples/two_sites_scan.gn", 3, 0.85,
-                                                                marks=pytest.mark.slow)])
-def test_nominal_runs_are_consistent_within_95_percent_bounds(mission, runs, inside):
+# Measured (seeds 0..runs-1), docs/runtime.md "Consistency": map 95% of the rows inside, mean NEES
+# 2.82 (interval of all samples 2.84-3.16), NIS rows 92-94% inside, per-run NIS/dof 0.81-0.96;
+# scan 92% inside, mean NEES 2.14 (2.82-3.19: its speed and turn rate are conservative), NIS rows
+# 85-98%, per-run NIS/dof 0.62-0.96. A consistent filter gives ~95% inside; the rows of one run are
+# correlated in time, so a few-seed batch needs some slack.
+@pytest.mark.parametrize("mission, runs, inside, nees_lo, nis_rows, nis_run", [
+    ("examples/two_sites.gn", 4, 0.9, 0.85, 0.85, (0.7, 1.3)),
+    pytest.param("examples/two_sites_scan.gn", 3, 0.85, 0.7, 0.8, (0.5, 1.5), marks=pytest.mark.slow),
+])
+def test_nominal_runs_are_consistent_within_95_percent_bounds(mission, runs, inside, nees_lo, nis_rows, nis_run):
     m, results = _batch(mission, runs)
     assert all(r.outcome == "completed" and r.site == "p1" for r in results)
     assert not any(e.kind == "health" for r in results for e in r.events)  # no false alarm
     n = min(len(r.trace) for r in results)
     nees = np.array([r.trace.columns["nees"][20:n] for r in results])  # after the first 2 s
-    # 95% of the rows expected inside; the rows are correlated in time, so allow some slack
     assert _fraction_inside(nees, 3) >= inside
     lo, hi = chi2_interval(3, nees.size)
-    assert 0.7 * lo <= nees.mean() <= 1.3 * hi
+    assert nees_lo * lo <= nees.mean() <= 1.15 * hi
     for j, name in enumerate(m.sensor_names):
         col = f"nis_{name}"
         per_run = [r.trace.columns[col][np.isfinite(r.trace.columns[col])] for r in results]
         k = min(len(p) for p in per_run)
         dof = results[0].consistency["nis"][name]["dof"]
         nis = np.array([p[:k] for p in per_run]) * dof  # the trace holds NIS per degree of freedom
-        assert _fraction_inside(nis, dof) >= 0.8, name
+        assert _fraction_inside(nis, dof) >= nis_rows, name
         for r in results:  # the per-run report says the same
             s = r.consistency["nis"][name]
-            assert s["samples"] > 0 and 0.5 < s["mean_per_dof"] < 1.5, (name, s)
+            assert s["samples"] > 0 and nis_run[0] < s["mean_per_dof"] < nis_run[1], (name, s)
 
 
 def test_the_truth_is_not_the_model():
