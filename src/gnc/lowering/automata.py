@@ -623,7 +623,8 @@ class _Lowering:
             invariant.append(ha.Constraint(ha.LinExpr.var(clock) - ub, "<=", span))
             at_ub = ha.Constraint(ha.LinExpr.var(clock) - ub, ">=", span)
             # the bound is inclusive: completing exactly at ub is not a timeout
-            guards = [(at_ub, n) for c in arrived for n in c.negated()] if ends_here else [(at_ub,)]
+            guards = [(at_ub, n) for c in arrived for n in c.negated() if not _disjoint_bounds(at_ub, n)] \
+                if ends_here else [(at_ub,)]
             for guard in guards:
                 timeout.append(ha.Transition(SAFING, tuple(guard), span=span))
                 self.unjustified.append((here, tuple(guard), f"{here}: {what} {UNJUSTIFIED_SUFFIX}"))
@@ -1029,6 +1030,24 @@ def _exact_sqrt(q: Fraction) -> Fraction | None:
     if rn * rn == n and rd * rd == d:
         return Fraction(rn, rd)
     return None
+
+
+def _disjoint_bounds(a: ha.Constraint, b: ha.Constraint) -> bool:
+    """Are ``a`` and ``b`` bounds of one variable that no value meets (``t >= 10`` and ``t < 2``:
+    a timeout at the upper bound negating a lower bound below it)?"""
+    if len(a.expr.coeffs) != 1 or len(b.expr.coeffs) != 1 or a.expr.coeffs[0][0] != b.expr.coeffs[0][0]:
+        return False
+    lo, hi = Fraction(-10**30), Fraction(10**30)
+    lo_strict = hi_strict = False
+    for c in (a, b):
+        (_, k), = c.expr.coeffs
+        value = -c.expr.const / k
+        rel = c.rel if k > 0 else CONVERSE[c.rel]
+        if rel in (">", ">=", "=") and (value > lo or (value == lo and rel == ">")):
+            lo, lo_strict = value, rel == ">"
+        if rel in ("<", "<=", "=") and (value < hi or (value == hi and rel == "<")):
+            hi, hi_strict = value, rel == "<"
+    return lo > hi or (lo == hi and (lo_strict or hi_strict))
 
 
 def _leg_name(goal: ir.Goal, start) -> str:

@@ -85,7 +85,6 @@ loc B1ToC_2: while x <= 101/10 & y <= 11/2 & y >= 9/2 & t_timing1 <= 300 wait {d
 loc Wait_: while t_Wait <= 10 & t_timing1 <= 300 wait {dx = 0, dy = 0}  -- examples/alternatives.gn:42
   when t_Wait >= 2 & odometry_health_level >= 1 goto B2ToC;
   when t_Wait >= 2 & odometry_health_level = 0 goto Safing;
-  when t_Wait >= 10 & t_Wait < 2 goto Safing;
   when t_timing1 >= 300 goto Safing;
   when 9 > x goto Safing;
   when x > 11 goto Safing;
@@ -210,7 +209,6 @@ unsafe_reg := loc[goals] = ToB1 & loc[ladar_health] = POOR
     | loc[goals] = B1ToC & t_timing1 >= 300
     | loc[goals] = ToB2_2 & t_timing1 >= 300
     | loc[goals] = B1ToC_2 & t_timing1 >= 300
-    | loc[goals] = Wait_ & t_Wait >= 10 & t_Wait < 2
     | loc[goals] = Wait_ & t_timing1 >= 300
     | loc[goals] = B1ToC_3 & t_timing1 >= 300 & x < 99/10
     | loc[goals] = B1ToC_3 & t_timing1 >= 300 & y > 51/10

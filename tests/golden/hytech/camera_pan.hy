@@ -16,7 +16,6 @@ loc DriveToRock_StowCamera: while x + 2/5*y <= 147693/25000 & x >= 5/2*y - 2693/
 loc HoldAtRock_PanToRock: while camera <= 3/4 & t_HoldAtRock <= 60 wait {dx = 0, dy = 0, dcamera in [1/4, 1/2]}  -- examples/camera_pan.gn:28
   when camera >= 3/4 & t_HoldAtRock >= 5 goto DriveHome_StowAgain;
   when t_HoldAtRock >= 60 & camera < 3/4 goto Safing;
-  when t_HoldAtRock >= 60 & t_HoldAtRock < 5 goto Safing;
   when 24/5 > x goto Safing;
   when x > 26/5 goto Safing;
   when 9/5 > y goto Safing;
@@ -25,7 +24,6 @@ loc HoldAtRock_PanToRock: while camera <= 3/4 & t_HoldAtRock <= 60 wait {dx = 0,
 loc HoldAtRock_PanToRock_Hold: while camera <= 3/4 & t_HoldAtRock <= 60 wait {dx = 0, dy = 0, dcamera = 0}  -- examples/camera_pan.gn:28
   when camera >= 3/4 & t_HoldAtRock >= 5 goto DriveHome_StowAgain;
   when t_HoldAtRock >= 60 & camera < 3/4 goto Safing;
-  when t_HoldAtRock >= 60 & t_HoldAtRock < 5 goto Safing;
   when 24/5 > x goto Safing;
   when x > 26/5 goto Safing;
   when 9/5 > y goto Safing;
@@ -61,9 +59,7 @@ unsafe_reg := loc[goals] = Safing
     | loc[goals] = HoldAtRock_PanToRock_Hold & 9/5 > y
     | loc[goals] = HoldAtRock_PanToRock_Hold & y > 11/5
     | loc[goals] = HoldAtRock_PanToRock & t_HoldAtRock >= 60 & camera < 3/4
-    | loc[goals] = HoldAtRock_PanToRock & t_HoldAtRock >= 60 & t_HoldAtRock < 5
-    | loc[goals] = HoldAtRock_PanToRock_Hold & t_HoldAtRock >= 60 & camera < 3/4
-    | loc[goals] = HoldAtRock_PanToRock_Hold & t_HoldAtRock >= 60 & t_HoldAtRock < 5;
+    | loc[goals] = HoldAtRock_PanToRock_Hold & t_HoldAtRock >= 60 & camera < 3/4;
 
 reached := reach forward from init_reg endreach;
 

@@ -12,7 +12,6 @@ loc DriveOut: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_DriveOut <= 150 & t_t
   when t_DriveOut >= 150 & x < 99/10 goto Safing;
   when t_DriveOut >= 150 & y > 1/10 goto Safing;
   when t_DriveOut >= 150 & y < -1/10 goto Safing;
-  when t_DriveOut >= 150 & t_DriveOut < 10 goto Safing;
   when t_timing1 >= 600 goto Safing;
   when x >= 99/10 & y <= 1/10 & y >= -1/10 goto DriveOut_Hold;
 loc DriveOut_Hold: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_DriveOut <= 150 & t_timing1 <= 600 wait {dx = 0, dy = 0}  -- examples/timed_survey.gn:21
@@ -20,11 +19,9 @@ loc DriveOut_Hold: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_DriveOut <= 150 
   when t_DriveOut >= 150 & x < 99/10 goto Safing;
   when t_DriveOut >= 150 & y > 1/10 goto Safing;
   when t_DriveOut >= 150 & y < -1/10 goto Safing;
-  when t_DriveOut >= 150 & t_DriveOut < 10 goto Safing;
   when t_timing1 >= 600 goto Safing;
 loc Dwell: while t_Dwell <= 60 & t_timing1 <= 600 & t_timing2 <= 90 wait {dx = 0, dy = 0}  -- examples/timed_survey.gn:25
   when t_Dwell >= 30 do {t_DriveBack' = 0} goto DriveBack;
-  when t_Dwell >= 60 & t_Dwell < 30 goto Safing;
   when t_timing1 >= 600 goto Safing;
   when t_timing2 >= 90 & t_Dwell < 30 goto Safing;
   when 9 > x goto Safing;
@@ -59,14 +56,11 @@ unsafe_reg := loc[goals] = Safing
     | loc[goals] = DriveOut & t_DriveOut >= 150 & x < 99/10
     | loc[goals] = DriveOut & t_DriveOut >= 150 & y > 1/10
     | loc[goals] = DriveOut & t_DriveOut >= 150 & y < -1/10
-    | loc[goals] = DriveOut & t_DriveOut >= 150 & t_DriveOut < 10
     | loc[goals] = DriveOut & t_timing1 >= 600
     | loc[goals] = DriveOut_Hold & t_DriveOut >= 150 & x < 99/10
     | loc[goals] = DriveOut_Hold & t_DriveOut >= 150 & y > 1/10
     | loc[goals] = DriveOut_Hold & t_DriveOut >= 150 & y < -1/10
-    | loc[goals] = DriveOut_Hold & t_DriveOut >= 150 & t_DriveOut < 10
     | loc[goals] = DriveOut_Hold & t_timing1 >= 600
-    | loc[goals] = Dwell & t_Dwell >= 60 & t_Dwell < 30
     | loc[goals] = Dwell & t_timing1 >= 600
     | loc[goals] = Dwell & t_timing2 >= 90 & t_Dwell < 30
     | loc[goals] = DriveBack & t_timing1 >= 600 & x > 1/10
