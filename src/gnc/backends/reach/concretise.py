@@ -342,7 +342,9 @@ def replay(system: System, witness: Witness, target: RegionDisjunct | None = Non
     """
     from gnc.backends.reach.search import Product
 
-    product = Product(system)
+    # the search's product when it is the same system (a cache of pure functions of the system:
+    # the tuples' data are not built twice); the checks below read only the IR constraints
+    product = Product.shared(system)
     names = product.space.names
     problems: list[str] = []
     if not witness.steps:

@@ -157,15 +157,7 @@ class Probe:
             key += (id(t),)
             got = guarded.get(key, False)
             if got is False:
-                if t.guard:
-                    got = NNC_Polyhedron(G)
-                    for c in self._edge(t):
-                        got.add_constraint(c)
-                    if got.is_empty():
-                        got = None
-                else:
-                    got = G
-                guarded[key] = got
+                got = guarded[key] = _meet(G, self._edge(t))
             if got is None:
                 return None
             G = got
@@ -302,15 +294,39 @@ class Probe:
         """Some combination of the offering automata's edges has a guard that meets ``X``."""
         from itertools import product as cartesian
 
-        from ppl import NNC_Polyhedron
-
         for combo in cartesian(*b.offers):
-            G = NNC_Polyhedron(X)
-            for c in self.fix.ppl([c for t in combo for c in t.guard]):
-                G.add_constraint(c)
-            if not G.is_empty():
+            if _meet(X, [c for t in combo for c in self._edge(t)], need=False) is not None:
                 return True
         return False
+
+
+def _meet(X, constraints: list, need: bool = True):
+    """``X & constraints``, or ``None`` when it is empty (``need=False``: any non-``None`` value
+    means non-empty, the polyhedron itself may not be built).
+
+    PPL's ``relation_with`` answers from ``X``'s generators, without the conversion an emptiness
+    test after adding the constraints costs: a constraint disjoint from ``X`` makes the
+    intersection empty, constraints that ``X`` satisfies add nothing, and one that only meets
+    ``X`` settles the emptiness when it is the only one left.
+    """
+    from ppl import NNC_Polyhedron, Poly_Con_Relation
+
+    disjoint, inside = Poly_Con_Relation.is_disjoint(), Poly_Con_Relation.is_included()
+    rest = []
+    for c in constraints:
+        rel = X.relation_with(c)
+        if rel.implies(disjoint):
+            return None
+        if not rel.implies(inside):
+            rest.append(c)
+    if not rest:
+        return X  # X satisfies every constraint (never mutated by the callers)
+    if len(rest) == 1 and not need:
+        return X  # it meets X: non-empty
+    G = NNC_Polyhedron(X)
+    for c in rest:
+        G.add_constraint(c)
+    return None if G.is_empty() else G
 
 
 def explore(system: System, limits, watch_blocking: bool = True, hits: bool = True):
