@@ -399,22 +399,19 @@ class _Parser:
         return node
 
     def disj(self):
-        left, a, b, d = self.conj()
-        kinds = self.kinds
-        while kinds[self.i] == "|":
-            self.i += 1
-            right, _ra, b, rd = self.conj()
-            left = _Or(self.span(a, b), left, right)
-            d = (d if d > rd else rd) + 1
-        return left, a, b, d
+        return self.chain("|", self.conj, _Or)
 
     def conj(self):
-        left, a, b, d = self.neg()
+        return self.chain("&", self.neg, _And)
+
+    def chain(self, op: str, operand, node):
+        """``operand (op operand)*``, grouped to the left (lark's ``disj "|" conj``)."""
+        left, a, b, d = operand()
         kinds = self.kinds
-        while kinds[self.i] == "&":
+        while kinds[self.i] == op:
             self.i += 1
-            right, _ra, b, rd = self.neg()
-            left = _And(self.span(a, b), left, right)
+            right, _ra, b, rd = operand()
+            left = node(self.span(a, b), left, right)
             d = (d if d > rd else rd) + 1
         return left, a, b, d
 
