@@ -574,7 +574,7 @@ class _Lowering:
         forced_arrival: list[ha.Constraint] = []
         branches = set(self._branches(config.running))
         group = self.sched.groups[config.group]
-        rank_end = group.end
+        rank_end = self.sem.end_of(config.group, config.running, config.decided)
         for var in self.csv:
             leg_goal = next((g for g in running if g.name in branches and g.var == var.name
                              and isinstance(g.constraint, ir.AtPoint)), None)

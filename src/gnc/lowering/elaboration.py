@@ -157,6 +157,23 @@ class Semantics:
         return frozenset(name for name in self.sched.groups[group].goals
                          if all(chosen.get(c.goal) == c.tactic for c in self.sched.contexts[name]))
 
+    def end_of(self, group: int, running: Iterable[str], decided: Iterable[Choice]) -> int:
+        """The time point (class index) where a configuration of group ``group`` ends: the group's end,
+        or a later one when nothing happens there for it.  The time points inside an alternative
+        tactic of a goal already elaborated are no boundary of this configuration (no running goal
+        ends there, no goal of its tactics starts there): it spans them, as one location of the model
+        and one stretch of the flight (``examples/alternatives.gn``)."""
+        running = frozenset(running)
+        chosen = self._chosen(decided)
+        last = len(self.sched.classes) - 1
+        rank = self.sched.groups[group].end
+        while rank < last and not any(self.sched.end(g) == rank for g in running) \
+                and not any(self.sched.start(g.name) == rank
+                            and all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.sched.contexts[g.name])
+                            for g in self.net.goals.values()):
+            rank += 1
+        return rank
+
     def sorted(self, names: Iterable[str]) -> list[str]:
         return sorted(names, key=self.order.__getitem__)
 
@@ -405,13 +422,13 @@ class Semantics:
     def cross(self, group: int, running: Iterable[str], decided: Iterable[Choice], env: Env,
               failed_before: Iterable[str] = ()) -> Crossing:
         """Cross the end of group ``group`` (``-1``: the initial elaboration) under ``env``."""
-        rank = self.sched.groups[group].end if group >= 0 else 0
+        rank = self.end_of(group, running, decided) if group >= 0 else 0
         ending = tuple(g for g in self.sorted(running) if self.sched.end(g) == rank)
         for g in ending:
             goal = self.net.goals[g]
             if self.response(goal) == "safe" and not self.goal_holds(goal, env):
                 return Crossing(SAFING, rank, ending, "end", g)
-        if group + 1 >= len(self.sched.groups):
+        if rank >= len(self.sched.groups):  # group k spans classes k .. k + 1: the last class ends the mission
             return Crossing(SUCCESS, rank, ending)
         chosen = set(decided)
         decisions: list[Decision] = []
@@ -432,13 +449,13 @@ class Semantics:
                     return Crossing(SAFING, rank, ending, "choice", goal.name, tuple(decisions))
                 chosen.add(Choice(goal.name, pick))
             frontier = self.choice_points(rank, chosen)
-        nxt = self.running(group + 1, chosen)
+        nxt = self.running(rank, chosen)  # group k starts at class k
         starting = tuple(g for g in self.sorted(nxt) if self.sched.start(g) == rank)
         for g in starting:
             goal = self.net.goals[g]
             if self.response(goal) == "safe" and not self.goal_holds(goal, env):
-                return Crossing(SAFING, rank, ending, "start", g, tuple(decisions), group + 1, nxt, starting)
-        return Crossing(NEXT, rank, ending, None, None, tuple(decisions), group + 1, nxt, starting,
+                return Crossing(SAFING, rank, ending, "start", g, tuple(decisions), rank, nxt, starting)
+        return Crossing(NEXT, rank, ending, None, None, tuple(decisions), rank, nxt, starting,
                         self.live(chosen, rank))
 
     def position_after(self, position: Mapping[str, tuple], ending: Iterable[str]) -> dict[str, tuple]:

@@ -20,9 +20,9 @@ loc ToA: while x <= 5 wait {dx in [1/10, 1], dy = 0}  -- examples/alternatives.g
   when True sync odometry_health_Fair goto ToA;
   when True sync odometry_health_Poor goto ToA;
   when True sync odometry_health_Failed goto ToA;
-loc ToB1: while y <= 5 & t_timing1 <= 300 wait {dy in [1/10, 1], dx = 0}  -- examples/alternatives.gn:30
-  when y >= 5 & ladar_health_level >= 2 goto B1ToC;
-  when y >= 5 & ladar_health_level <= 1 goto Safing;
+loc ToB1: while y <= 51/10 & x >= 9/2 & x <= 11/2 & t_timing1 <= 300 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/alternatives.gn:30
+  when y >= 49/10 & x >= 49/10 & x <= 51/10 & ladar_health_level >= 2 goto B1ToC;
+  when y >= 49/10 & x >= 49/10 & x <= 51/10 & ladar_health_level <= 1 goto Safing;
   when t_timing1 >= 300 goto Safing;
   when True sync ladar_health_Fair goto ToB1;
   when True sync ladar_health_Poor goto Safing;
@@ -33,8 +33,9 @@ loc ToB1: while y <= 5 & t_timing1 <= 300 wait {dy in [1/10, 1], dx = 0}  -- exa
   when ladar_health_level <= 1 sync odometry_health_Poor goto Safing;
   when ladar_health_level >= 2 sync odometry_health_Failed goto ToB1;
   when ladar_health_level <= 1 sync odometry_health_Failed goto Safing;
-loc ToB2: while x <= 10 & t_timing1 <= 300 wait {dx in [1/10, 1], dy = 0}  -- examples/alternatives.gn:39
-  when True goto ToB2_2;
+loc ToB2: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:39
+  when x >= 99/10 & y <= 1/10 & y >= -1/10 & odometry_health_level >= 2 do {t_Wait' = 0} goto Wait_;
+  when x >= 99/10 & y <= 1/10 & y >= -1/10 & odometry_health_level <= 1 goto Safing;
   when t_timing1 >= 300 goto Safing;
   when odometry_health_level >= 2 sync ladar_health_Fair goto ToB2;
   when odometry_health_level <= 1 sync ladar_health_Fair goto Safing;
@@ -45,9 +46,12 @@ loc ToB2: while x <= 10 & t_timing1 <= 300 wait {dx in [1/10, 1], dy = 0}  -- ex
   when True sync odometry_health_Fair goto ToB2;
   when True sync odometry_health_Poor goto Safing;
   when True sync odometry_health_Failed goto Safing;
-loc B1ToC: while x <= 10 & t_timing1 <= 300 wait {dx in [1/10, 1], dy = 0}  -- examples/alternatives.gn:33
-  when True goto B1ToC_2;
-  when t_timing1 >= 300 goto Safing;
+loc B1ToC: while x <= 101/10 & y <= 11/2 & y >= 9/2 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:33
+  when x >= 99/10 & y <= 51/10 & y >= 49/10 & ladar_health_level >= 2 do {t_Return' = 0} goto Return;
+  when x >= 99/10 & y <= 51/10 & y >= 49/10 & ladar_health_level <= 1 goto Safing;
+  when t_timing1 >= 300 & x < 99/10 goto Safing;
+  when t_timing1 >= 300 & y > 51/10 goto Safing;
+  when t_timing1 >= 300 & y < 49/10 goto Safing;
   when True sync ladar_health_Fair goto B1ToC;
   when True sync ladar_health_Poor goto Safing;
   when True sync ladar_health_Failed goto Safing;
@@ -56,31 +60,6 @@ loc B1ToC: while x <= 10 & t_timing1 <= 300 wait {dx in [1/10, 1], dy = 0}  -- e
   when ladar_health_level >= 2 sync odometry_health_Poor goto B1ToC;
   when ladar_health_level <= 1 sync odometry_health_Poor goto Safing;
   when ladar_health_level >= 2 sync odometry_health_Failed goto B1ToC;
-  when ladar_health_level <= 1 sync odometry_health_Failed goto Safing;
-loc ToB2_2: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:39
-  when x >= 99/10 & y <= 1/10 & y >= -1/10 & odometry_health_level >= 2 do {t_Wait' = 0} goto Wait_;
-  when x >= 99/10 & y <= 1/10 & y >= -1/10 & odometry_health_level <= 1 goto Safing;
-  when t_timing1 >= 300 goto Safing;
-  when odometry_health_level >= 2 sync ladar_health_Fair goto ToB2_2;
-  when odometry_health_level <= 1 sync ladar_health_Fair goto Safing;
-  when odometry_health_level >= 2 sync ladar_health_Poor goto ToB2_2;
-  when odometry_health_level <= 1 sync ladar_health_Poor goto Safing;
-  when odometry_health_level >= 2 sync ladar_health_Failed goto ToB2_2;
-  when odometry_health_level <= 1 sync ladar_health_Failed goto Safing;
-  when True sync odometry_health_Fair goto ToB2_2;
-  when True sync odometry_health_Poor goto Safing;
-  when True sync odometry_health_Failed goto Safing;
-loc B1ToC_2: while x <= 101/10 & y <= 11/2 & y >= 9/2 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:33
-  when True goto B1ToC_3;
-  when t_timing1 >= 300 goto Safing;
-  when True sync ladar_health_Fair goto B1ToC_2;
-  when True sync ladar_health_Poor goto Safing;
-  when True sync ladar_health_Failed goto Safing;
-  when ladar_health_level >= 2 sync odometry_health_Fair goto B1ToC_2;
-  when ladar_health_level <= 1 sync odometry_health_Fair goto Safing;
-  when ladar_health_level >= 2 sync odometry_health_Poor goto B1ToC_2;
-  when ladar_health_level <= 1 sync odometry_health_Poor goto Safing;
-  when ladar_health_level >= 2 sync odometry_health_Failed goto B1ToC_2;
   when ladar_health_level <= 1 sync odometry_health_Failed goto Safing;
 loc Wait_: while t_Wait <= 10 & t_timing1 <= 300 wait {dx = 0, dy = 0}  -- examples/alternatives.gn:42
   when t_Wait >= 2 & odometry_health_level >= 1 goto B2ToC;
@@ -96,21 +75,17 @@ loc Wait_: while t_Wait <= 10 & t_timing1 <= 300 wait {dx = 0, dy = 0}  -- examp
   when True sync odometry_health_Fair goto Wait_;
   when True sync odometry_health_Poor goto Wait_;
   when True sync odometry_health_Failed goto Wait_;
-loc B1ToC_3: while x <= 101/10 & y <= 11/2 & y >= 9/2 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:33
-  when x >= 99/10 & y <= 51/10 & y >= 49/10 & ladar_health_level >= 2 do {t_Return' = 0} goto Return;
-  when x >= 99/10 & y <= 51/10 & y >= 49/10 & ladar_health_level <= 1 goto Safing;
-  when t_timing1 >= 300 & x < 99/10 goto Safing;
-  when t_timing1 >= 300 & y > 51/10 goto Safing;
-  when t_timing1 >= 300 & y < 49/10 goto Safing;
-  when True sync ladar_health_Fair goto B1ToC_3;
-  when True sync ladar_health_Poor goto Safing;
-  when True sync ladar_health_Failed goto Safing;
-  when ladar_health_level >= 2 sync odometry_health_Fair goto B1ToC_3;
-  when ladar_health_level <= 1 sync odometry_health_Fair goto Safing;
-  when ladar_health_level >= 2 sync odometry_health_Poor goto B1ToC_3;
-  when ladar_health_level <= 1 sync odometry_health_Poor goto Safing;
-  when ladar_health_level >= 2 sync odometry_health_Failed goto B1ToC_3;
-  when ladar_health_level <= 1 sync odometry_health_Failed goto Safing;
+loc Return: while x + 1/2*y >= -11181/100000 & x <= 2*y + 11181/5000 & x >= 2*y - 11181/5000 & t_Return <= 200 wait {dx + 1/2*dy <= -559/5000, dx + 1/2*dy >= -11181/10000, dx <= 2*dy + 11181/5000, dx >= 2*dy - 11181/5000}  -- examples/alternatives.gn:48
+  when x + 1/2*y <= 11181/100000 & x <= 2*y + 11181/50000 & x >= 2*y - 11181/50000 goto Success;
+  when t_Return >= 200 & x + 1/2*y > 11181/100000 goto Safing;
+  when t_Return >= 200 & x > 2*y + 11181/50000 goto Safing;
+  when t_Return >= 200 & x < 2*y - 11181/50000 goto Safing;
+  when True sync ladar_health_Fair goto Return;
+  when True sync ladar_health_Poor goto Return;
+  when True sync ladar_health_Failed goto Return;
+  when True sync odometry_health_Fair goto Return;
+  when True sync odometry_health_Poor goto Return;
+  when True sync odometry_health_Failed goto Return;
 loc B2ToC: while y <= 51/10 & x >= 19/2 & x <= 21/2 & t_timing1 <= 300 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/alternatives.gn:45
   when y >= 49/10 & x >= 99/10 & x <= 101/10 & odometry_health_level >= 1 do {t_Return' = 0} goto Return;
   when y >= 49/10 & x >= 99/10 & x <= 101/10 & odometry_health_level = 0 goto Safing;
@@ -126,17 +101,6 @@ loc B2ToC: while y <= 51/10 & x >= 19/2 & x <= 21/2 & t_timing1 <= 300 wait {dy 
   when True sync odometry_health_Fair goto B2ToC;
   when True sync odometry_health_Poor goto B2ToC;
   when True sync odometry_health_Failed goto Safing;
-loc Return: while x + 1/2*y >= -11181/100000 & x <= 2*y + 11181/5000 & x >= 2*y - 11181/5000 & t_Return <= 200 wait {dx + 1/2*dy <= -559/5000, dx + 1/2*dy >= -11181/10000, dx <= 2*dy + 11181/5000, dx >= 2*dy - 11181/5000}  -- examples/alternatives.gn:48
-  when x + 1/2*y <= 11181/100000 & x <= 2*y + 11181/50000 & x >= 2*y - 11181/50000 goto Success;
-  when t_Return >= 200 & x + 1/2*y > 11181/100000 goto Safing;
-  when t_Return >= 200 & x > 2*y + 11181/50000 goto Safing;
-  when t_Return >= 200 & x < 2*y - 11181/50000 goto Safing;
-  when True sync ladar_health_Fair goto Return;
-  when True sync ladar_health_Poor goto Return;
-  when True sync ladar_health_Failed goto Return;
-  when True sync odometry_health_Fair goto Return;
-  when True sync odometry_health_Poor goto Return;
-  when True sync odometry_health_Failed goto Return;
 loc Success: while True wait {dx = 0, dy = 0}
   when True sync ladar_health_Fair goto Success;
   when True sync ladar_health_Poor goto Success;
@@ -192,12 +156,6 @@ unsafe_reg := loc[goals] = ToB1 & loc[ladar_health] = POOR
     | loc[goals] = ToB2 & loc[odometry_health] = FAILED
     | loc[goals] = B1ToC & loc[ladar_health] = POOR
     | loc[goals] = B1ToC & loc[ladar_health] = FAILED
-    | loc[goals] = ToB2_2 & loc[odometry_health] = POOR
-    | loc[goals] = ToB2_2 & loc[odometry_health] = FAILED
-    | loc[goals] = B1ToC_2 & loc[ladar_health] = POOR
-    | loc[goals] = B1ToC_2 & loc[ladar_health] = FAILED
-    | loc[goals] = B1ToC_3 & loc[ladar_health] = POOR
-    | loc[goals] = B1ToC_3 & loc[ladar_health] = FAILED
     | loc[goals] = B2ToC & loc[odometry_health] = FAILED
     | loc[goals] = Safing & loc[ladar_health] = GOOD & loc[odometry_health] = GOOD
     | loc[goals] = Wait_ & 9 > x
@@ -206,19 +164,16 @@ unsafe_reg := loc[goals] = ToB1 & loc[ladar_health] = POOR
     | loc[goals] = Wait_ & y > 1
     | loc[goals] = ToB1 & t_timing1 >= 300
     | loc[goals] = ToB2 & t_timing1 >= 300
-    | loc[goals] = B1ToC & t_timing1 >= 300
-    | loc[goals] = ToB2_2 & t_timing1 >= 300
-    | loc[goals] = B1ToC_2 & t_timing1 >= 300
+    | loc[goals] = B1ToC & t_timing1 >= 300 & x < 99/10
+    | loc[goals] = B1ToC & t_timing1 >= 300 & y > 51/10
+    | loc[goals] = B1ToC & t_timing1 >= 300 & y < 49/10
     | loc[goals] = Wait_ & t_timing1 >= 300
-    | loc[goals] = B1ToC_3 & t_timing1 >= 300 & x < 99/10
-    | loc[goals] = B1ToC_3 & t_timing1 >= 300 & y > 51/10
-    | loc[goals] = B1ToC_3 & t_timing1 >= 300 & y < 49/10
-    | loc[goals] = B2ToC & t_timing1 >= 300 & y < 49/10
-    | loc[goals] = B2ToC & t_timing1 >= 300 & x < 99/10
-    | loc[goals] = B2ToC & t_timing1 >= 300 & x > 101/10
     | loc[goals] = Return & t_Return >= 200 & x + 1/2*y > 11181/100000
     | loc[goals] = Return & t_Return >= 200 & x > 2*y + 11181/50000
-    | loc[goals] = Return & t_Return >= 200 & x < 2*y - 11181/50000;
+    | loc[goals] = Return & t_Return >= 200 & x < 2*y - 11181/50000
+    | loc[goals] = B2ToC & t_timing1 >= 300 & y < 49/10
+    | loc[goals] = B2ToC & t_timing1 >= 300 & x < 99/10
+    | loc[goals] = B2ToC & t_timing1 >= 300 & x > 101/10;
 
 reached := reach forward from init_reg endreach;
 

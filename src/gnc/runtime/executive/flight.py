@@ -274,12 +274,13 @@ class _Flight:
     def _compute_pending_before(self) -> list[str]:
         if self.group < 0:
             return []
-        here = self.sched.groups[self.group]
+        start = self.sched.groups[self.group].start
+        end = self.logic.end_of(self.group, self.running, self.decided)
         out = []
         for g in self.net.goals.values():
             if g.origin != "before" or g.name in self.running or g.name in self.before_failed:
                 continue
-            if self.sched.start(g.name) <= here.start and self.sched.end(g.name) >= here.end \
+            if self.sched.start(g.name) <= start and self.sched.end(g.name) >= end \
                     and self.logic.compatible(g.name, self.decided):
                 out.append(g.name)
         return out
@@ -360,7 +361,7 @@ class _Flight:
         return True
 
     def _group_complete(self, t: float) -> bool:
-        rank = self.sched.groups[self.group].end
+        rank = self.logic.end_of(self.group, self.running, self.decided)
         for timer in self.logic.timers():  # a timing constraint's lower bound holds the group
             if timer.target == rank and timer.name in self.timer_t0 and timer.lo \
                     and t - self.timer_t0[timer.name] < float(timer.lo) - _EPS:

@@ -335,10 +335,10 @@ def _enumerate_legs(logic: Semantics, pose: str, start: tuple[float, float]):
                 corridor = g.constraint.corridor
                 width = float(corridor) if corridor is not None else DEFAULT_CORRIDOR
                 out.setdefault((name, where), (where, target, width, corridor is not None))
-                if sched.end(name) == sched.groups[gi].end:
+                if sched.end(name) == logic.end_of(gi, running, decided):
                     nxt = target
-        rank = sched.groups[gi].end
-        if gi + 1 < len(sched.groups):
+        rank = logic.end_of(gi, running, decided)
+        if rank < len(sched.groups):  # the group starting there: group k starts at class k
             for d in expand(rank, decided):
-                stack.append((gi + 1, logic.live(d, rank), nxt))
+                stack.append((rank, logic.live(d, rank), nxt))
     return out
