@@ -1,14 +1,17 @@
-"""Compiled (numba) scan-to-scan matching: the iterations of :func:`gnc.runtime.scanmatch.match_scans`
-(Lu & Milios' IDC and the closest-point rule) in one loop instead of ~60 numpy calls per iteration.
+"""Compiled (numba) scan matching: the iterations of :func:`gnc.runtime.scanmatch.match_scans`
+(Lu & Milios' IDC and the closest-point rule, :func:`idc`) and of
+:func:`gnc.runtime.scanmatch.match_to_map` (point-to-line ICP against the map, :func:`point_to_line`),
+each in one loop instead of tens of numpy calls per iteration.
 
-The numpy path spends ~0.3 ms per iteration in call overhead on ~90 points (a KD-tree query, the
-polyline projection, two medians, two alignments); this kernel does the same arithmetic in the
-same order, except for the alignment's dot products (numpy hands them to BLAS, whose summation
-order depends on the machine) and the nearest reference point (a search over the reference sorted
-by ``x`` instead of scipy's KD-tree: the same point but for exact ties). The results therefore agree
-with the numpy path to rounding (``tests/runtime/test_scanmatch.py``), and the kernel is used only
-with the compiled filter bank (``backend="numba"``), never by a numpy flight. Imported only when
-numba is installed.
+The numpy scan-to-scan path spends ~0.3 ms per iteration in call overhead on ~90 points (a KD-tree
+query, the polyline projection, two medians, two alignments) and as much again for the final
+covariance; these kernels do the same arithmetic in the same order, except for the sums numpy hands
+to BLAS (the alignment's dot products, the information matrices ``J^T J``: their summation order
+depends on the machine) and the nearest reference point (a search over the reference sorted by
+``x`` instead of scipy's KD-tree: the same point but for exact ties). The results therefore agree
+with the numpy path to rounding: the same iterations, inliers and convergence
+(``tests/runtime/test_scanmatch.py``). They are used only by numba flights (the sensors'
+``warm_up(compiled)``), never by a numpy flight. Imported only when numba is installed.
 """
 
 from __future__ import annotations
