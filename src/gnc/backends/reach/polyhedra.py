@@ -221,15 +221,16 @@ def positive_elapse(P, rates: Sequence[Constraint], index: Mapping[str, int], di
 
 
 def affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int], dim: int,
-                  fixed: Mapping[str, Fraction] | None = None):
+                  fixed: Mapping[str, Fraction] | None = None, in_place: bool = False):
     """The image of ``P`` under the simultaneous reset ``x_v := e_v(x)`` (others unchanged).
 
     ``fixed``: variables known to take one value throughout ``P`` (the discrete values of the
-    state's key), which makes a constant reset of them an invertible translation.
+    state's key), which makes a constant reset of them an invertible translation.  ``in_place``:
+    ``P`` is the caller's own copy and may be mutated into the image (one copy fewer).
     """
     if not resets:
-        return type(P)(P)
-    fast = native_affine_image(P, resets, index, fixed or {})
+        return P if in_place else type(P)(P)
+    fast = native_affine_image(P, resets, index, fixed or {}, in_place)
     if fast is not None:
         return fast
     return generator_affine_image(P, resets, index, dim)
@@ -270,7 +271,7 @@ def generator_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapp
 
 
 def native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping[str, int],
-                         fixed: Mapping[str, Fraction]):
+                         fixed: Mapping[str, Fraction], in_place: bool = False):
     """The reset image by PPL's own exact operations, or ``None`` when they cannot express it.
 
     A simultaneous reset equals a sequence of single-variable maps when no reset expression reads
@@ -292,7 +293,7 @@ def native_affine_image(P, resets: Sequence[tuple[str, LinExpr]], index: Mapping
             return None
         if any(n in assigned and n != v for n, _ in e.coeffs):
             return None
-    Q = type(P)(P)
+    Q = P if in_place else type(P)(P)
     for v, e in moving:
         Q.affine_image(Variable(index[v]), ppl_expr({index[n]: int(q) for n, q in e.coeffs}, int(e.const)))
     for v, c in constant:

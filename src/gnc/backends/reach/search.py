@@ -335,15 +335,16 @@ def jump_image(poly, jump, guards: dict, product, dim: int, fixed, images: dict 
         split = guards[id(jump)] = (keys.setdefault((jump.resets, pre), len(keys)), view.ppl(pre),
                                     view.ppl(post))
     key, pre_ppl, post_ppl = split
-    R = images.get(key) if images is not None and jump.resets else None
+    shared = images is not None and bool(jump.resets)
+    R = images.get(key) if shared else None
     if R is None:
         G = type(poly)(poly)
         for c in pre_ppl:
             G.add_constraint(c)
-        R = affine_image(G, jump.resets, product.index, dim, fixed)
-        if images is not None and jump.resets:
+        R = affine_image(G, jump.resets, product.index, dim, fixed, in_place=True)  # G is our copy
+        if shared:
             images[key] = R
-    P = type(R)(R)
+    P = type(R)(R) if shared else R  # a shared image stays as it is for the other jumps
     for c in post_ppl:
         P.add_constraint(c)
     P.intersection_assign(view.invariant_of(jump.target))
