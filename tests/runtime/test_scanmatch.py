@@ -201,6 +201,15 @@ def test_paper_world_makes_every_pose_along_the_route_observable():
             assert sd[:2].max() < 0.005 and sd[2] < 0.003, (leg.name, s, sd)
 
 
+def _assert_same_match(got, ref) -> None:
+    """The compiled matcher's result is the numpy one's: the same iterations, inliers and
+    convergence, the pose, covariance and residual to rounding."""
+    assert (got.iterations, got.inliers, got.converged) == (ref.iterations, ref.inliers, ref.converged)
+    np.testing.assert_allclose(got.pose, ref.pose, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-9, atol=1e-18)
+    assert got.rms == pytest.approx(ref.rms, rel=1e-9) or (math.isinf(got.rms) and math.isinf(ref.rms))
+
+
 def _fan_scan(world: World, pose: np.ndarray, sigma: float, rng: np.random.Generator, fov: float, beams: int,
               max_range: float) -> Scan:
     """A scan of a fan of ``beams`` over ``fov`` centred on the heading (the Ladar's geometry)."""
@@ -228,9 +237,7 @@ def test_compiled_scan_matching_agrees_with_numpy_on_other_fans(rule, fov, beams
         guess = inc + 0.02 * rng.standard_normal(3)
         ref = match_scans(s1, s2, guess, rule=rule, sigma=0.01)
         got = match_scans(s1, s2, guess, rule=rule, sigma=0.01, compiled=True)
-        assert (got.iterations, got.inliers, got.converged) == (ref.iterations, ref.inliers, ref.converged)
-        np.testing.assert_allclose(got.pose, ref.pose, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-9, atol=1e-18)
+        _assert_same_match(got, ref)
 
 
 @pytest.mark.parametrize("rule", ["idc", "closest"])
@@ -253,10 +260,7 @@ def test_compiled_scan_matching_agrees_with_numpy(rule):
         guess = inc + 0.02 * rng.standard_normal(3)
         ref = match_scans(s1, s2, guess, rule=rule, sigma=0.01)
         got = match_scans(s1, s2, guess, rule=rule, sigma=0.01, compiled=True)
-        assert (got.iterations, got.inliers, got.converged) == (ref.iterations, ref.inliers, ref.converged)
-        np.testing.assert_allclose(got.pose, ref.pose, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-9, atol=1e-18)
-        assert got.rms == pytest.approx(ref.rms, rel=1e-9) or (math.isinf(got.rms) and math.isinf(ref.rms))
+        _assert_same_match(got, ref)
         failed += not ref.converged
     # a few of these pairs (large turns, far from the walls) do not converge: both paths agree there too
     assert 0 < failed < 60
@@ -286,9 +290,6 @@ def test_compiled_map_matching_agrees_with_numpy():
         kw = dict(sigma=0.01, max_iterations=8, tol_xy=1e-3, tol_theta=1e-3)
         ref = match_to_map(r[hit] * u[hit], model, guess, **kw)
         got = match_to_map(r[hit] * u[hit], model, guess, compiled=True, **kw)
-        assert (got.iterations, got.inliers, got.converged) == (ref.iterations, ref.inliers, ref.converged)
-        np.testing.assert_allclose(got.pose, ref.pose, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(got.covariance, ref.covariance, rtol=1e-9, atol=1e-18)
-        assert got.rms == pytest.approx(ref.rms, rel=1e-9) or (math.isinf(got.rms) and math.isinf(ref.rms))
+        _assert_same_match(got, ref)
         failed += ref.inliers < max(10, int(hit.sum()) // 2) or not ref.converged
     assert 0 < failed < 150

@@ -207,6 +207,20 @@ def _closest(qx, qy, ref, xs, order, link, foot, dist, normal, want_normal):  # 
 
 
 @numba.njit(cache=True, nogil=True)
+def _store_sym(a, a00, a01, a02, a11, a12, a22):  # pragma: no cover - compiled
+    """Write the symmetric 3x3 matrix of upper triangle ``a00 .. a22`` into ``a``."""
+    a[0, 0] = a00
+    a[0, 1] = a01
+    a[0, 2] = a02
+    a[1, 0] = a01
+    a[1, 1] = a11
+    a[1, 2] = a12
+    a[2, 0] = a02
+    a[2, 1] = a12
+    a[2, 2] = a22
+
+
+@numba.njit(cache=True, nogil=True)
 def _mean_rows(px, py, c_x, c_y, mask):  # pragma: no cover - compiled
     """Means of the masked rows of two point sets (numpy's ``mean(axis=0)``: sequential sums)."""
     sx = 0.0
@@ -399,15 +413,7 @@ def idc(px, py, ref, link, ref_r, angle_min, inc, wraps, pose, max_iterations, t
             i22 += j2 * j2
             sq[n_sq] = d_cp[i] ** 2
             n_sq += 1
-    info[0, 0] = i00
-    info[0, 1] = i01
-    info[0, 2] = i02
-    info[1, 0] = i01
-    info[1, 1] = i11
-    info[1, 2] = i12
-    info[2, 0] = i02
-    info[2, 1] = i12
-    info[2, 2] = i22
+    _store_sym(info, i00, i01, i02, i11, i12, i22)
     rms_in = math.sqrt(_pairwise(sq, n_sq) / n_sq) if n_sq else math.inf
     return it, converged, rms, n_in, rms_in
 
@@ -498,15 +504,7 @@ def point_to_line(px, py, nearest, cnx, cny, offsets, ox, oy, inv_res, width, po
                 ee += e * e
         if n_in < need:
             break
-        info[0, 0] = i00
-        info[0, 1] = i01
-        info[0, 2] = i02
-        info[1, 0] = i01
-        info[1, 1] = i11
-        info[1, 2] = i12
-        info[2, 0] = i02
-        info[2, 1] = i12
-        info[2, 2] = i22
+        _store_sym(info, i00, i01, i02, i11, i12, i22)
         grad[0] = g0
         grad[1] = g1
         grad[2] = g2

@@ -507,18 +507,24 @@ def match_to_map(
     return MatchResult(pose, cov, it, converged, rms, n_in)
 
 
-_MAP: list = []  # the compiled kernel once looked up (None without numba)
+_KERNELS: dict[str, object] = {}  # the compiled kernels once looked up (None without numba)
+
+
+def _compiled(name: str):
+    """Kernel ``name`` of :mod:`gnc.runtime._scanmatch_numba`, or ``None`` without numba."""
+    if name not in _KERNELS:
+        try:
+            from gnc.runtime import _scanmatch_numba
+        except ImportError:
+            _KERNELS[name] = None
+        else:
+            _KERNELS[name] = getattr(_scanmatch_numba, name)
+    return _KERNELS[name]
 
 
 def _map_kernel():
-    """The compiled iterations of :func:`match_to_map` (:mod:`gnc.runtime._scanmatch_numba`), or ``None``."""
-    if not _MAP:
-        try:
-            from gnc.runtime._scanmatch_numba import point_to_line
-        except ImportError:
-            point_to_line = None
-        _MAP.append(point_to_line)
-    return _MAP[0]
+    """The compiled iterations of :func:`match_to_map`, or ``None``."""
+    return _compiled("point_to_line")
 
 
 def _match_to_map_compiled(kernel, px: np.ndarray, py: np.ndarray, model: MapModel, initial_pose, sigma: float,
@@ -794,18 +800,9 @@ def _scan_result(pts: np.ndarray, ref_pts: np.ndarray, link: np.ndarray, tree, p
     return MatchResult(pose, _covariance(jac, max(2.0 * sigma**2, rms_in**2)), it, converged, rms, m)
 
 
-_IDC: list = []  # the compiled kernel once looked up (None without numba)
-
-
 def _idc_kernel():
-    """The compiled iterations of :func:`match_scans` (:mod:`gnc.runtime._scanmatch_numba`), or ``None``."""
-    if not _IDC:
-        try:
-            from gnc.runtime._scanmatch_numba import idc
-        except ImportError:
-            idc = None
-        _IDC.append(idc)
-    return _IDC[0]
+    """The compiled iterations of :func:`match_scans`, or ``None``."""
+    return _compiled("idc")
 
 
 _BEARINGS: dict[tuple[float, float, int], tuple[np.ndarray, np.ndarray]] = {}
