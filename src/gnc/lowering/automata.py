@@ -1037,17 +1037,19 @@ def _disjoint_bounds(a: ha.Constraint, b: ha.Constraint) -> bool:
     a timeout at the upper bound negating a lower bound below it)?"""
     if len(a.expr.coeffs) != 1 or len(b.expr.coeffs) != 1 or a.expr.coeffs[0][0] != b.expr.coeffs[0][0]:
         return False
-    lo, hi = Fraction(-10**30), Fraction(10**30)
-    lo_strict = hi_strict = False
+    lo: tuple[Fraction, bool] | None = None  # (bound, strict)
+    hi: tuple[Fraction, bool] | None = None
     for c in (a, b):
         (_, k), = c.expr.coeffs
         value = -c.expr.const / k
         rel = c.rel if k > 0 else CONVERSE[c.rel]
-        if rel in (">", ">=", "=") and (value > lo or (value == lo and rel == ">")):
-            lo, lo_strict = value, rel == ">"
-        if rel in ("<", "<=", "=") and (value < hi or (value == hi and rel == "<")):
-            hi, hi_strict = value, rel == "<"
-    return lo > hi or (lo == hi and (lo_strict or hi_strict))
+        if rel in (">", ">=", "=") and (lo is None or value > lo[0] or (value == lo[0] and rel == ">")):
+            lo = (value, rel == ">")
+        if rel in ("<", "<=", "=") and (hi is None or value < hi[0] or (value == hi[0] and rel == "<")):
+            hi = (value, rel == "<")
+    if lo is None or hi is None:
+        return False
+    return lo[0] > hi[0] or (lo[0] == hi[0] and (lo[1] or hi[1]))
 
 
 def _leg_name(goal: ir.Goal, start) -> str:

@@ -139,6 +139,7 @@ class Semantics:
         self.order = {name: i for i, name in enumerate(self.net.goals)}
         self.csv = frozenset(n for n, v in self.net.states.items() if v.category == "controllable")
         self.discrete = tuple(n for n, v in self.net.states.items() if v.is_discrete)
+        self._ends: dict[tuple, int] = {}  # end_of, per configuration (the flight asks every step)
 
     # ------------------------------------------------------------------ which goals run
     def _chosen(self, decided: Iterable[Choice]) -> dict[str, int]:
@@ -163,15 +164,16 @@ class Semantics:
         tactic of a goal already elaborated are no boundary of this configuration (no running goal
         ends there, no goal of its tactics starts there): it spans them, as one location of the model
         and one stretch of the flight (``examples/alternatives.gn``)."""
-        running = frozenset(running)
-        chosen = self._chosen(decided)
-        last = len(self.sched.classes) - 1
-        rank = self.sched.groups[group].end
-        while rank < last and not any(self.sched.end(g) == rank for g in running) \
-                and not any(self.sched.start(g.name) == rank
-                            and all(chosen.get(c.goal, c.tactic) == c.tactic for c in self.sched.contexts[g.name])
-                            for g in self.net.goals.values()):
-            rank += 1
+        key = (group, frozenset(running), frozenset(decided))
+        rank = self._ends.get(key)
+        if rank is None:
+            running, decided = key[1], key[2]
+            last = len(self.sched.classes) - 1
+            rank = self.sched.groups[group].end
+            while rank < last and not any(self.sched.end(g) == rank for g in running) \
+                    and not any(self.sched.start(g) == rank and self.compatible(g, decided) for g in self.net.goals):
+                rank += 1
+            self._ends[key] = rank
         return rank
 
     def sorted(self, names: Iterable[str]) -> list[str]:

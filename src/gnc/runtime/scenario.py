@@ -447,22 +447,18 @@ def reached_at(result, net, region: dict) -> float | None:
     visits = list(result.visits)
     wants = [region["locations"]] + list(region.get("any") or [])
     names = {v: _level_names(net, v) for want in wants for v in want if v != GOALS and v in net.states}
+
+    def inside(want: dict, goal_loc, i: int) -> bool:
+        """Row ``i`` is in the goal location and at the levels ``want`` names."""
+        return all(goal_loc == level if v == GOALS else
+                   (col := cols.get(f"level_{v}")) is not None and names[v].get(int(col[i])) == level
+                   for v, level in want.items())
+
     for i, t in enumerate(ts):
         goal_loc = SAFING if result.t_fail is not None and t >= result.t_fail - 1e-9 else (
             visits[int(loc_col[i])].name if loc_col is not None and 0 <= int(loc_col[i]) < len(visits) else None)
-        for want in wants:
-            if GOALS in want and goal_loc != want[GOALS]:
-                continue
-            ok = True
-            for v, level in want.items():
-                if v == GOALS:
-                    continue
-                col = cols.get(f"level_{v}")
-                if col is None or names[v].get(int(col[i])) != level:
-                    ok = False
-                    break
-            if ok:
-                return float(t)
+        if any(inside(want, goal_loc, i) for want in wants):
+            return float(t)
     return None
 
 

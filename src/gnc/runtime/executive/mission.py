@@ -327,6 +327,7 @@ def _enumerate_legs(logic: Semantics, pose: str, start: tuple[float, float]):
             continue
         visited.add((gi, decided, where))
         running = logic.running(gi, decided)
+        rank = logic.end_of(gi, running, decided)
         nxt = where
         for name in logic.branches(running):
             g = net.goals[name]
@@ -335,9 +336,8 @@ def _enumerate_legs(logic: Semantics, pose: str, start: tuple[float, float]):
                 corridor = g.constraint.corridor
                 width = float(corridor) if corridor is not None else DEFAULT_CORRIDOR
                 out.setdefault((name, where), (where, target, width, corridor is not None))
-                if sched.end(name) == logic.end_of(gi, running, decided):
+                if sched.end(name) == rank:
                     nxt = target
-        rank = logic.end_of(gi, running, decided)
         if rank < len(sched.groups):  # the group starting there: group k starts at class k
             for d in expand(rank, decided):
                 stack.append((rank, logic.live(d, rank), nxt))
