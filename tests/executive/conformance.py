@@ -139,21 +139,17 @@ class Run:
 
 
 def location_names(lowered, result) -> list[str]:
-    """The model's location of each visit: its configuration (group, running goals, planned
-    positions, tactic choices) looked up in the lowering, which the visit's own name must agree with."""
-    from gnc.runtime.executive.results import configuration_key
-
-    by_config = {configuration_key(c.group, c.running, c.position, c.decided): name
-                 for name, c in lowered.locations.items() if name not in lowered.holds}
+    """The model's location of each visit: the name the flight gives it, which must be a
+    configuration of the lowering with the visit's group and running goals."""
+    known = {(c.group, c.running, name) for name, c in lowered.locations.items() if name not in lowered.holds}
     names = []
     for v in result.visits:
         if v.branches == ("Safing",):
             names.append(SAFING)
             continue
-        (name,) = [n for k, n in by_config.items() if k[:2] == (v.group, v.running) and n == v.name] or [None]
-        assert name is not None, f"the flight names its visit {v.name}, which is no configuration of the model " \
-                                 f"with group {v.group} and running {sorted(v.running)}"
-        names.append(name)
+        assert (v.group, v.running, v.name) in known, f"the flight names its visit {v.name}, which is no " \
+            f"configuration of the model with group {v.group} and running {sorted(v.running)}"
+        names.append(v.name)
     if result.outcome == "completed":
         names.append(SUCCESS)
     return names
