@@ -125,6 +125,19 @@ def condition_vars(cond: Condition) -> frozenset[str]:
     raise TypeError(f"not a condition: {cond!r}")
 
 
+def linear_vars(cond: Condition) -> frozenset[str]:
+    """The continuous variables and components (``position.x``) the linear comparisons inside a
+    condition read: empty when it reads levels, goals and safing only."""
+    match cond:
+        case Linear(constraint=c):
+            return frozenset(c.expr.variables)
+        case AllOf(items=items) | AnyOf(items=items):
+            return frozenset().union(*(linear_vars(i) for i in items))
+        case Negation(item=item):
+            return linear_vars(item)
+    return frozenset()
+
+
 # ---- domains and declarations -----------------------------------------------------------
 
 

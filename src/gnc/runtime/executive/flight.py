@@ -592,20 +592,10 @@ class _Flight:
         self.visits.append(Visit(t, -1, frozenset(), ("Safing",)))
 
 
-def _reads_values(cond) -> bool:
-    """Does a condition read a continuous value (a linear constraint) anywhere inside?"""
-    if isinstance(cond, ir.Linear):
-        return True
-    if isinstance(cond, (ir.AllOf, ir.AnyOf)):
-        return any(_reads_values(c) for c in cond.items)
-    if isinstance(cond, ir.Negation):
-        return _reads_values(cond.item)
-    return False
-
-
 def _rules_read_values(net: ir.GoalNetwork) -> bool:
     """Does a discrete variable's rule read a continuous value (then its level depends on the estimate)?"""
-    return any(isinstance(v.rule, tuple) and any(case.when is not None and _reads_values(case.when) for case in v.rule)
+    return any(isinstance(v.rule, tuple)
+               and any(case.when is not None and ir.linear_vars(case.when) for case in v.rule)
                for v in net.states.values() if v.is_discrete)
 
 

@@ -186,7 +186,7 @@ def prepare(report: StaticReport) -> Mission:
         raise _rt("RT011", f"the runtime needs the initial point of '{pose.name}' ('initially (x, y)')", pose.span)
     components = set(pose.components) | set(axes)
     for cond in _conditions(net):
-        for var in _linear_vars(cond):
+        for var in ir.linear_vars(cond):
             if var not in components:
                 raise _rt("RT011", f"the runtime cannot read '{var}' in a condition (only the components of "
                           f"'{pose.name}' and the scalar actuators are known)", getattr(cond, "span", None))
@@ -251,17 +251,6 @@ def _conditions(net: ir.GoalNetwork) -> list[ir.Condition]:
     for g in net.goals.values():
         out += [t.guard for t in g.tactics if t.guard is not None]
     return out
-
-
-def _linear_vars(cond: ir.Condition) -> set[str]:
-    match cond:
-        case ir.Linear(constraint=c):
-            return set(c.expr.variables)
-        case ir.AllOf(items=items) | ir.AnyOf(items=items):
-            return set().union(*(_linear_vars(i) for i in items))
-        case ir.Negation(item=item):
-            return _linear_vars(item)
-    return set()
 
 
 #: The simulated world's reach (m): every target of the rover within this distance of its start, per
