@@ -182,6 +182,21 @@ goal D : maintain health >= FAIR elaborates Missing
 """) == ["GN124", "GN120", "GN151", "GN125"]
 
 
+def test_a_goal_with_an_error_is_still_declared_for_timing_constraints():
+    """A timing constraint on a goal whose own declaration failed reports only that failure, not
+    a second, wrong 'unknown goal'; a goal that is really unknown still is GN125."""
+    assert codes("""
+goal A : achieve position at a within -1
+goal Root : maintain position on route elaborates A
+timing start(A) -> end(A) in [0, 10]
+""") == ["GN152"]
+    assert codes("""
+goal A : achieve position at a
+goal Root : maintain position on route elaborates A
+timing start(A) -> end(Nope) in [0, 10]
+""") == ["GN125"]
+
+
 def test_elaboration_cycle_and_double_use():
     assert codes("""
 goal A : maintain position on route elaborates B

@@ -877,8 +877,11 @@ class _Resolver:
         points = []
         for ref in (d.source, d.target):
             if ref.goal not in self.goals:
+                sym = self.scope.symbols.get(ref.goal)
+                if sym is not None and sym.kind == "goal":
+                    raise _Skip  # a declared goal whose own error is reported already
                 self._fail("GN125", f"unknown goal '{ref.goal}'", ref.span,
-                           label=did_you_mean(ref.goal, list(self.goals)))
+                           label=did_you_mean(ref.goal, self._names_of("goal")))
             points.append(ir.TimePoint(ref.kind, ref.goal))
         lo, hi = self._interval(d.interval, allow_inf=True)
         return ir.Timing(points[0], points[1], lo, hi, span=d.span)
