@@ -122,9 +122,9 @@ from gnc.runtime.executive import ExecutiveConfig, prepare
 from gnc.runtime.faults import parse_injection
 
 def signatures():
-    from gnc.runtime import _bank_numba, _raycast_numba, _scanmatch_numba
+    from gnc.runtime import _bank_numba, _raycast_numba, _rover_numba, _scanmatch_numba
     out = {}
-    for module in (_bank_numba, _raycast_numba, _scanmatch_numba):
+    for module in (_bank_numba, _raycast_numba, _rover_numba, _scanmatch_numba):
         for name, obj in vars(module).items():
             if hasattr(obj, "signatures") and hasattr(obj, "py_func"):
                 out[module.__name__ + "." + name] = len(obj.signatures)

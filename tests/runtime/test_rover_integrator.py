@@ -10,10 +10,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gnc.runtime.rover import Command, Rover, RoverLimits, RoverTruth, wrap_angle
+from gnc.runtime.rover import IDEAL, Command, Rover, RoverLimits, RoverTruth, wrap_angle
 from gnc.runtime.types import RoverState
 
 
@@ -78,3 +79,20 @@ def test_the_integrator_is_the_documented_model(commands, seed):
         state, wheels, slip, buf, bi = _reference(state, wheels, slip, buf, bi, dt, Command(v, omega), lim, truth,
                                                   rover.step_s, ref_rng)
         assert got == state
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.lists(_COMMANDS, min_size=1, max_size=80), st.integers(0, 2**16), st.booleans())
+def test_the_compiled_rover_is_the_plain_one_bit_for_bit(commands, seed, ideal):
+    """A numba flight's rover (``warm_up(True)``: the same sub-step function compiled) gives the
+    same states as the plain-Python one, exactly, across refills of its normal draws (1024 sub-steps)."""
+    pytest.importorskip("numba")
+    truth = IDEAL if ideal else RoverTruth()
+    s0 = RoverState(0, 1, -2, 3, 0, 0)  # integers: converted, not a second specialisation
+    rovers = [Rover(s0, RoverLimits(), truth=truth, rng=np.random.default_rng(seed)) for _ in range(2)]
+    rovers[1].warm_up(True)
+    for v, omega, dt in commands * 3:
+        assert rovers[0].step(dt, Command(v, omega)) == rovers[1].step(dt, Command(v, omega))
+    from gnc.runtime._rover_numba import integrate
+
+    assert len(integrate.signatures) == 1

@@ -164,11 +164,12 @@ class RoverLoop:
         """Load what the first steps would load (compiled kernels, the LADAR's map lookup, a scan
         matcher's KD-tree or compiled kernel): one-time costs that are not flight time. A sensor's
         ``warm_up(compiled)`` is told whether the bank is compiled (numba): a numba flight's sensors
-        use their compiled kernels too, a numpy flight's never load numba."""
+        and true rover use their compiled kernels too, a numpy flight's never load numba."""
         self.bank.warm_up()
         self.world.map_model()
         self.world.warm_up()
         compiled = self.bank.backend == "numba"
+        self.rover.warm_up(compiled)
         for s in self.sensors:
             if hasattr(s, "warm_up"):
                 s.warm_up(compiled)

@@ -176,6 +176,55 @@ class RoverTruth:
 IDEAL = RoverTruth(0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.5)
 
 
+def _integrate(n, h, v_cmd, w_cmd, dv_max, dw_max, x, y, th, v, w, noisy, ps, pd, m_s, m_w, q_s, q_w, q_dv, q_dw,
+               sl, sw, d_v, d_w, buf, bi):
+    """``n`` sub-steps of :meth:`Rover.step` (its docstring; one source for the plain-Python and the
+    compiled rover, :mod:`gnc.runtime._rover_numba`): the wheels approach ``(v_cmd, w_cmd)`` by at
+    most ``(dv_max, dw_max)`` a sub-step ``h``; with ``noisy`` the slip ratios and disturbances
+    ``(sl, sw, d_v, d_w)`` advance as first-order Gauss-Markov processes (factors ``ps``, ``pd``,
+    means ``m_s``, ``m_w``, gains ``q_*``) on the normal draws ``buf[bi:]``, four a sub-step (the
+    caller provides ``4 n`` of them). Returns ``(x, y, th, v, w, vg, wg, sl, sw, d_v, d_w, bi)``:
+    the pose, the wheels', the ground's speed and turn rate of the last sub-step, the processes
+    and the next draw's index. Plain floats and math: a sub-step costs ~1 us this way in Python,
+    numpy would cost ~20x more."""
+    vg = wg = 0.0
+    s_th, c_th = math.sin(th), math.cos(th)  # of the current th (an arc's end is the next arc's start)
+    for _ in range(n):
+        if noisy:  # the slip ratios and disturbances: first-order Gauss-Markov processes
+            sl = m_s + ps * (sl - m_s) + q_s * buf[bi]
+            sw = m_w + ps * (sw - m_w) + q_w * buf[bi + 1]
+            d_v = pd * d_v + q_dv * buf[bi + 2]
+            d_w = pd * d_w + q_dw * buf[bi + 3]
+            bi += 4
+        # v += clip(v_cmd - v, -dv_max, dv_max), and the same for w
+        a = v_cmd - v
+        v += dv_max if a > dv_max else (-dv_max if a < -dv_max else a)
+        a = w_cmd - w
+        w += dw_max if a > dw_max else (-dw_max if a < -dw_max else a)
+        if v == 0.0 and w == 0.0:  # at rest, brakes on: no slip, no disturbance
+            vg = wg = 0.0
+            continue
+        if noisy:
+            vg = (1.0 - sl) * v + d_v
+            wg = (1.0 - sw) * w + d_w
+        else:
+            vg, wg = v, w
+        dth = wg * h
+        if -1e-9 < dth < 1e-9:
+            x += vg * h * c_th
+            y += vg * h * s_th
+            th += dth
+            s_th, c_th = math.sin(th), math.cos(th)
+        else:
+            th_new = th + dth
+            s_new, c_new = math.sin(th_new), math.cos(th_new)
+            x += (vg / wg) * (s_new - s_th)
+            y -= (vg / wg) * (c_new - c_th)
+            th = th_new
+            s_th, c_th = s_new, c_new
+    return x, y, th, v, w, vg, wg, sl, sw, d_v, d_w, bi
+
+
 class Rover:
     """The true (simulated) rover.
 
@@ -195,7 +244,7 @@ class Rover:
     """
 
     __slots__ = ("_state", "limits", "step_s", "truth", "_rng", "_buf", "_bi", "_wv", "_ww", "_s", "_sw",
-                 "_dv", "_dw", "_gm_for", "_gm")
+                 "_dv", "_dw", "_gm_for", "_gm", "_noisy", "_integrate")
 
     def __init__(self, state: RoverState, limits: RoverLimits | None = None, step_s: float = 0.01,
                  truth: RoverTruth | None = None, rng: np.random.Generator | None = None) -> None:
@@ -207,8 +256,10 @@ class Rover:
         if not self.truth.ideal and rng is None:
             raise ValueError("a rover with slip or disturbances needs an rng")
         self._rng = rng
-        self._buf: list[float] = []
+        self._buf: list[float] | np.ndarray = []  # normal draws for the truth's processes, four a sub-step
         self._bi = 0
+        self._noisy = not self.truth.ideal
+        self._integrate = _integrate
         self._gm_for = math.nan
         self._gm = (0.0, 0.0, 0.0, 0.0)
         self.reset(state)
@@ -222,6 +273,21 @@ class Rover:
     def at_rest(self) -> bool:
         """The wheels stand still exactly (the rate limiter lands on zero, it does not ring)."""
         return self._wv == 0.0 and self._ww == 0.0
+
+    def warm_up(self, compiled: bool) -> None:
+        """Integrate with the compiled sub-step loop (:mod:`gnc.runtime._rover_numba`, loaded now:
+        not flight time) when ``compiled``, else in plain Python; both do the same floating-point
+        operations (the same states, bit for bit)."""
+        if compiled:
+            from gnc.runtime._rover_numba import integrate
+
+            self._integrate = integrate
+            self._buf = np.array(self._buf, dtype=float)  # the kernel reads an array
+            integrate(1, 0.01, 0.0, 0.0, 0.01, 0.03, 0.0, 0.0, 0.0, 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.0, 0.0,
+                      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self._buf, 0)
+        else:
+            self._integrate = _integrate
+            self._buf = list(self._buf)
 
     def step(self, dt: float, command: Command) -> RoverState:
         """Advance the rover by ``dt`` seconds under ``command``.
@@ -253,7 +319,7 @@ class Rover:
         x, y, th = s.x, s.y, s.theta
         v, w = self._wv, self._ww
         tr = self.truth
-        noisy = not tr.ideal
+        noisy = self._noisy
         if noisy:
             if h != self._gm_for:
                 ps, pd = math.exp(-h / tr.slip_tau), math.exp(-h / tr.noise_tau)
@@ -262,48 +328,25 @@ class Rover:
             ps, qs, pd, qd = self._gm
             m_s, m_w = tr.slip, tr.yaw_slip
             q_s, q_w, q_dv, q_dw = qs * tr.slip_sd, qs * tr.yaw_slip_sd, qd * tr.v_noise, qd * tr.omega_noise
+        else:
+            ps = pd = m_s = m_w = q_s = q_w = q_dv = q_dw = 0.0
         sl, sw, d_v, d_w = self._s, self._sw, self._dv, self._dw
         buf, bi = self._buf, self._bi
-        vg = wg = 0.0
-        sin, cos = math.sin, math.cos
-        s_th, c_th = sin(th), cos(th)  # of the current th (an arc's end is the next arc's start)
-        # plain floats and math: a sub-step costs ~1 us this way, numpy would cost ~20x more
-        for _ in range(n):
-            if noisy:  # the slip ratios and disturbances: first-order Gauss-Markov processes
-                if bi + 4 > len(buf):
-                    buf = self._buf = self._rng.standard_normal(4096).tolist()
-                    bi = 0
-                sl = m_s + ps * (sl - m_s) + q_s * buf[bi]
-                sw = m_w + ps * (sw - m_w) + q_w * buf[bi + 1]
-                d_v = pd * d_v + q_dv * buf[bi + 2]
-                d_w = pd * d_w + q_dw * buf[bi + 3]
-                bi += 4
-            # v += clip(v_cmd - v, -dv_max, dv_max), and the same for w
-            a = v_cmd - v
-            v += dv_max if a > dv_max else (-dv_max if a < -dv_max else a)
-            a = w_cmd - w
-            w += dw_max if a > dw_max else (-dw_max if a < -dw_max else a)
-            if v == 0.0 and w == 0.0:  # at rest, brakes on: no slip, no disturbance
-                vg = wg = 0.0
+        integrate = self._integrate
+        while True:
+            # the sub-steps the buffer of normal draws covers (four a sub-step), the rest after a refill
+            k = min(n, (len(buf) - bi) >> 2) if noisy else n
+            if k == 0:
+                buf = self._rng.standard_normal(4096)
+                buf = self._buf = buf if integrate is not _integrate else buf.tolist()
+                bi = 0
                 continue
-            if noisy:
-                vg = (1.0 - sl) * v + d_v
-                wg = (1.0 - sw) * w + d_w
-            else:
-                vg, wg = v, w
-            dth = wg * h
-            if -1e-9 < dth < 1e-9:
-                x += vg * h * c_th
-                y += vg * h * s_th
-                th += dth
-                s_th, c_th = sin(th), cos(th)
-            else:
-                th_new = th + dth
-                s_new, c_new = sin(th_new), cos(th_new)
-                x += (vg / wg) * (s_new - s_th)
-                y -= (vg / wg) * (c_new - c_th)
-                th = th_new
-                s_th, c_th = s_new, c_new
+            x, y, th, v, w, vg, wg, sl, sw, d_v, d_w, bi = integrate(
+                k, h, v_cmd, w_cmd, dv_max, dw_max, x, y, th, v, w, noisy, ps, pd, m_s, m_w, q_s, q_w, q_dv, q_dw,
+                sl, sw, d_v, d_w, buf, bi)
+            n -= k
+            if n == 0:
+                break
         self._wv, self._ww = v, w
         if not noisy:
             self._state = RoverState(s.t + dt, x, y, wrap_angle(th), v, w)
@@ -429,6 +472,9 @@ class WaypointController:
 def _xyt(pose: np.ndarray | RoverState) -> tuple[float, float, float]:
     if isinstance(pose, RoverState):
         return pose.x, pose.y, pose.theta
+    if type(pose) is np.ndarray and pose.shape == (3,) and pose.dtype == np.float64:
+        x, y, th = pose.tolist()  # the executive's estimate, every control step
+        return x, y, th
     p = np.asarray(pose, dtype=float)
     if p.shape != (3,):
         raise ValueError(f"pose must be [x, y, theta] with shape (3,), got shape {p.shape}")

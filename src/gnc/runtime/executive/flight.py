@@ -128,6 +128,13 @@ class _Flight:
         self._levels_memo: dict[tuple, dict[str, str]] | None = None if _rules_read_values(self.net) else {}
         self._end_rank = {name: self.sched.end(name) for name in self.net.goals}
         self._by_order: tuple[frozenset[str], list[str]] = (frozenset(), [])
+        # _ok()'s answers for level-set goals under the levels object they were computed for
+        self._ok_levels: dict[str, str] | None = None
+        self._ok_memo: dict[str, bool] = {}
+        # each goal's own duration bounds as floats (lower, upper or None), for the hot checks
+        self._bounds: dict[str, tuple[float, float | None] | None] = {
+            name: None if (b := self.logic.timed(g)) is None else (float(b[0]), None if b[1] is None else float(b[1]))
+            for name, g in self.net.goals.items()}
 
     # ------------------------------------------------------------------ levels
     def _base(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
@@ -177,8 +184,22 @@ class _Flight:
         return self._env_now
 
     def _ok(self, name: str) -> bool:
-        """Does goal ``name``'s constraint hold, as the model judges it (levels only)?"""
-        return self.logic.goal_holds(self.net.goals[name], self._current())
+        """Does goal ``name``'s constraint hold, as the model judges it (levels only)?
+
+        Only a region reads the estimate (asked every time); any other answer reads at most the
+        discrete levels (the Env's memo holds every one), so it is kept until the levels change.
+        """
+        goal = self.net.goals[name]
+        if isinstance(goal.constraint, ir.Region):
+            return self.logic.goal_holds(goal, self._current())
+        if self._ok_levels is not self.levels:
+            if self._ok_levels != self.levels:
+                self._ok_memo = {}
+            self._ok_levels = self.levels
+        ok = self._ok_memo.get(name)
+        if ok is None:
+            ok = self._ok_memo[name] = self.logic.goal_holds(goal, self._current())
+        return ok
 
     def _why(self, name: str) -> str:
         return self.logic.why(self.net.goals[name], self._current())
@@ -332,14 +353,15 @@ class _Flight:
 
     def _timeouts(self, t: float) -> None:
         """Upper bounds of durations and timing constraints, checked while the group cannot end (inclusive)."""
-        for name in sorted(self.running, key=self.logic.order.__getitem__):
-            bounds = self.logic.timed(self.net.goals[name])
-            if bounds is None or bounds[1] is None:
+        bounds = self._bounds
+        for name in self._ordered_running():
+            b = bounds[name]
+            if b is None or b[1] is None:
                 continue
-            ub = bounds[1]
-            if t - self.started_at[name] >= float(ub) - _EPS:
-                self.log(t, "timeout", f"{name} timed out after {float(ub):g} s", name)
-                raise _Safe(name, f"{name} timed out (duration ub {float(ub):g} s)")
+            ub = b[1]
+            if t - self.started_at[name] >= ub - _EPS:
+                self.log(t, "timeout", f"{name} timed out after {ub:g} s", name)
+                raise _Safe(name, f"{name} timed out (duration ub {ub:g} s)")
         for timer in self.logic.timers():
             if timer.name in self.timer_t0 and timer.hi is not None \
                     and t - self.timer_t0[timer.name] >= float(timer.hi) - _EPS:
@@ -349,8 +371,8 @@ class _Flight:
 
     def _complete(self, name: str, t: float) -> bool:
         g = self.net.goals[name]
-        lb = self.logic.timed(g)[0] if self.logic.timed(g) is not None else 0
-        if lb and t - self.started_at[name] < float(lb) - _EPS:
+        b = self._bounds[name]
+        if b is not None and b[0] and t - self.started_at[name] < b[0] - _EPS:
             return False
         if self.drive is not None and self.drive[0] == name:
             return name in self.arrived
