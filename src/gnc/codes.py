@@ -314,7 +314,9 @@ RT042 | a scenario of another mission
     contents changed.
 RT044 | a speed bound the rover cannot sustain
     The verified model assumes a lower speed bound the built-in rover cannot hold, so the flight's
-    leg times may leave the model (in networks whose clocks read leg times).
+    leg times may leave the model (in networks whose clocks read leg times): for the whole pose,
+    or for one leg whose turn on the spot, acceleration and approach make the rover's typical
+    flight of it slower than the model's slowest rover.
 RT045 | the flight left the verified speed envelope
     A leg took longer than the verified model allows (a turn on the spot, slip): the verdict does
     not cover that leg of this flight.

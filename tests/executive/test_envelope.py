@@ -10,7 +10,7 @@ import pytest
 
 from gnc.cli import main
 from gnc.pipeline import analyse_file
-from gnc.runtime.envelope import envelope_warnings, reads_leg_times, speed_envelope_warnings
+from gnc.runtime.envelope import envelope_warnings, leg_envelope_warnings, reads_leg_times, speed_envelope_warnings
 from gnc.runtime.executive import LegReport, prepare
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -115,3 +115,56 @@ def test_departure_rules_on_synthetic_legs(tmp_path):
     # stopped (a fault response) 8 s in, 9 m short: the slowest model rover is 2 m along by then
     assert [d.code for d in envelope_warnings(mission, [leg(None, False, 8.0, 9.0)])] == ["RT045"]
     assert envelope_warnings(mission, [leg(None, False, 8.0, 7.5)]) == []
+
+
+# The route doubles back: the rover turns on the spot by half a turn before it drives Back's 1 m,
+# time the model's rover (progressing from the leg's first instant) never spends.
+UTURN = TIGHT[:TIGHT.index("site a")] + """
+site a = (4, 0)
+site b = (3, 0)
+
+goal Go : maintain position on route
+    elaborates Out then Back
+
+goal Out : achieve position at a within 0.2
+
+goal Back : achieve position at b within 0.2
+    duration [0, {ub}]
+"""
+
+
+def _uturn(tmp_path: Path, lo: str, ub: str) -> str:
+    path = tmp_path / "uturn.gn"
+    path.write_text(UTURN.format(lo=lo, ub=ub))
+    return str(path)
+
+
+def test_check_warns_per_leg_when_a_turn_on_the_spot_outlasts_the_models_slowest_arrival(tmp_path, capsys):
+    # lo = 1/4 is far below what the rover sustains (no pose-wide RT044), but Back's 1 m after a
+    # U-turn takes the rover ~5 s against the model's 4 s: safe in the model, a timeout in flight
+    path = _uturn(tmp_path, "1/4", "5")
+    assert main(["check", path, "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["verdict"] == "safe"
+    legs = [w["message"] for w in data["warnings"] if w["code"] == "RT044"]
+    assert len(legs) == 1 and "Back's leg (4, 0) -> (3, 0)" in legs[0] and "by 180 degrees" in legs[0]
+    assert main(["run", path, "--format", "json"]) == 0
+    flown = json.loads(capsys.readouterr().out)
+    assert flown["outcome"] == "safed" and flown["failed_goal"] == "Back"
+    codes = _codes(flown["warnings"])
+    assert "RT044" in codes and "RT045" in codes  # said before the flight, and seen after it
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_no_leg_warning_when_the_model_covers_the_turn(tmp_path, capsys, seed):
+    path = _uturn(tmp_path, "1/8", "9")  # the model's slowest rover: 8 s for Back's 1 m
+    net = analyse_file(path).network
+    legs = [("Out", (0.0, 0.0), (4.0, 0.0)), ("Back", (4.0, 0.0), (3.0, 0.0))]
+    assert leg_envelope_warnings(net, legs, (0.0, 0.0), 0.0) == []
+    assert main(["run", path, "--format", "json", "--seed", str(seed)]) == 0
+    flown = json.loads(capsys.readouterr().out)
+    assert flown["outcome"] == "completed"
+    assert not [w for w in flown["warnings"] if w["code"] in ("RT044", "RT045")]
+    # the same legs with the pose's lower bound at 1/4 (Back: 4 s) are warned about
+    faster = analyse_file(_uturn(tmp_path, "1/4", "9")).network
+    assert [d.code for d in leg_envelope_warnings(faster, legs, (0.0, 0.0), 0.0)] == ["RT044"]

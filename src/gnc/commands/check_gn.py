@@ -143,7 +143,30 @@ def _flight_envelope_guard(report: StaticReport, result):
     """Say when the built-in rover cannot fly what was verified (RT044: a lower speed bound it
     cannot sustain, in a network whose clocks read leg times); the verdict is the model's."""
     from gnc.backends.reach.guards import with_warnings
-    from gnc.runtime.envelope import speed_envelope_warnings
+    from gnc.runtime.envelope import reads_leg_times, speed_envelope_warnings
 
-    return with_warnings(result, speed_envelope_warnings(report.network))
+    net = report.network
+    warnings = speed_envelope_warnings(net)
+    pose = net.pose()
+    if not warnings and pose is not None and reads_leg_times(net):
+        warnings = _leg_warnings(report, pose)
+    return with_warnings(result, warnings)
+
+
+def _leg_warnings(report: StaticReport, pose: ir.StateVar):
+    """RT044 per leg: the legs the flight would drive (every tactic choice), flown by the rover's
+    nominal kinematics (``gnc.runtime.envelope.leg_envelope_warnings``)."""
+    from gnc.lowering.elaboration import Semantics
+    from gnc.runtime.envelope import initial_heading, leg_envelope_warnings
+
+    if pose.controller is None or pose.controller.func != "waypoint" or pose.initial is None \
+            or isinstance(pose.initial, str) or len(pose.initial) != 2:
+        return []
+    logic = Semantics(report)
+    if logic.refusals():
+        return []
+    start = (float(pose.initial[0]), float(pose.initial[1]))
+    legs = [(g, a, b) for (g, _), (a, b, _c) in logic.legs(pose.name, start).items()]
+    heading0 = initial_heading(legs, start, lambda g: logic.sched.start(g) == 0)
+    return leg_envelope_warnings(report.network, legs, start, heading0)
 

@@ -468,3 +468,45 @@ class Semantics:
             if isinstance(g.constraint, ir.AtPoint) and g.var in out:
                 out[g.var] = g.constraint.point
         return out
+
+    def legs(self, pose: str, start: tuple[float, float]
+             ) -> dict[tuple[str, tuple[float, float]], tuple[tuple[float, float], tuple[float, float], object]]:
+        """Every leg an achieve-at branch goal on ``pose`` may drive, over all tactic choices:
+        ``(goal, from) -> (from, to, corridor)``, ``corridor`` the goal's ``within`` (or ``None``).
+        The flight drives these (``runtime.executive.prepare``) and ``gnc check`` judges their
+        timing before any flight (``runtime.envelope.leg_envelope_warnings``)."""
+        net, sched = self.net, self.sched
+        out: dict[tuple[str, tuple[float, float]], tuple] = {}
+        if not sched.groups:
+            return out
+
+        def expand(rank: int, decided: frozenset[Choice]):
+            frontier = self.choice_points(rank, decided)
+            if not frontier:
+                yield decided
+                return
+            goal = frontier[0]
+            for tactic in goal.tactics:
+                yield from expand(rank, decided | {Choice(goal.name, tactic.index)})
+
+        visited: set = set()
+        stack = [(0, d, start) for d in expand(0, frozenset())]
+        while stack:
+            gi, decided, where = stack.pop()
+            if (gi, decided, where) in visited:
+                continue
+            visited.add((gi, decided, where))
+            running = self.running(gi, decided)
+            rank = self.end_of(gi, running, decided)
+            nxt = where
+            for name in self.branches(running):
+                g = net.goals[name]
+                if g.var == pose and isinstance(g.constraint, ir.AtPoint):
+                    target = (float(g.constraint.point[0]), float(g.constraint.point[1]))
+                    out.setdefault((name, where), (where, target, g.constraint.corridor))
+                    if sched.end(name) == rank:
+                        nxt = target
+            if rank < len(sched.groups):  # the group starting there: group k starts at class k
+                for d in expand(rank, decided):
+                    stack.append((rank, self.live(d, rank), nxt))
+        return out

@@ -15,6 +15,14 @@ model proves unreachable is reached in flight.  This module says so instead of l
   ``d - lo * tau`` from its target after ``tau`` seconds), is warning ``RT045``.
 * :func:`speed_envelope_warnings` checks the mission before it flies: a lower speed bound above the
   speed the rover sustains under its slip and disturbance model is warning ``RT044``.
+* :func:`leg_envelope_warnings` checks each leg before it flies: the model's rover progresses from
+  the leg's first instant, while the built-in rover first turns on the spot towards the new leg
+  (up to half a turn where the route doubles back), accelerates and slows down on its approach.
+  The leg is flown once by the rover's nominal kinematics (its actuator limits and the executive's
+  waypoint controller, no slip, no noise) from rest, heading along the leg that arrives at its
+  start; that time (its turn and its drive each slowed by the rover's mean slip: the typical
+  flight) above ``d / lo`` is warning ``RT044`` for that leg: most flights of the leg are slower
+  than every rover of the model.
 
 Leg times only matter to a verdict through clocks: a goal's ``duration``, a ``timing`` constraint,
 or a degradation clock with a positive least rate (``ds in [1, 1]``).  A network without any of
@@ -130,3 +138,108 @@ def speed_envelope_warnings(net: ir.GoalNetwork, truth=None) -> list[Diagnostic]
                        help=f"lower the speed interval's lower bound to at most {max(sustained, 0.0):.3g} m/s "
                             "so the verification covers the built-in rover's flights, or loosen the network's "
                             "time bounds")]
+
+
+def initial_heading(legs, start: tuple[float, float], starts_first) -> float:
+    """The flight's initial heading: along the first leg the initial elaboration drives (the rover
+    starts lined up, as in ``drive()``).  ``legs``: ``(goal, a, b)`` triples; ``starts_first(goal)``:
+    does the goal start at the mission's first time point?"""
+    for goal, a, b in legs:
+        if a == start and a != b and starts_first(goal):
+            return math.atan2(b[1] - a[1], b[0] - a[0])
+    return 0.0
+
+
+def leg_envelope_warnings(net: ir.GoalNetwork, legs, start: tuple[float, float], heading0: float,
+                          truth=None, limits=None, control_period: float = 0.1) -> list[Diagnostic]:
+    """``RT044`` for each leg the built-in rover cannot fly within the model's slowest arrival.
+
+    ``legs``: ``(goal, a, b)`` triples, every leg an achieve-at goal on the pose may drive (over all
+    tactic choices); ``start``, ``heading0``: the flight's initial point and heading.  A leg starts
+    at rest, heading along a leg that ends at its start point (the largest turn over those), or
+    ``heading0`` at the mission's start.  See the module docstring; silent when the network reads no
+    leg time or the pose is not flown by the built-in rover, and when :func:`speed_envelope_warnings`
+    already warns for every leg.
+    """
+    pose = net.pose()
+    if pose is None or pose.controller is None or pose.controller.func != "waypoint" or not reads_leg_times(net):
+        return []
+    from gnc.runtime.bindings import rover_limits, rover_truth
+    from gnc.runtime.rover import STOP, Rover, RoverLimits, RoverState, RoverTruth, WaypointController
+
+    lo, hi = model_speed(pose)
+    if lo <= 0:
+        return []
+    truth = truth if truth is not None else rover_truth(net, RoverTruth())
+    limits = limits if limits is not None else rover_limits(net, RoverLimits())
+    cruise = min(CRUISE, hi)
+    sustained = cruise * (1.0 - truth.slip - 3.0 * truth.slip_sd) - 3.0 * truth.v_noise
+    if lo > sustained:
+        return []  # speed_envelope_warnings says it for the whole pose
+    # the typical flight: the mean slip (the pose-wide check has the margins of its deviations)
+    drive_share, turn_share = 1.0 - truth.slip, 1.0 - truth.yaw_slip
+    if drive_share <= 0 or turn_share <= 0:
+        return []
+    legs = [(g, a, b) for g, a, b in legs if a != b]
+    arriving: dict[tuple[float, float], list[float]] = {}
+    for _g, a, b in legs:
+        arriving.setdefault(b, []).append(math.atan2(b[1] - a[1], b[0] - a[0]))
+    out: list[Diagnostic] = []
+    seen: set = set()
+    for goal, a, b in legs:
+        heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        before = arriving.get(a) or ([heading0] if a == start else [heading])
+        worst = max(before, key=lambda h: abs(math.remainder(heading - h, math.tau)))
+        tol = float(net.goals[goal].constraint.tolerance)
+        key = (a, b, tol, worst)
+        if key in seen:
+            continue
+        seen.add(key)
+        d = math.hypot(b[0] - a[0], b[1] - a[1])
+        slow = d / lo
+        ctrl = WaypointController(a, b, tol, v_cruise=cruise, v_min=min(max(lo, 0.05), cruise))
+        if _time_bound(ctrl, limits, d) / min(drive_share, turn_share) <= slow:
+            continue  # a generous bound fits: no need to fly it
+        rover = Rover(RoverState(0.0, a[0], a[1], worst, 0.0, 0.0), _flight_limits(limits, hi))
+        t = turning = 0.0
+        budget = 2.0 * slow + 60.0
+        while not ctrl.arrived(rover.state) and t < budget:
+            cmd = ctrl.command(rover.state)
+            if cmd is STOP:
+                break
+            if cmd.v == 0.0:
+                turning += control_period
+            rover.step(control_period, cmd)
+            t += control_period
+        need = turning / turn_share + (t - turning) / drive_share
+        if need > slow + TIME_SLACK:
+            turn = abs(math.degrees(math.remainder(heading - worst, math.tau)))
+            out.append(Diagnostic(
+                "RT044", f"the rover cannot fly {goal}'s leg ({a[0]:g}, {a[1]:g}) -> ({b[0]:g}, {b[1]:g}) within "
+                f"the verified model's time: it turns on the spot by {turn:.0f} degrees first and needs about "
+                f"{need:.2f} s for the {d:.3g} m (turning {turning / turn_share:.2f} s, at its mean slip), "
+                f"while the model's slowest rover ({_speed_text(lo, hi)}) arrives within {slow:.2f} s",
+                span=net.goals[goal].span, severity="warning",
+                help=f"lower {pose.name}'s speed bound to at most {d / need:.3g} m/s for this leg, or loosen the "
+                     "network's time bounds: the verification does not cover this leg as the built-in rover "
+                     "flies it"))
+    return out
+
+
+def _time_bound(ctrl, limits, d: float) -> float:
+    """A generous bound on the controller's time for a leg of ``d`` m from rest (no slip): half a
+    turn on the spot and its ramp, the acceleration, the cruise, the approach (the speed falls as
+    ``k_speed * rho`` inside ``v_cruise / k_speed``, floored at ``v_min``) and 2 s of corrections."""
+    w = min(ctrl.omega_max, limits.omega_max)
+    k, v = ctrl.k_speed, ctrl.v_cruise
+    tol = ctrl.tolerance
+    rho_min = max(ctrl.v_min / k, tol)
+    approach = math.log(max(v / k / rho_min, 1.0)) / k + max(rho_min - tol, 0.0) / ctrl.v_min
+    return math.pi / w + w / limits.alpha_max + v / limits.accel_max + d / v + approach + 2.0
+
+
+def _flight_limits(limits, hi: float):
+    """The true rover's limits as the flight sets them: its top speed the pose's ``hi``."""
+    from dataclasses import replace
+
+    return replace(limits, v_max=max(hi, 1e-3))

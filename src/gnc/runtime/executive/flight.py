@@ -25,7 +25,8 @@ from gnc.runtime.consistency import Consistency
 from gnc.runtime.driver import DriverConfig
 from gnc.runtime.executive.results import (COMPLETED, SAFED, TIMEOUT, Event, LegReport, RunResult, Visit,
                                           configuration_key)
-from gnc.runtime.envelope import CRUISE, envelope_warnings, speed_envelope_warnings
+from gnc.runtime.envelope import (CRUISE, envelope_warnings, initial_heading, leg_envelope_warnings,
+                                  speed_envelope_warnings)
 from gnc.runtime.faults import Injection, detection_report, late_injection_warnings
 from gnc.runtime.health import Health
 from gnc.runtime.loop import RoverLoop, deviation
@@ -465,7 +466,10 @@ class _Flight:
         trace = Trace(columns=columns, filters=trace.filters, sensors=trace.sensors, legs=trace.legs)
         t_end = rover.state.t
         faults, wrong = detection_report(self.injections, monitor.changes, t_end)
-        warnings = (speed_envelope_warnings(self.net, truth) + envelope_warnings(m, self.legs)
+        warnings = (speed_envelope_warnings(self.net, truth)
+                    + leg_envelope_warnings(self.net, self._leg_triples(), m.start, heading, truth, true_limits,
+                                            cfg.control_period)
+                    + envelope_warnings(m, self.legs)
                     + late_injection_warnings(self.injections, t_end))
         for w in warnings:
             self.log(t_end, "warning", w.message)
@@ -572,10 +576,10 @@ class _Flight:
 
     def _initial_heading(self) -> float:
         """Along the first leg the initial elaboration drives (the rover starts lined up, as in drive())."""
-        for (goal, a), spec in self.m.legs.items():
-            if a == self.m.start and spec.leg is not None and self.sched.start(goal) == 0:
-                return spec.leg.heading
-        return 0.0
+        return initial_heading(self._leg_triples(), self.m.start, lambda g: self.sched.start(g) == 0)
+
+    def _leg_triples(self) -> list[tuple[str, tuple[float, float], tuple[float, float]]]:
+        return [(goal, spec.start, spec.end) for (goal, _a), spec in self.m.legs.items()]
 
     def _control(self, t: float) -> tuple[Command, bool]:
         """Monitor, complete, cross boundaries and command; ``(command, success)``."""

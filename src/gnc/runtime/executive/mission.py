@@ -17,7 +17,6 @@ from gnc.diagnostics import Diagnostic, GncError
 from gnc.ir import goalnet as ir
 from gnc.lowering.elaboration import Semantics
 from gnc.analysis.report import StaticReport
-from gnc.analysis.schedule import Choice
 from gnc.runtime.bindings import binding_problems, build_sensors, mission_injections, rover_truth
 from gnc.runtime.executive.flight import ExecutiveConfig, fly
 from gnc.runtime.executive.results import RunResult, configuration_key
@@ -203,7 +202,8 @@ def prepare(report: StaticReport) -> Mission:
                                   f"'{var}', which has no value in flight (a verification parameter?)",
                                   k.span or g.span)
     start = (float(pose.initial[0]), float(pose.initial[1]))
-    specs = _enumerate_legs(logic, pose.name, start)
+    specs = {key: (a, b, float(c) if c is not None else DEFAULT_CORRIDOR, c is not None)
+             for key, (a, b, c) in logic.legs(pose.name, start).items()}
     # Sites of the world: the declared ones that legs touch, the start, unnamed targets by goal.
     point_name: dict[tuple[float, float], str] = {}
     for site in net.sites.values():
@@ -290,44 +290,3 @@ def _check_extent(net: ir.GoalNetwork) -> None:
 
 def _distance_text(d) -> str:
     return f"{float(d):.4g}" if d < 10**300 else f"about 1e{len(str(int(d))) - 1}"
-
-
-def _enumerate_legs(logic: Semantics, pose: str, start: tuple[float, float]):
-    """Every leg an achieve-at branch goal on ``pose`` may drive, over all tactic choices."""
-    net, sched = logic.net, logic.sched
-    out: dict[tuple[str, tuple[float, float]], tuple] = {}
-    if not sched.groups:
-        return out
-
-    def expand(rank: int, decided: frozenset[Choice]):
-        frontier = logic.choice_points(rank, decided)
-        if not frontier:
-            yield decided
-            return
-        goal = frontier[0]
-        for tactic in goal.tactics:
-            yield from expand(rank, decided | {Choice(goal.name, tactic.index)})
-
-    visited: set = set()
-    stack = [(0, d, start) for d in expand(0, frozenset())]
-    while stack:
-        gi, decided, where = stack.pop()
-        if (gi, decided, where) in visited:
-            continue
-        visited.add((gi, decided, where))
-        running = logic.running(gi, decided)
-        rank = logic.end_of(gi, running, decided)
-        nxt = where
-        for name in logic.branches(running):
-            g = net.goals[name]
-            if g.var == pose and isinstance(g.constraint, ir.AtPoint):
-                target = (float(g.constraint.point[0]), float(g.constraint.point[1]))
-                corridor = g.constraint.corridor
-                width = float(corridor) if corridor is not None else DEFAULT_CORRIDOR
-                out.setdefault((name, where), (where, target, width, corridor is not None))
-                if sched.end(name) == rank:
-                    nxt = target
-        if rank < len(sched.groups):  # the group starting there: group k starts at class k
-            for d in expand(rank, decided):
-                stack.append((rank, logic.live(d, rank), nxt))
-    return out
