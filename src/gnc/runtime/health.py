@@ -480,14 +480,10 @@ class HealthMonitor:
                 if not c >> j & 1:
                     pair_s.append(j)
                     pair_c.append(c)
-        self._pair_s = np.array(pair_s, dtype=int)
-        self._pair_c = np.array(pair_c, dtype=int)
-        self._pair_joint = self._pair_c | (1 << self._pair_s)
-        # Selector of the state components each sensor observes: tr(H P H^T) = diag(P) @ sel.
-        sel = np.zeros((5, n))
-        for j, kind in enumerate(bank.sensor_kinds):
-            sel[list(KIND_STATE_INDICES[kind]), j] = 1.0
-        self._kind_selector = sel
+        # (sensor, reference, joint filter, the state components the sensor observes) of every
+        # pair, in plain ints: at 9-90 pairs a Python loop costs less than numpy's per-call overhead
+        self._pairs = tuple((j, c, c | (1 << j), KIND_STATE_INDICES[bank.sensor_kinds[j]])
+                            for j, c in zip(pair_s, pair_c))
 
     @property
     def levels(self) -> dict[str, Health]:
@@ -506,30 +502,35 @@ class HealthMonitor:
         return np.maximum.reduce(np.where(self.bank.member, q, 0.0), axis=1)
 
     def votes(self, own: np.ndarray | None = None) -> list[list[Health]]:
-        """The current votes of the reference filters on each sensor (an empty list: none can vote)."""
+        """The current votes of the reference filters on each sensor (an empty list: none can vote).
+
+        For sensor ``s`` and a reference filter ``c`` of other GOOD sensors (with their minimum
+        samples) that is sound (``own[c] <= sound_threshold``): ``d = max(own[c | s], q[c, s])``
+        when ``c`` predicts ``s``'s components informatively (``tr(H P_c H^T) <= informative_ratio
+        tr(R_s)``), else ``own[c | s]``; the vote is GOOD up to ``fair_threshold``, FAIR up to
+        ``poor_threshold``, POOR above.
+        """
         cfg = self.config
         bank = self.bank
-        q = bank.nis_mean
-        if own is None:
-            own = self._own()
+        q = bank.nis_mean.tolist()
+        own = (self._own() if own is None else own).tolist()
         good_mask = 0
         for o, level in enumerate(self._levels):
             if level == Health.GOOD and bank.nis_count[o] >= cfg.min_samples:
                 good_mask |= 1 << o
-        pc, ps, pj = self._pair_c, self._pair_s, self._pair_joint
-        usable = ((pc & ~good_mask) == 0) & (own[pc] <= cfg.sound_threshold)
-        trace_hph = bank.P.diagonal(axis1=1, axis2=2) @ self._kind_selector  # (rows, n)
-        trace_R = np.array([bank.last_trace_R(j) for j in range(bank.n_sensors)])
-        informative = trace_hph[pc, ps] <= cfg.informative_ratio * trace_R[ps]
-        d = np.where(informative, np.maximum(own[pj], q[pc, ps]), own[pj])
-        level = np.where(
-            d <= cfg.fair_threshold,
-            int(Health.GOOD),
-            np.where(d <= cfg.poor_threshold, int(Health.FAIR), int(Health.POOR)),
-        )
+        sound, ratio, fair, poor = cfg.sound_threshold, cfg.informative_ratio, cfg.fair_threshold, cfg.poor_threshold
+        diag = bank.P.diagonal(axis1=1, axis2=2).tolist()
+        trace_R = [bank.last_trace_R(j) for j in range(bank.n_sensors)]
         out: list[list[Health]] = [[] for _ in range(bank.n_sensors)]
-        for j, v in zip(ps[usable].tolist(), level[usable].tolist()):
-            out[j].append(Health(v))
+        for j, c, joint, comps in self._pairs:
+            if c & ~good_mask or not own[c] <= sound:
+                continue
+            row = diag[c]
+            tr = 0.0
+            for i in comps:
+                tr += row[i]
+            d = max(own[joint], q[c][j]) if tr <= ratio * trace_R[j] else own[joint]
+            out[j].append(Health.GOOD if d <= fair else Health.FAIR if d <= poor else Health.POOR)
         return out
 
     def evaluate(self, t: float) -> dict[str, Health]:
