@@ -257,11 +257,21 @@ HY201 | a blocked label
     declares the label does not offer it there, so the transition cannot be taken: 'safe' may hold
     only because the runs are blocked.
 HY202 | a time-lock
-    A reached state where time can pass only boundedly and no transition can be taken: runs stop
-    there.  On a goal network the verdict is then inconclusive, never a vacuous safe.
+    A reachable state where time cannot pass (or only boundedly) and no transition can be taken:
+    runs stop there.  Found per symbolic state by the vacuity probe, and for every reachable state
+    by the time-lock check (the over-approximation's hulls, confirmed on exact states), which also
+    names a stuck valuation and the parameters for which it happens.  On a goal network the verdict
+    is then inconclusive, never a vacuous safe.
 HY203 | a vacuously unreachable unsafe region
     The unsafe region is unreachable, but becomes reachable when every listener offers every label
     it declares: it is unreachable only because labels are blocked.
+HY204 | a possible time-lock
+    Time-lock freedom is not established: the over-approximation has states where time cannot pass
+    and no transition can be taken (or where the dwell has a supremum a strict invariant never
+    lets it reach), and the exact search could neither confirm nor refute that they are reachable
+    within its bounds; or the check could not run to its end.  On a goal network the verdict is
+    then inconclusive; raise --max-states or --timeout, or remove the stuck states (a leg that can
+    stop where no exit is enabled, a bound that conflicts with the drive).
 HY210 | an empty initial region
     No run starts (no initial disjunct, or constraints that contradict each other), so nothing is
     verified: an error, never a safe.

@@ -448,10 +448,23 @@ class _Lowering:
             w = Fraction(at.corridor) * high
             invariant += [_normalised(ha.Constraint(normal - lateral0 - w, "<=", span)),
                           _normalised(ha.Constraint(normal - lateral0 + w, ">=", span))]
+        lo, hi = var.speed or (Fraction(0), Fraction(1))
+        if lo > 0:
+            # The funnel: near the corridor's end it narrows to the arrival square, |lateral| <= T +
+            # k (end - progress) with k = the steepest lateral-to-progress rate ratio the speeds admit.
+            # A point outside it cannot reach the arrival square at any admitted speed (the lateral
+            # offset cannot shrink faster than k times the progress grows): formerly the rover could
+            # drive there and stop, time unable to pass and no exit enabled (a time-lock, HY202:
+            # the runs died and a 'safe' held vacuously for them).  On the funnel's faces time can
+            # pass (lateral rate -k lo, progress rate lo), so no reachable state of the leg is stuck.
+            k = (hi * high) / (lo * low)
+            end = goal_value + tol * high
+            for sign in (1, -1):
+                invariant.append(_normalised(ha.Constraint(
+                    (normal - lateral0) * sign - tol * high - (progress - end) * (-k), "<=", span)))
         arrived = [_normalised(ha.Constraint(progress - goal_value + tol * high, ">=", span)),
                    _normalised(ha.Constraint(normal - lateral0 - tol * high, "<=", span)),
                    _normalised(ha.Constraint(normal - lateral0 + tol * high, ">=", span))]
-        lo, hi = var.speed or (Fraction(0), Fraction(1))
         along = ha.LinExpr.of({c: k for c, k in zip(comps, d)})
         rates = [_normalised(ha.Constraint(along - lo * low, ">=", span)),
                  _normalised(ha.Constraint(along - hi * high, "<=", span)),

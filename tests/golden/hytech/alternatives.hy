@@ -20,7 +20,7 @@ loc ToA: while x <= 5 wait {dx in [1/10, 1], dy = 0}  -- examples/alternatives.g
   when True sync odometry_health_Fair goto ToA;
   when True sync odometry_health_Poor goto ToA;
   when True sync odometry_health_Failed goto ToA;
-loc ToB1: while y <= 51/10 & x >= 9/2 & x <= 11/2 & t_timing1 <= 300 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/alternatives.gn:30
+loc ToB1: while y <= 51/10 & x >= 9/2 & x <= 11/2 & x >= 10*y - 461/10 & x + 10*y <= 561/10 & t_timing1 <= 300 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/alternatives.gn:30
   when y >= 49/10 & x >= 49/10 & x <= 51/10 & ladar_health_level >= 2 goto B1ToC;
   when y >= 49/10 & x >= 49/10 & x <= 51/10 & ladar_health_level <= 1 goto Safing;
   when t_timing1 >= 300 goto Safing;
@@ -33,7 +33,7 @@ loc ToB1: while y <= 51/10 & x >= 9/2 & x <= 11/2 & t_timing1 <= 300 wait {dy in
   when ladar_health_level <= 1 sync odometry_health_Poor goto Safing;
   when ladar_health_level >= 2 sync odometry_health_Failed goto ToB1;
   when ladar_health_level <= 1 sync odometry_health_Failed goto Safing;
-loc ToB2: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:39
+loc ToB2: while x <= 101/10 & y <= 1/2 & y >= -1/2 & x + 1/10*y <= 1011/100 & x <= 1/10*y + 1011/100 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:39
   when x >= 99/10 & y <= 1/10 & y >= -1/10 & odometry_health_level >= 2 do {t_Wait' = 0} goto Wait_;
   when x >= 99/10 & y <= 1/10 & y >= -1/10 & odometry_health_level <= 1 goto Safing;
   when t_timing1 >= 300 goto Safing;
@@ -46,7 +46,7 @@ loc ToB2: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_timing1 <= 300 wait {dx i
   when True sync odometry_health_Fair goto ToB2;
   when True sync odometry_health_Poor goto Safing;
   when True sync odometry_health_Failed goto Safing;
-loc B1ToC: while x <= 101/10 & y <= 11/2 & y >= 9/2 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:33
+loc B1ToC: while x <= 101/10 & y <= 11/2 & y >= 9/2 & x + 1/10*y <= 1061/100 & x <= 1/10*y + 961/100 & t_timing1 <= 300 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/alternatives.gn:33
   when x >= 99/10 & y <= 51/10 & y >= 49/10 & ladar_health_level >= 2 do {t_Return' = 0} goto Return;
   when x >= 99/10 & y <= 51/10 & y >= 49/10 & ladar_health_level <= 1 goto Safing;
   when t_timing1 >= 300 & x < 99/10 goto Safing;
@@ -75,7 +75,7 @@ loc Wait_: while t_Wait <= 10 & t_timing1 <= 300 wait {dx = 0, dy = 0}  -- examp
   when True sync odometry_health_Fair goto Wait_;
   when True sync odometry_health_Poor goto Wait_;
   when True sync odometry_health_Failed goto Wait_;
-loc Return: while x + 1/2*y >= -11181/100000 & x <= 2*y + 11181/5000 & x >= 2*y - 11181/5000 & t_Return <= 200 wait {dx + 1/2*dy <= -559/5000, dx + 1/2*dy >= -11181/10000, dx <= 2*dy + 11181/5000, dx >= 2*dy - 11181/5000}  -- examples/alternatives.gn:48
+loc Return: while x + 1/2*y >= -11181/100000 & x <= 2*y + 11181/5000 & x >= 2*y - 11181/5000 & x + 13417/21244*y >= -137515119/1062200000 & x + 1789/4696*y >= -137515119/1174000000 & t_Return <= 200 wait {dx + 1/2*dy <= -559/5000, dx + 1/2*dy >= -11181/10000, dx <= 2*dy + 11181/5000, dx >= 2*dy - 11181/5000}  -- examples/alternatives.gn:48
   when x + 1/2*y <= 11181/100000 & x <= 2*y + 11181/50000 & x >= 2*y - 11181/50000 goto Success;
   when t_Return >= 200 & x + 1/2*y > 11181/100000 goto Safing;
   when t_Return >= 200 & x > 2*y + 11181/50000 goto Safing;
@@ -86,7 +86,7 @@ loc Return: while x + 1/2*y >= -11181/100000 & x <= 2*y + 11181/5000 & x >= 2*y 
   when True sync odometry_health_Fair goto Return;
   when True sync odometry_health_Poor goto Return;
   when True sync odometry_health_Failed goto Return;
-loc B2ToC: while y <= 51/10 & x >= 19/2 & x <= 21/2 & t_timing1 <= 300 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/alternatives.gn:45
+loc B2ToC: while y <= 51/10 & x >= 19/2 & x <= 21/2 & x >= 10*y - 411/10 & x + 10*y <= 611/10 & t_timing1 <= 300 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/alternatives.gn:45
   when y >= 49/10 & x >= 99/10 & x <= 101/10 & odometry_health_level >= 1 do {t_Return' = 0} goto Return;
   when y >= 49/10 & x >= 99/10 & x <= 101/10 & odometry_health_level = 0 goto Safing;
   when t_timing1 >= 300 & y < 49/10 goto Safing;

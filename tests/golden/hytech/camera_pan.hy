@@ -9,7 +9,7 @@ var
 automaton goals
 synclabs: ;
 initially DriveToRock_StowCamera & x = 0 & y = 0 & camera = 0;
-loc DriveToRock_StowCamera: while x + 2/5*y <= 147693/25000 & x >= 5/2*y - 2693/2000 & x <= 5/2*y + 2693/2000 wait {dx + 2/5*dy >= 1077/10000, dx + 2/5*dy <= 2693/2500, dx >= 5/2*dy - 2693/1000, dx <= 5/2*dy + 2693/1000, dcamera = 0}  -- examples/camera_pan.gn:23
+loc DriveToRock_StowCamera: while x + 2/5*y <= 147693/25000 & x >= 5/2*y - 2693/2000 & x <= 5/2*y + 2693/2000 & x + 26929/51706*y <= 1593849357/258530000 & x + 16159/56014*y <= 1593849357/280070000 wait {dx + 2/5*dy >= 1077/10000, dx + 2/5*dy <= 2693/2500, dx >= 5/2*dy - 2693/1000, dx <= 5/2*dy + 2693/1000, dcamera = 0}  -- examples/camera_pan.gn:23
   when x + 2/5*y >= 142307/25000 & x >= 5/2*y - 2693/10000 & x <= 5/2*y + 2693/10000 do {t_HoldAtRock' = 0} goto HoldAtRock_PanToRock;
   when -1/10 > camera goto Safing;
   when camera > 1/10 goto Safing;

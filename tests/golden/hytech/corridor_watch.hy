@@ -7,13 +7,13 @@ var
 automaton goals
 synclabs: Fair, Poor, Failed;
 initially GetToC1 & x = 0 & y = 0;
-loc GetToC1: while x <= 61/10 & y <= 1/2 & y >= -1/2 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/corridor_watch.gn:14
+loc GetToC1: while x <= 61/10 & y <= 1/2 & y >= -1/2 & x + 1/10*y <= 611/100 & x <= 1/10*y + 611/100 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/corridor_watch.gn:14
   when x >= 59/10 & y <= 1/10 & y >= -1/10 & gps_health_level >= 2 goto GetToP;
   when x >= 59/10 & y <= 1/10 & y >= -1/10 & gps_health_level <= 1 goto Safing;
   when True sync Fair goto GetToC1;
   when True sync Poor goto Safing;
   when True sync Failed goto Safing;
-loc GetToP: while y <= 41/10 & x >= 11/2 & x <= 13/2 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/corridor_watch.gn:17
+loc GetToP: while y <= 41/10 & x >= 11/2 & x <= 13/2 & x >= 10*y - 351/10 & x + 10*y <= 471/10 wait {dy in [1/10, 1], dx in [-1, 1]}  -- examples/corridor_watch.gn:17
   when y >= 39/10 & x >= 59/10 & x <= 61/10 & gps_health_level >= 2 goto Success;
   when y >= 39/10 & x >= 59/10 & x <= 61/10 & gps_health_level <= 1 goto Safing;
   when True sync Fair goto GetToP;

@@ -7,14 +7,14 @@ var
 automaton goals
 synclabs: ;
 initially DriveOut & x = 0 & y = 0;
-loc DriveOut: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_DriveOut <= 150 & t_timing1 <= 600 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/timed_survey.gn:21
+loc DriveOut: while x <= 101/10 & y <= 1/2 & y >= -1/2 & x + 1/10*y <= 1011/100 & x <= 1/10*y + 1011/100 & t_DriveOut <= 150 & t_timing1 <= 600 wait {dx in [1/10, 1], dy <= 1, dy >= -1}  -- examples/timed_survey.gn:21
   when x >= 99/10 & y <= 1/10 & y >= -1/10 & t_DriveOut >= 10 do {t_Dwell' = 0, t_timing2' = 0} goto Dwell;
   when t_DriveOut >= 150 & x < 99/10 goto Safing;
   when t_DriveOut >= 150 & y > 1/10 goto Safing;
   when t_DriveOut >= 150 & y < -1/10 goto Safing;
   when t_timing1 >= 600 goto Safing;
   when x >= 99/10 & y <= 1/10 & y >= -1/10 goto DriveOut_Hold;
-loc DriveOut_Hold: while x <= 101/10 & y <= 1/2 & y >= -1/2 & t_DriveOut <= 150 & t_timing1 <= 600 wait {dx = 0, dy = 0}  -- examples/timed_survey.gn:21
+loc DriveOut_Hold: while x <= 101/10 & y <= 1/2 & y >= -1/2 & x + 1/10*y <= 1011/100 & x <= 1/10*y + 1011/100 & t_DriveOut <= 150 & t_timing1 <= 600 wait {dx = 0, dy = 0}  -- examples/timed_survey.gn:21
   when x >= 99/10 & y <= 1/10 & y >= -1/10 & t_DriveOut >= 10 do {t_Dwell' = 0, t_timing2' = 0} goto Dwell;
   when t_DriveOut >= 150 & x < 99/10 goto Safing;
   when t_DriveOut >= 150 & y > 1/10 goto Safing;
@@ -28,14 +28,14 @@ loc Dwell: while t_Dwell <= 60 & t_timing1 <= 600 & t_timing2 <= 90 wait {dx = 0
   when x > 11 goto Safing;
   when -1 > y goto Safing;
   when y > 1 goto Safing;
-loc DriveBack: while x >= -1/10 & y >= -1 & y <= 1 & t_timing1 <= 600 wait {dx <= -1/10, dx >= -1, dy in [-1, 1]}  -- examples/timed_survey.gn:29
+loc DriveBack: while x >= -1/10 & y >= -1 & y <= 1 & x + 1/10*y >= -11/100 & x >= 1/10*y - 11/100 & t_timing1 <= 600 wait {dx <= -1/10, dx >= -1, dy in [-1, 1]}  -- examples/timed_survey.gn:29
   when x <= 1/10 & y >= -1/10 & y <= 1/10 & t_DriveBack >= 10 goto Success;
   when t_timing1 >= 600 & x > 1/10 goto Safing;
   when t_timing1 >= 600 & y < -1/10 goto Safing;
   when t_timing1 >= 600 & y > 1/10 goto Safing;
   when t_timing1 >= 600 & t_DriveBack < 10 goto Safing;
   when x <= 1/10 & y >= -1/10 & y <= 1/10 goto DriveBack_Hold;
-loc DriveBack_Hold: while x >= -1/10 & y >= -1 & y <= 1 & t_timing1 <= 600 wait {dx = 0, dy = 0}  -- examples/timed_survey.gn:29
+loc DriveBack_Hold: while x >= -1/10 & y >= -1 & y <= 1 & x + 1/10*y >= -11/100 & x >= 1/10*y - 11/100 & t_timing1 <= 600 wait {dx = 0, dy = 0}  -- examples/timed_survey.gn:29
   when x <= 1/10 & y >= -1/10 & y <= 1/10 & t_DriveBack >= 10 goto Success;
   when t_timing1 >= 600 & x > 1/10 goto Safing;
   when t_timing1 >= 600 & y < -1/10 goto Safing;

@@ -4,8 +4,8 @@
   violates its invariant ``HY211``): an error, nothing is verified;
 * :func:`question_warnings` -- the model has no unsafe region (``HY212``): *safe* says nothing;
 * :func:`no_goals_guard` -- a goal network without goals (``HY212``): *safe* because nothing runs;
-* :func:`vacuity_guard` -- a lowered goal network whose reachable state time-locks (``HY202``):
-  *safe* becomes *inconclusive*.
+* :func:`vacuity_guard` -- a lowered goal network whose reachable state time-locks (``HY202``), or
+  whose time-lock freedom is not established (``HY204``): *safe* becomes *inconclusive*.
 
 The engine policy (:func:`gnc.backends.reach.policy.decide`) applies the first two to every model;
 ``gnc check FILE.gn`` applies the last two to a goal network's answer (:func:`guard_goal_network`).
@@ -75,16 +75,21 @@ def question_warnings(system) -> list[Diagnostic]:
 
 
 def vacuity_guard(result):
-    """A *safe* verdict on a lowered goal network while a reachable state time-locks (``HY202``) is
-    *inconclusive*: the runs that die there would make 'safe' hold vacuously for them."""
+    """A *safe* verdict on a lowered goal network while a reachable state time-locks (``HY202``), or
+    may (``HY204``: a possible time-lock, or a check that could not finish), is *inconclusive*: the
+    runs that die there would make 'safe' hold vacuously for them."""
     if result.verdict != "safe":
         return result
     locks = [w for w in result.warnings if w.code == "HY202"]
-    if not locks:
-        return result
-    return dataclasses.replace(result, verdict="inconclusive",
-                               reason=f"a reachable state time-locks ({locks[0].message}): the model "
-                               "cannot represent what the mission does there, so 'safe' would be vacuous")
+    if locks:
+        return dataclasses.replace(result, verdict="inconclusive",
+                                   reason=f"a reachable state time-locks ({locks[0].message}): the model "
+                                   "cannot represent what the mission does there, so 'safe' would be vacuous")
+    possible = [w for w in result.warnings if w.code == "HY204"]
+    if possible:
+        return dataclasses.replace(result, verdict="inconclusive",
+                                   reason=f"runs may stop ({possible[0].message}), so 'safe' may be vacuous")
+    return result
 
 
 def no_goals_guard(result, goals: int):

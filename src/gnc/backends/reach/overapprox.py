@@ -149,6 +149,27 @@ class ClosedView:
         return E
 
 
+#: the last complete outcomes, per system (``id`` -> (system, outcome)); see :func:`last_complete`
+_COMPLETE: dict[int, tuple] = {}
+
+
+def last_complete(system: System) -> "HullOutcome | None":
+    """The last complete over-approximation computed for ``system`` (the same object), or ``None``.
+
+    The time-lock check (:mod:`.timelock`) after a *safe* answer reads the hulls of the phase that
+    proved it instead of computing them again.
+    """
+    got = _COMPLETE.get(id(system))
+    return got[1] if got is not None and got[0] is system else None
+
+
+def _remember(system: System, outcome: "HullOutcome") -> "HullOutcome":
+    if len(_COMPLETE) >= 4:
+        _COMPLETE.pop(next(iter(_COMPLETE)))
+    _COMPLETE[id(system)] = (system, outcome)
+    return outcome
+
+
 def _hull_pieces(P, data, product, search):
     """``post_t(P)`` as one polyhedron (the hull of the exact engine's time pieces)."""
     from gnc.backends.reach.search import time_pieces
@@ -295,7 +316,8 @@ def overapproximate(system: System, product, search, targets, max_work: int,
     if not complete:
         return HullOutcome(False, False, len(H), locations, processed, widened, seconds)
     if not hit_locations:
-        return HullOutcome(True, True, len(H), locations, processed, widened, seconds, edges=edges, polyhedra=H)
+        return _remember(system, HullOutcome(True, True, len(H), locations, processed, widened, seconds,
+                                             edges=edges, polyhedra=H))
     back: dict[tuple, set] = {}
     for src, dsts in edges.items():
         for dst in dsts:
@@ -308,6 +330,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
             if p not in relevant:
                 relevant.add(p)
                 stack.append(p)
-    return HullOutcome(False, True, len(H), locations, processed, widened, seconds,
-                       frozenset(hit_locations), frozenset(hit_disjuncts), frozenset(relevant), edges, H)
+    return _remember(system, HullOutcome(False, True, len(H), locations, processed, widened, seconds,
+                                         frozenset(hit_locations), frozenset(hit_disjuncts), frozenset(relevant),
+                                         edges, H))
 

@@ -46,6 +46,8 @@ ALARM = 0.3
 #: the vacuity probe after a fixpoint answer is a short look, not a second verification
 PROBE_SECONDS = 0.5
 PROBE_STATES = 60
+#: the time-lock check after a *safe* answer (hulls, then an exact confirmation of candidates)
+TIMELOCK_SECONDS = 2.0
 #: ``--engine both`` without ``--timeout``: the path engine's time on a cyclic model (at least)
 BOTH_CYCLIC_SECONDS = 5.0
 
@@ -321,17 +323,35 @@ def _with_path_warnings(system, result, budget: Budget):
         return result
     # it explores twice (the model, then the model with every label offered): a third of what is left each
     seconds = PROBE_SECONDS if budget.timeout is None else min(PROBE_SECONDS, budget.remaining() / 3)
-    if seconds <= 2e-3:
-        return result
     small = Limits(max_states=min(budget.max_states, PROBE_STATES), timeout=seconds)
     try:
+        if seconds <= 2e-3:
+            raise Overtime()
         with time_box(3 * seconds + 0.05):
             outcome = explore(system, small, watch_blocking=True, hits=False)  # safe: no hit to find
             unreached = set(range(len(system.unsafe.disjuncts)))
             warnings = vacuity_warnings(system, None, outcome, small, unreached)
     except Overtime:  # the probe overran its bound: the answer stands, without its warnings
-        return result
-    return replace(result, warnings=_merge(result.warnings, warnings))
+        warnings = []
+    return replace(result, warnings=_merge(result.warnings, tuple(warnings) + _timelock_warnings(system, budget,
+                                                                                              warnings)))
+
+
+def _timelock_warnings(system, budget: Budget, probed) -> tuple:
+    """HY202/HY204 from the time-lock check of the whole reachable set (:mod:`.timelock`), for a
+    *safe* answer: the probe's time-locks are per symbolic state of a bounded exploration; this
+    one proves that no reachable state is stuck, or names where one is."""
+    from gnc.backends.reach.timelock import TimelockOutcome, after_safe
+    from gnc.backends.reach.vacuity import timelock_warnings
+
+    seconds = TIMELOCK_SECONDS if budget.timeout is None else min(TIMELOCK_SECONDS, budget.remaining() / 2)
+    reported = {w.message.split(":")[0] for w in probed if w.code == "HY202"}
+    try:
+        with time_box(seconds + 0.05):
+            outcome = after_safe(system, budget.max_states, seconds)
+    except Overtime:
+        outcome = TimelockOutcome(False, reason=f"the check did not finish within {seconds:g} s")
+    return tuple(timelock_warnings(system, outcome, reported))
 
 
 def consistent(result):

@@ -199,3 +199,51 @@ def _may_reach(system: System, disjuncts: list[int], limits) -> list[int]:
     if not hull.complete:
         return disjuncts
     return [j for j in disjuncts if j in hull.hit_disjuncts]
+
+
+def _region_text(region) -> str:
+    if not region:
+        return "no parameter valuation"
+    parts = [" & ".join(str(c) for c in conj) or "True" for conj in region]
+    return " | ".join(f"({p})" if len(region) > 1 else p for p in parts)
+
+
+def _point_text(point) -> str:
+    return ", ".join(f"{n} = {format_number(v)}" for n, v in point.items())
+
+
+def timelock_warnings(system: System, outcome, reported: set | frozenset = frozenset()) -> list[Diagnostic]:
+    """``HY202`` for each confirmed time-lock of a :class:`.timelock.TimelockOutcome`, ``HY204`` for
+    each possible one (or for a check that could not run); ``reported``: the tuples whose time-lock
+    the probe already reported, as the start of its message, ``time-lock in (..)`` (not repeated)."""
+    automata = system.automata
+    out: list[Diagnostic] = []
+    if not outcome.proved and not outcome.locks and not outcome.possible:
+        out.append(Diagnostic(
+            "HY204", f"time-lock freedom is not established: {outcome.reason}", system.unsafe.span or system.span,
+            severity="warning",
+            help="runs that stop (time cannot pass, no transition enabled) could make 'safe' hold vacuously"))
+        return out
+    outside = ""
+    if outcome.candidate_parameters is not None:
+        outside = (f"; for the parameters outside {_region_text(outcome.candidate_parameters)} no reachable "
+                   "state time-locks")
+    for lock, code in [(l, "HY202") for l in outcome.locks] + [(l, "HY204") for l in outcome.possible]:
+        where = _fmt_locs(system, lock.locs)
+        if f"time-lock in {where}" in reported:
+            continue
+        spans = [a.location(l).span for a, l in zip(automata, lock.locs)]
+        point = f" such as {_point_text(lock.point)}" if lock.point else ""
+        params = "" if lock.parameters is None else f" (for the parameters {_region_text(lock.parameters)})"
+        if code == "HY202":
+            msg = (f"time-lock in {where}: from the reachable states{point} time cannot pass and no "
+                   f"transition can be taken{params}{outside}")
+        else:
+            msg = (f"possible time-lock in {where}: at states{point} time cannot pass (or only up to a bound it "
+                   f"never reaches) and no transition can be taken{params}; the exact search could neither "
+                   f"confirm nor refute that they are reachable{outside}")
+        out.append(Diagnostic(
+            code, msg, spans[0] if spans else None, severity="warning",
+            notes=tuple(Note(f"{a.name} is in {l} here", sp) for a, l, sp in zip(automata[1:], lock.locs[1:], spans[1:])),
+            help="runs stop there: a safety verdict says nothing about what would happen next"))
+    return out

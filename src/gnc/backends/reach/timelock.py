@@ -1,0 +1,459 @@
+"""Time-lock freedom of the whole reachable set, from the over-approximation's hulls.
+
+A *stuck state* is a reachable state ``(l, v)`` from which time cannot pass and no move is
+enabled (a move back to the same state -- same tuple, nothing changed -- does not count: it leads
+to the same stuck state).  The vacuity probe (:mod:`.probe`) judges time-locks per symbolic state
+of a bounded path exploration: a state some of whose points are stuck while others can move (a
+*partial* time-lock) is missed there, and beyond the probe's bound nothing is claimed.  This
+module decides the question for every reachable state:
+
+1. **Stuck points of a convex set** (:meth:`TupleData.stuck`).  For a tuple with invariant
+   ``I = {a_i.x <= b_i}`` (strict ones ``<``, an equality as two) and rate set ``R``, time can
+   pass from ``v in I`` iff some ``r in R`` has ``a_i.r <= 0`` for every constraint tight at
+   ``v``.  So the points from which it cannot are the union, over the *blocking* sets ``S``
+   (``{r in R : a_i.r <= 0, i in S}`` empty; minimal ones found by a depth-first walk over the
+   non-empty faces), of the faces ``I & {a_i.x = b_i, i in S}``; the stuck ones are those where
+   no move's *enabled set* (guard, agreeing double assignments, and the preimage of the target
+   invariant under the reset) holds: the face minus the union of the enabled sets, as a list of
+   disjoint convex pieces.
+   *Strict invariants* allow a time-lock without a stuck point: under ``x < 6, dx = 1`` the dwell
+   approaches a supremum it never reaches.  Then the supremum point ``v*`` lies on the closure of
+   a face of a blocking set that contains a strict constraint, and no point of ``H & I`` near it
+   enables a move; conservatively, such a closure point is a *limit candidate* unless it lies in
+   the interior of some move's enabled set (relative to the constraints the whole set satisfies).
+2. **Hulls** (:func:`check`).  Phase 1's buckets (:mod:`.overapprox`) contain every reachable
+   state, so no stuck point and no limit candidate in any hull *proves* that no reachable state is
+   stuck.  A hull's stuck points are only candidates.
+3. **Confirmation.**  The exact fixpoint (:func:`.search.explore`), restricted to the candidate
+   tuples and the tuples that reach them in the hulls' location graph (then it computes exactly
+   the reachable states of those tuples), gives exact symbolic states; a stuck point of one of
+   them is a reachable stuck state: a *time-lock* (``HY202``), reported with the tuple, a concrete
+   valuation and the parameter region where it happens.  When the exact search completes without
+   one, the candidate is refuted; when it stops at its bound, or only a limit candidate remains
+   (a supremum that is not reached cannot be confirmed pointwise), the answer is a *possible
+   time-lock* (``HY204``).
+
+A goal network's *safe* is inconclusive under either (:func:`.guards.vacuity_guard`); a HyTech
+model gets the warnings.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+from gnc.ir.automaton import Constraint, LinExpr, System
+
+#: faces visited per bucket before the walk gives up (then the bucket is a candidate as a whole)
+MAX_FACES = 400
+#: convex pieces of one face minus the enabled sets before the subtraction stops (over-approximating)
+MAX_PIECES = 64
+#: the exact confirmation's bound on symbolic states (also bounded by the caller's seconds)
+CONFIRM_STATES = 20_000
+
+
+@dataclass
+class Piece:
+    """A convex set of stuck points (``limit``: closure points on a strict invariant face).
+
+    ``exact``: every point is stuck (the subtraction of the enabled sets was not cut short).
+    """
+
+    poly: Any
+    limit: bool
+    exact: bool = True
+
+
+@dataclass
+class Lock:
+    """Stuck states found in one location tuple."""
+
+    locs: tuple[str, ...]
+    pieces: list[Piece]
+    confirmed: bool
+    point: dict[str, Fraction] | None = None
+    #: the parameter valuations for which it happens (union of conjunctions); ``None``: no parameters
+    parameters: tuple[tuple[Constraint, ...], ...] | None = None
+
+
+@dataclass
+class TimelockOutcome:
+    """The answer of :func:`check`.
+
+    ``proved``: no reachable state is stuck (and no limit candidate): a proof.  ``locks``: the
+    confirmed time-locks; ``possible``: the candidates neither confirmed nor refuted; ``reason``
+    says why nothing could be proved when the hulls were not available.
+    """
+
+    proved: bool
+    locks: list[Lock] = field(default_factory=list)
+    possible: list[Lock] = field(default_factory=list)
+    reason: str = ""
+    candidates: int = 0
+    seconds: float = 0.0
+    #: the parameter valuations where some hull has a candidate (outside them: no time-lock)
+    candidate_parameters: tuple[tuple[Constraint, ...], ...] | None = None
+
+
+class TupleData:
+    """Per location tuple: the invariant's rows, the rate set, the moves' enabled sets."""
+
+    def __init__(self, product, locs: tuple[str, ...]) -> None:
+        from ppl import Linear_Expression, Variable
+
+        from gnc.backends.reach.polyhedra import constraints_to_ppl, polyhedron
+
+        self.locs = locs
+        data = product.data(locs)
+        dim, index = product.space.dim, product.index
+        self.dim = dim
+        self.invariant = data.invariant
+        self.rates = polyhedron(dim, product.ppl(data.rates))
+        self.time_stopped = self.rates.is_empty()
+        # rows a.x <= b (or <): (face a.x = b, direction a.r <= 0, strict)
+        self.rows: list[tuple[Any, Any, bool]] = []
+        for c in data.invariant_constraints:
+            forms = [c.expr] if c.rel in ("<", "<=") else [-c.expr] if c.rel in (">", ">=") else [c.expr, -c.expr]
+            for e in forms:
+                linear = Linear_Expression(0)
+                coeffs, const = _scaled(e)
+                for n, q in coeffs.items():
+                    linear += q * Variable(index[n])
+                if not self.time_stopped:
+                    got = self.rates.maximize(linear)
+                    if got["bounded"] and got["sup_n"] <= 0:
+                        continue  # no rate increases it: it never stops time
+                self.rows.append((linear + const == 0, linear <= 0, c.strict))
+        self.enabled: list[list] = []
+        for jump in data.jumps:
+            if not jump.consistent or _identity(jump, locs):
+                continue
+            mapping = dict(jump.resets)
+            target = product.data(jump.target).invariant_constraints
+            pre = [Constraint(c.expr.substitute(mapping), c.rel) for c in target] if mapping else list(target)
+            self.enabled.append(constraints_to_ppl(list(jump.guard) + pre, index))
+
+    def _blocking(self, S: tuple[int, ...]) -> bool:
+        from ppl import NNC_Polyhedron
+
+        C = NNC_Polyhedron(self.rates)
+        for i in S:
+            C.add_constraint(self.rows[i][1])
+        return C.is_empty()
+
+    def stuck(self, H, limits: bool = True) -> list[Piece] | None:
+        """The stuck points of ``H`` (inside this tuple), as pieces; ``None``: the walk was too long.
+
+        ``limits``: also the closure candidates of strict invariant faces.
+        """
+        from ppl import NNC_Polyhedron
+
+        from gnc.backends.reach.polyhedra import closure
+
+        Z0 = NNC_Polyhedron(H)
+        Z0.intersection_assign(self.invariant)
+        if Z0.is_empty():
+            return []
+        if self.time_stopped:
+            return self._subtract(Z0, limit=False)
+        out: list[Piece] = []
+        strict_rows = any(s for _, _, s in self.rows)
+        C0 = None
+        if limits and strict_rows:
+            C0 = NNC_Polyhedron(closure(H))
+            C0.intersection_assign(NNC_Polyhedron(closure(self.invariant)))
+        visited = 0
+        stack: list[tuple[int, tuple[int, ...], Any, Any]] = [(0, (), Z0, C0)]
+        while stack:
+            start, S, Z, C = stack.pop()
+            for i in range(start, len(self.rows)):
+                visited += 1
+                if visited > MAX_FACES:
+                    return None
+                face, _, strict = self.rows[i]
+                S2 = S + (i,)
+                Z2 = None
+                if Z is not None and not strict:
+                    Z2 = NNC_Polyhedron(Z)
+                    Z2.add_constraint(face)
+                    if Z2.is_empty():
+                        Z2 = None
+                C2 = None
+                if C is not None:
+                    C2 = NNC_Polyhedron(C)
+                    C2.add_constraint(face)
+                    if C2.is_empty():
+                        C2 = None
+                if Z2 is None and C2 is None:
+                    continue
+                if self._blocking(S2):
+                    if Z2 is not None:
+                        out.extend(self._subtract(Z2, limit=False))
+                    if C2 is not None and any(self.rows[j][2] for j in S2):
+                        out.extend(self._subtract_interiors(C2, Z0))
+                    continue
+                stack.append((i + 1, S2, Z2, C2))
+        return out
+
+    def _subtract(self, Z, limit: bool) -> list[Piece]:
+        pieces = [Z]
+        exact = True
+        for E in self.enabled:
+            new = []
+            for P in pieces:
+                new.extend(_difference(P, E))
+            pieces = new
+            if not pieces:
+                return []
+            if len(pieces) > MAX_PIECES:
+                exact = False
+                break
+        return [Piece(P, limit, exact) for P in pieces]
+
+    def _subtract_interiors(self, C, Z0) -> list[Piece]:
+        """Closure points of a strict face minus the enabled sets' interiors (relative to ``Z0``)."""
+        from ppl import Poly_Con_Relation
+
+        inside = Poly_Con_Relation.is_included()
+        pieces = [C]
+        for E in self.enabled:
+            rest = [c for c in E if not Z0.relation_with(c).implies(inside)]
+            if any(c.is_equality() for c in rest):
+                continue  # no interior: it need not hold near the supremum
+            interior = [_strict(c) for c in rest]
+            new = []
+            for P in pieces:
+                new.extend(_difference(P, interior))
+            pieces = new
+            if not pieces:
+                return []
+            if len(pieces) > MAX_PIECES:
+                break
+        return [Piece(P, True, False) for P in pieces]
+
+
+def _identity(jump, locs) -> bool:
+    """A jump back to the same tuple that changes nothing (it cannot rescue a stuck state)."""
+    if jump.target != tuple(locs):
+        return False
+    return all(e.coeffs == ((v, Fraction(1)),) and e.const == 0 for v, e in jump.resets)
+
+
+def _scaled(e: LinExpr) -> tuple[dict[str, int], int]:
+    from math import lcm
+
+    m = 1
+    for _, c in e.coeffs:
+        m = lcm(m, c.denominator)
+    m = lcm(m, e.const.denominator)
+    return {n: int(c * m) for n, c in e.coeffs}, int(e.const * m)
+
+
+def _difference(P, constraints) -> list:
+    """``P`` minus the convex set ``constraints``, as disjoint convex pieces."""
+    from ppl import NNC_Polyhedron, Poly_Con_Relation
+
+    disjoint, inside = Poly_Con_Relation.is_disjoint(), Poly_Con_Relation.is_included()
+    rest = []
+    for c in constraints:
+        rel = P.relation_with(c)
+        if rel.implies(disjoint):
+            return [P]
+        if not rel.implies(inside):
+            rest.append(c)
+    out = []
+    acc = P
+    for c in rest:
+        for neg in _negations(c):
+            Q = NNC_Polyhedron(acc)
+            Q.add_constraint(neg)
+            if not Q.is_empty():
+                out.append(Q)
+        acc = NNC_Polyhedron(acc)
+        acc.add_constraint(c)
+        if acc.is_empty():
+            break
+    return out
+
+
+def _expr(c):
+    from ppl import Linear_Expression, Variable
+
+    e = Linear_Expression(c.inhomogeneous_term())
+    for i, a in enumerate(c.coefficients()):
+        if a != 0:
+            e += a * Variable(i)
+    return e
+
+
+def _negations(c) -> list:
+    """The complement of one PPL constraint (``e >= 0``, ``e > 0`` or ``e == 0``) as constraints."""
+    e = _expr(c)
+    if c.is_equality():
+        return [e < 0, e > 0]
+    return [e <= 0] if c.is_strict_inequality() else [e < 0]
+
+
+def _strict(c):
+    """``e > 0`` for an inequality ``e >= 0`` or ``e > 0`` (its interior)."""
+    return _expr(c) > 0
+
+
+def _as_nnc(P):
+    from ppl import NNC_Polyhedron
+
+    return NNC_Polyhedron(P)
+
+
+def hull_candidates(product, hull) -> tuple[dict[tuple, list[Piece]], bool]:
+    """The stuck pieces of every bucket of a complete ``hull`` (an :class:`.overapprox.HullOutcome`),
+    per location tuple; the flag is ``False`` when some bucket's walk was too long (then that
+    bucket counts as a candidate as a whole)."""
+    out: dict[tuple, list[Piece]] = {}
+    datas: dict[tuple, TupleData] = {}
+    whole = True
+    for (locs, _key), H in hull.polyhedra.items():
+        td = datas.get(locs)
+        if td is None:
+            td = datas[locs] = TupleData(product, locs)
+        got = td.stuck(_as_nnc(H))
+        if got is None:
+            whole = False
+            got = [Piece(_as_nnc(H), False, False)]
+        if got:
+            out.setdefault(locs, []).extend(got)
+    return out, whole
+
+
+def check(system: System, product, hull, seconds: float | None = None,
+          max_states: int = CONFIRM_STATES) -> TimelockOutcome:
+    """Prove time-lock freedom from ``hull`` or find the time-locks (see the module docstring).
+
+    ``hull``: a complete phase-1 outcome for ``system`` (``None``, or an incomplete one: nothing
+    can be proved).  ``seconds`` bounds the exact confirmation.
+    """
+    t0 = time.perf_counter()
+    if hull is None or not hull.complete:
+        return TimelockOutcome(False, reason="the over-approximation of the reachable set did not complete",
+                               seconds=time.perf_counter() - t0)
+    cands, _ = hull_candidates(product, hull)
+    params = tuple(v.name for v in system.variables if v.kind == "parameter")
+    if not cands:
+        return TimelockOutcome(True, seconds=time.perf_counter() - t0)
+    cand_params = _project([p.poly for ps in cands.values() for p in ps], product, params) if params else None
+    locks, possible = _confirm(system, product, hull, cands, params, seconds, max_states)
+    return TimelockOutcome(False, locks, possible, candidates=len(cands), seconds=time.perf_counter() - t0,
+                           candidate_parameters=cand_params)
+
+
+def _confirm(system, product, hull, cands, params, seconds, max_states):
+    """Exact states of the candidate tuples (the restricted exact search) against their stuck points."""
+    from gnc.backends.reach.polyhedra import constraints_to_ppl, polyhedron
+    from gnc.backends.reach.search import explore
+
+    relevant = _backward(hull.edges, set(cands))
+    out = explore(system, max_states=max_states, timeout=seconds, keep_reach=True, relevant=frozenset(relevant),
+                  product=product)
+    complete = out.complete
+    exact: dict[tuple, list[Piece]] = {}
+    datas: dict[tuple, TupleData] = {}
+    for locs, cons in out.reach:
+        if locs not in cands:
+            continue
+        td = datas.get(locs)
+        if td is None:
+            td = datas[locs] = TupleData(product, locs)
+        P = polyhedron(product.space.dim, constraints_to_ppl(cons, product.index))
+        got = td.stuck(P)
+        if got is None:
+            got = [Piece(P, False, False)]
+        exact.setdefault(locs, []).extend(got)
+    locks, possible = [], []
+    for locs in sorted(cands):
+        pieces = exact.get(locs, [])
+        sure = [p for p in pieces if p.exact and not p.limit]
+        if sure:
+            locks.append(Lock(locs, sure, True, _point(sure[0].poly, product),
+                              _project([p.poly for p in sure], product, params) if params else None))
+        elif pieces:  # only limit candidates (or cut-short subtractions) of exact states
+            possible.append(Lock(locs, pieces, False, _point(pieces[0].poly, product, closure=True),
+                                 _project([p.poly for p in pieces], product, params) if params else None))
+        elif not complete:
+            hp = cands[locs]
+            possible.append(Lock(locs, hp, False, _point(hp[0].poly, product, closure=True),
+                                 _project([p.poly for p in hp], product, params) if params else None))
+    return locks, possible
+
+
+def _backward(edges: dict, targets: set) -> set:
+    back: dict[tuple, set] = {}
+    for src, dsts in edges.items():
+        for dst in dsts:
+            back.setdefault(dst, set()).add(src)
+    seen = set(targets)
+    stack = list(targets)
+    while stack:
+        l = stack.pop()
+        for p in back.get(l, ()):
+            if p not in seen:
+                seen.add(p)
+                stack.append(p)
+    return seen
+
+
+def _point(P, product, closure: bool = False) -> dict[str, Fraction] | None:
+    """A valuation in ``P`` (the average of its vertices; ``closure``: closure points count too)."""
+    gs = [g for g in P.minimized_generators() if g.is_point() or (closure and g.is_closure_point())]
+    if not gs:
+        return None
+    dim = product.space.dim
+    acc = [Fraction(0)] * dim
+    for g in gs:
+        d = int(g.divisor())
+        for i, c in enumerate(g.coefficients()):
+            if i < dim:
+                acc[i] += Fraction(int(c), d)
+    return {n: acc[i] / len(gs) for i, n in enumerate(product.space.names)}
+
+
+def _project(polys, product, params) -> tuple[tuple[Constraint, ...], ...]:
+    """The union of the projections of ``polys`` on the parameters (pieces inside others dropped)."""
+    from ppl import NNC_Polyhedron, Variable
+
+    from gnc.backends.reach.polyhedra import from_ppl_constraint
+
+    names = product.space.names
+    keep = {i for i, n in enumerate(names) if n in params}
+    pieces: list[Any] = []
+    for P in polys:
+        R = NNC_Polyhedron(P)
+        for i in range(product.space.dim):
+            if i not in keep:
+                R.unconstrain(Variable(i))
+        if R.is_empty() or any(p.contains(R) for p in pieces):
+            continue
+        pieces = [p for p in pieces if not R.contains(p)] + [R]
+    return tuple(tuple(from_ppl_constraint(c, names) for c in R.minimized_constraints()) for R in pieces)
+
+
+def after_safe(system: System, max_states: int, seconds: float | None) -> TimelockOutcome:
+    """The check after a *safe* answer: the hulls of the phase that proved it when there are some
+    (:func:`.overapprox.last_complete`), else a phase-1 run of its own within ``max_states``
+    bucket updates and half of ``seconds``; the exact confirmation gets what is left."""
+    from gnc.backends.reach.overapprox import last_complete, overapproximate
+    from gnc.backends.reach.polyhedra import load_ppl
+    from gnc.backends.reach.search import Product, Search, Targets
+
+    t0 = time.perf_counter()
+    if not load_ppl():
+        return TimelockOutcome(False, reason="pplpy, which the check needs, is not installed")
+    product = Product.shared(system)
+    hull = last_complete(system)
+    if hull is None:
+        search = Search(product, discrete_dims=tuple(i for i, k in enumerate(product.space.kinds) if k == "discrete"))
+        deadline = None if seconds is None else t0 + seconds / 2
+        hull = overapproximate(system, product, search, Targets(product, system), max_states, deadline)
+    left = None if seconds is None else max(seconds - (time.perf_counter() - t0), 1e-3)
+    return check(system, product, hull, left, min(max_states, CONFIRM_STATES))
