@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -263,8 +264,9 @@ goal A : achieve position at (1, 0)
 def test_a_drifting_gps_is_not_blamed_on_the_ladar():
     # A GPS drifting at 2 cm/s: the filter of GPS and odometry (no heading sensor) bends its heading
     # to follow it and stays consistent, as does the filter of LADAR and odometry. Two leave-one-out
-    # sets explain the evidence, so nobody is blamed (isolation_threshold); the rule that only
-    # asked for the most consistent set by blame_margin lowered the healthy LADAR in seed 7 of
+    # sets explain the evidence, so the LADAR is not blamed (isolation_threshold; the GPS is, once
+    # the LADAR's heading refutes the other explanation, below); the rule that only asked for the
+    # most consistent set by blame_margin lowered the healthy LADAR in seed 7 of
     # examples/two_sites.gn, and the estimate followed the GPS out of the corridor.
     for seed in (0, 7):
         result = drive(WORLD, ROUTE, default_sensors(), [Injection("gps", "drift", 8.0, 0.02)], seed=seed,
@@ -272,3 +274,19 @@ def test_a_drifting_gps_is_not_blamed_on_the_ladar():
         assert not any(c.sensor != "gps" for c in result.changes), result.changes
         cols = result.trace.columns
         assert np.all(np.hypot(cols["est_x"] - cols["true_x"], cols["est_y"] - cols["true_y"]) < 0.05)
+
+
+def test_the_ladars_heading_breaks_the_tie_and_blames_a_drifting_gps():
+    # The same GPS drift: excluding the GPS and excluding the LADAR both leave a consistent filter,
+    # but the GPS and odometry filter bent its heading to follow the GPS, and the LADAR's heading
+    # (which a LADAR position fault leaves alone) contradicts it (heading_long above
+    # heading_refute): that explanation is refuted and the GPS is blamed, a few seconds after the
+    # c1 turn. Without the heading's testimony (heading_refute = inf) nobody is.
+    tie_broken = 0
+    for seed in range(4):
+        for refute, blamed in ((HealthConfig().heading_refute, {"gps"}), (math.inf, set())):
+            result = drive(WORLD, ROUTE, default_sensors(), [Injection("gps", "drift", 8.0, 0.02)], seed=seed,
+                           config=DriverConfig(health=HealthConfig(heading_refute=refute)))
+            assert {c.sensor for c in result.changes} == blamed, (seed, refute, result.changes)
+            tie_broken += any("heading refutes" in c.reason for c in result.changes)
+    assert tie_broken == 4

@@ -147,6 +147,26 @@ def test_heading_innovation_is_wrapped():
     assert -math.pi < est.x[2] <= math.pi
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_heading_long_is_the_slow_heading_only_nis_of_a_pose_sensor(backend):
+    # heading_long[k, j]: the NIS of pose sensor j's heading alone against filter k's prediction,
+    # averaged with long_time_constant; ones for the other kinds. Two LADAR outputs 1 s apart with
+    # headings 0.05 and 0.04 rad off the filters' heading 0 (wrapped: 2 pi + 0.05 reads 0.05).
+    P0 = np.diag([0.01, 0.01, 0.02, 0.01, 0.01])
+    bank = FilterBank(GPS_LADAR_ODO, [0.0, 0.0, 0.0, 0.0, 0.0], P0, backend=backend, long_time_constant=10.0)
+    R = np.diag([1e-4, 1e-4, 1e-4])
+    bank.update(_meas("ladar", "pose", 0.0, [0.0, 0.0, math.tau + 0.05], R))
+    expect = np.full(bank.n_rows, 0.05**2 / (0.02 + 1e-4))  # the first sample is the statistic
+    np.testing.assert_allclose(bank.heading_long[:, 1], expect, rtol=1e-12)
+    np.testing.assert_array_equal(bank.heading_long[:, [0, 2]], 1.0)
+    bank.predict(1.0)
+    x, P = bank.x.copy(), bank.P.copy()
+    bank.update(_meas("ladar", "pose", 1.0, [0.0, 0.0, 0.04], R))
+    a = -math.expm1(-1.0 / 10.0)
+    fresh = (0.04 - x[:, 2]) ** 2 / (P[:, 2, 2] + 1e-4)  # against the prediction, before the update
+    np.testing.assert_allclose(bank.heading_long[:, 1], (1 - a) * expect + a * fresh, rtol=1e-9)
+
+
 def test_gate_rejects_outliers_and_invalid_measurements_change_nothing():
     bank = FilterBank([("gps", "position")], np.zeros(5), np.eye(5) * 0.01)
     x_before = bank.x.copy()

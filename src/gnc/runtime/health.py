@@ -52,8 +52,13 @@ filter of GPS and LADAR still looks consistent; blaming the odometry then would 
 Finally the explanation must be unique: excluding any other sensor of the pool must leave a set
 with ``E(k) > isolation_threshold``. A filter that cannot see a fault looks consistent (the filter
 of GPS and odometry has no heading sensor and bends its heading to follow a drifting GPS), and two
-consistent leave-one-out sets are two explanations. When neither explanation is clearly better,
-or both are good, the vote lowers nobody (no blame rather than a wrong one).
+consistent leave-one-out sets are two explanations. A heading can refute one of them: when a pose
+sensor's heading alone disagrees with the filter of the others (the bank's ``heading_long`` above
+``heading_refute``: that filter bent its heading), "this sensor is faulty" is no explanation, and
+an accused sensor whose exclusion leaves a consistent set is compared with the rivals left. This
+assumes that a fault of a pose sensor's position leaves its heading alone (a LADAR matched to a
+translated map). When neither explanation is clearly better, or both are good, the vote lowers
+nobody (no blame rather than a wrong one).
 
 Invalid outputs. A sensor flags outputs invalid only when faulty, so the fraction of invalid
 outputs (the bank's ``invalid_rate``, time constant 2 s) is direct evidence: at least
@@ -393,6 +398,12 @@ class HealthConfig:
         fast statistic exceeds this: when two leave-one-out sets are consistent, the evidence has
         two explanations (a GPS drift absorbed by the heading of the filter of GPS and odometry
         looks like a LADAR fault) and nobody is blamed.
+    heading_refute : float
+        A pose sensor's heading testifies against the filter of the pool without it when its slow
+        heading-only NIS against that filter (the bank's ``heading_long``) exceeds this: the
+        explanation "that pose sensor is the faulty one" is then refuted, which breaks the tie
+        between two consistent leave-one-out sets (a GPS drift absorbed by the heading of the
+        filter of GPS and odometry, which the LADAR's heading contradicts).
     invalid_fair, invalid_poor : float
         Fractions of invalid outputs at which a sensor is voted FAIR and POOR.
     """
@@ -408,6 +419,7 @@ class HealthConfig:
     min_samples: int = 5
     blame_margin: float = 0.25
     isolation_threshold: float = 1.5
+    heading_refute: float = 2.0
     invalid_fair: float = 0.05
     invalid_poor: float = 0.2
 
@@ -567,6 +579,7 @@ class HealthMonitor:
         # or still GOOD. A biased sensor spoils every filter it is in, so in comparisons with it the
         # others look faulty too; excluding the culprit, and only the culprit, makes the rest agree.
         accused = [j for j, c in candidates.items() if c < self._levels[j]]
+        tie_broken: set[int] = set()
         if accused:
             pool = set(accused) | {o for o, level in enumerate(self._levels) if level == Health.GOOD}
             base = sum(1 << o for o in pool)
@@ -576,11 +589,24 @@ class HealthMonitor:
                 return {k: float(stats[base & ~(1 << k)]) if base & ~(1 << k) else math.inf for k in pool}
 
             fast_e, slow_e = excluded(own), excluded(slow)
-            #: The last blame comparison ``(t, fast E, slow E, accused)`` (diagnostics).
-            self.last_spoil = (t, fast_e, slow_e, list(accused))
+            # explanations refuted by a heading: pose sensor k's heading contradicts the filter of
+            # the others (that filter bent its heading to follow a faulty position sensor)
+            refuted = {k for k in pool if bank.sensor_kinds[k] == "pose" and base & ~(1 << k)
+                       and bank.heading_long[base & ~(1 << k), k] > cfg.heading_refute}
+            #: The last blame comparison ``(t, fast E, slow E, accused, refuted)`` (diagnostics).
+            self.last_spoil = (t, fast_e, slow_e, list(accused), sorted(refuted))
             for j in accused:
-                fast_o = [v for k, v in fast_e.items() if k != j]
-                slow_o = [v for k, v in slow_e.items() if k != j]
+                rivals = [k for k in fast_e if k != j]
+                if refuted and fast_e[j] <= cfg.isolation_threshold and slow_e[j] <= cfg.isolation_threshold:
+                    # excluding j leaves a consistent set: a heading's testimony may break the tie
+                    # with another consistent explanation (not the accused's own heading, and
+                    # never down to no rival at all)
+                    kept = [k for k in rivals if k not in refuted]
+                    if kept and len(kept) < len(rivals):
+                        rivals = kept
+                        tie_broken.add(j)
+                fast_o = [fast_e[k] for k in rivals]
+                slow_o = [slow_e[k] for k in rivals]
                 clearly_best = not fast_o or fast_e[j] + cfg.blame_margin <= min(fast_o)
                 not_refuted = not slow_o or slow_e[j] <= min(slow_o) + cfg.blame_margin
                 # a second explanation: excluding another sensor leaves a consistent set too
@@ -612,6 +638,8 @@ class HealthMonitor:
                 if since is not None and t - since >= cfg.hold_time:
                     why = (f"{invalid[j]:.0%} of its outputs invalid" if j in invalid
                            else f"voted {level.name} by {len(all_votes[j])} reference filter(s)")
+                    if j in tie_broken and j not in invalid:
+                        why += " (a heading refutes the other explanation)"
                     self._set(j, level, t, why)
                     break
         return self.levels

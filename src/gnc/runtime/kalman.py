@@ -326,6 +326,11 @@ class FilterBank:
         Covariances.
     nis_mean : numpy.ndarray, shape (2**n, n)
         Exponentially weighted mean NIS per degree of freedom of each sensor against each filter.
+    heading_long : numpy.ndarray, shape (2**n, n)
+        For a ``pose`` sensor, the NIS of its heading alone against each filter, averaged with
+        ``long_time_constant`` (ones for the other kinds): the testimony of a sensor's heading
+        about a filter that bends its heading to follow a drifting position (the health vote's
+        blame, :class:`~gnc.runtime.health.HealthMonitor`).
     nis_count : list of int, length n
         Number of valid measurements of each sensor seen so far.
     """
@@ -450,6 +455,7 @@ class FilterBank:
         self.nis_long = np.ones((self.n_rows, n))
         self.long_time_constant = float(long_time_constant)
         self._long_t = [-math.inf] * n
+        self.heading_long = np.ones((self.n_rows, n))
         #: Fraction of each sensor's outputs flagged invalid (time constant ``nis_time_constant``).
         self.invalid_rate = [0.0] * n
         self._inv_t = [-math.inf] * n
@@ -660,6 +666,8 @@ class FilterBank:
         if Rg.shape != (dim, dim):
             raise ValueError(f"measurement of {m.sensor!r}: R_gain has shape {Rg.shape}; expected ({dim}, {dim})")
 
+        if kind == "pose":
+            self._fold_heading(j, float(m.t), float(z[2]), float(R[2, 2]))
         if self._kernels is not None:
             nis = np.empty(self.n_rows)
             accepted = np.zeros(self.n_rows, dtype=bool)
@@ -727,6 +735,25 @@ class FilterBank:
         col = self.nis_long[:, j]
         col *= 1.0 - a
         col += (a / dim) * np.minimum(nis, self.nis_clip * dim)
+
+    def _fold_heading(self, j: int, t: float, heading: float, var: float) -> None:
+        """``heading_long[:, j]``: the NIS of pose sensor ``j``'s heading alone against every
+        filter's prediction (before the update), averaged like ``nis_long``. Computed the same way
+        for both backends (numpy, before the update kernel)."""
+        last = self._long_t[j]
+        a = 1.0 if last == -math.inf else -math.expm1(-max(t - last, 0.0) / self.long_time_constant)
+        clip = self.nis_clip
+        rem = math.remainder
+        out = []
+        # plain floats: eight rows cost less than numpy's per-call overhead (~5 us instead of ~40)
+        for h0, x, p in zip(self.heading_long[:, j].tolist(), self.x[:, _THETA].tolist(),
+                            self.P[:, _THETA, _THETA].tolist()):
+            nu = rem(heading - x, _TWO_PI)
+            h = nu * nu / (p + var)
+            if not h < math.inf:  # nan or inf (a sensor bug): the statistics are left alone
+                return
+            out.append((1.0 - a) * h0 + a * min(h, clip))
+        self.heading_long[:, j] = out
 
     def _fold_invalid(self, j: int, t: float, invalid: bool) -> None:
         """``invalid_rate[j]``: the fraction of sensor ``j``'s outputs flagged invalid, averaged
