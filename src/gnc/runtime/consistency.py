@@ -84,15 +84,17 @@ class Consistency:
         self.nis[j].append(nis)
         self.last_nis[j] = nis / self.dims[j]
 
-    def add_nees(self, true_pose: Sequence[float], x: np.ndarray, P: np.ndarray) -> float:
+    def add_nees(self, true_pose: Sequence[float], x, P) -> float:
         """The pose NEES of estimate ``x`` (state, its first three components used) with covariance
-        ``P`` against ``true_pose`` ``(x, y, theta)``; recorded and returned."""
+        ``P`` (an array or nested lists; its upper-left 3x3 block used) against ``true_pose``
+        ``(x, y, theta)``; recorded and returned."""
         ex = float(x[0]) - true_pose[0]
         ey = float(x[1]) - true_pose[1]
         et = math.remainder(float(x[2]) - true_pose[2], math.tau)
         # 3x3 symmetric solve in plain floats (numpy's per-call overhead would dominate)
-        a, b, c = float(P[0, 0]), float(P[0, 1]), float(P[0, 2])
-        d, e, f = float(P[1, 1]), float(P[1, 2]), float(P[2, 2])
+        p0, p1, p2 = P[0], P[1], P[2]
+        a, b, c = float(p0[0]), float(p0[1]), float(p0[2])
+        d, e, f = float(p1[1]), float(p1[2]), float(p2[2])
         A = d * f - e * e
         B = c * e - b * f
         C = b * e - c * d

@@ -244,7 +244,7 @@ class FaultSchedule:
         return out
 
     def failed(self, t: float) -> bool:
-        return any(f.mode == "fail" and f.t <= t for f in self.faults)
+        return bool(self.faults) and any(f.mode == "fail" and f.t <= t for f in self.faults)
 
     def noise_scale(self, t: float) -> float:
         """Product of the noise factors of the faults in effect (1 nominally)."""

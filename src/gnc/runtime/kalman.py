@@ -820,6 +820,20 @@ class FilterBank:
 
     # ------------------------------------------------------------------ selection
 
+    def select_index(self, healthy) -> int:
+        """:meth:`select` without building the :class:`Estimate`: the selected filter's index (the
+        loop's vote, which needs no more)."""
+        index = int(healthy) if isinstance(healthy, (int, np.integer)) else self.mask_of(healthy)
+        if not 0 <= index < self.n_rows:
+            raise ValueError(f"healthy: bitmask {index} out of range for {self.n_sensors} sensors")
+        prev = self._selected
+        if index != prev and (index == 0 or (index & self._absolute_mask == 0 and prev & self._absolute_mask
+                                             and index & prev == index)):
+            self.x[index] = self.x[prev]
+            self.P[index] = self.P[prev]
+        self._selected = index
+        return index
+
     def select(self, healthy) -> Estimate:
         """The estimate of the filter whose sensor set equals ``healthy`` (names or a bitmask).
 
@@ -834,15 +848,7 @@ class FilterBank:
         (scan mode, GPS failing at 8 s: the filter of LADAR and odometry took over with 8 s more of
         dead reckoning, 6/50 runs left a corridor, 3/50 after re-seeding).
         """
-        index = int(healthy) if isinstance(healthy, (int, np.integer)) else self.mask_of(healthy)
-        if not 0 <= index < self.n_rows:
-            raise ValueError(f"healthy: bitmask {index} out of range for {self.n_sensors} sensors")
-        prev = self._selected
-        if index != prev and (index == 0 or (index & self._absolute_mask == 0 and prev & self._absolute_mask
-                                             and index & prev == index)):
-            self.x[index] = self.x[prev]
-            self.P[index] = self.P[prev]
-        self._selected = index
+        index = self.select_index(healthy)
         x = self.x[index].copy()
         x[_THETA] = wrap_angle(x[_THETA])
         return Estimate(

@@ -156,7 +156,7 @@ class RoverLoop:
         self.periods = [1.0 / s.rate_hz for s in self.sensors] + [control_period, health_period, record_period]
         self.monitor = HealthMonitor(self.bank, health, periods={s.name: 1.0 / s.rate_hz for s in self.sensors})
         self.levels = self.monitor.levels
-        self.selected = self.bank.select(healthy_set(self.levels)).index
+        self.selected = self.bank.select_index(healthy_set(self.levels))
         self.command: Command = STOP
         self.warm_up()
 
@@ -204,7 +204,7 @@ class RoverLoop:
                 ks[i_health] += 1
                 nxt[i_health] = ks[i_health] * periods[i_health]
                 self.levels = levels = monitor.evaluate(t)
-                self.selected = bank.select(healthy_set(levels)).index
+                self.selected = bank.select_index(healthy_set(levels))
                 voted(t, levels)
             if nxt[i_ctrl] <= due:
                 ks[i_ctrl] += 1

@@ -528,7 +528,7 @@ class Ladar:
         return bool(
             result.inliers >= max(10, n_returns // 2)
             and result.rms <= 4.0 * sigma_now + slack
-            and np.all(np.isfinite(result.pose))
+            and all(math.isfinite(v) for v in result.pose.ravel().tolist())
         )
 
     def _scan_rate_variance(self, result: MatchResult, inc: np.ndarray, chord: float, dt: float) -> tuple[float, float]:

@@ -41,6 +41,8 @@ __all__ = ["ExecutiveConfig", "fly"]
 
 _EPS = 1e-9
 _elab_text = elaboration_text
+#: ``level -> level.name`` (the enum's ``name`` is a property, read at every vote)
+_HEALTH_NAMES = {h: h.name for h in Health}
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,6 +130,7 @@ class _Flight:
         # unless a rule reads a continuous value (then also of the estimate): memoised then
         self._levels_memo: dict[tuple, dict[str, str]] | None = None if _rules_read_values(self.net) else {}
         self._end_rank = {name: self.sched.end(name) for name in self.net.goals}
+        self._timers = self.logic.timers()  # the network's timing constraints (fixed), asked every control step
         self._by_order: tuple[frozenset[str], list[str]] = (frozenset(), [])
         # _ok()'s answers for level-set goals under the levels object they were computed for
         self._ok_levels: dict[str, str] | None = None
@@ -140,7 +143,8 @@ class _Flight:
     # ------------------------------------------------------------------ levels
     def _base(self, sensor_levels: Mapping[str, Health]) -> dict[str, str]:
         """The levels of the variables the health votes estimate."""
-        return {v: Health(sensor_levels[s]).name for v, s in self.m.usv_sensor.items()}
+        names = _HEALTH_NAMES
+        return {v: names[sensor_levels[s]] for v, s in self.m.usv_sensor.items()}
 
     def _env(self, sensor_levels: Mapping[str, Health], memo: dict[str, str] | None = None,
              base: dict[str, str] | None = None) -> Env:
@@ -363,7 +367,7 @@ class _Flight:
             if t - self.started_at[name] >= ub - _EPS:
                 self.log(t, "timeout", f"{name} timed out after {ub:g} s", name)
                 raise _Safe(name, f"{name} timed out (duration ub {ub:g} s)")
-        for timer in self.logic.timers():
+        for timer in self._timers:
             if timer.name in self.timer_t0 and timer.hi is not None \
                     and t - self.timer_t0[timer.name] >= float(timer.hi) - _EPS:
                 what = f"timing {timer.timing.source} -> {timer.timing.target} in [{timer.lo}, {timer.hi}]"
@@ -385,7 +389,7 @@ class _Flight:
 
     def _group_complete(self, t: float) -> bool:
         rank = self.logic.end_of(self.group, self.running, self.decided)
-        for timer in self.logic.timers():  # a timing constraint's lower bound holds the group
+        for timer in self._timers:  # a timing constraint's lower bound holds the group
             if timer.target == rank and timer.name in self.timer_t0 and timer.lo \
                     and t - self.timer_t0[timer.name] < float(timer.lo) - _EPS:
                 return False
@@ -553,7 +557,8 @@ class _Flight:
         system = Health[self.levels[self.system_var]] if self.system_var else min(self.sensor_levels.values())
         self.recorder.add(state, selected, self.sensor_levels, system, li, self.dev)
         extra["location"].append(len(self.visits) - 1)
-        extra["nees"].append(stats.add_nees((state.x, state.y, state.theta), bank.x[selected], bank.P[selected]))
+        extra["nees"].append(stats.add_nees((state.x, state.y, state.theta), bank.x[selected, :3].tolist(),
+                                            bank.P[selected, :3, :3].tolist()))
         last_nis = stats.last_nis
         for j, column in enumerate(self._nis_columns):
             column.append(last_nis[j])
