@@ -435,6 +435,11 @@ class FilterBank:
                 raise ValueError(f"kind {kind!r}: observed state components must be contiguous")
             self._kind_slice[kind] = slice(int(idx[0]), int(idx[-1]) + 1)
             self._gate[kind] = chi2_quantile(gate_probability, len(idx))
+        #: per sensor, the compiled update's fixed arguments: first observed component, pose or
+        #: not, the filters that use it, the gate, the NIS clip of its dimension
+        self._update_args = [
+            (self._kind_slice[k].start, k == "pose", self._users_bool[j], self._gate[k], self.nis_clip * self._kind_dim[k])
+            for j, k in enumerate(self.sensor_kinds)]
         if self._kernels is not None and max(self._kind_dim.values()) > 3:
             # The compiled update has fixed 3x3 work buffers; every kind defined so far fits.
             raise ValueError("backend 'numba' supports measurements of at most 3 components")
@@ -669,14 +674,15 @@ class FilterBank:
         if kind == "pose":
             self._fold_heading(j, float(m.t), float(z[2]), float(R[2, 2]))
         if self._kernels is not None:
-            nis = np.empty(self.n_rows)
-            accepted = np.zeros(self.n_rows, dtype=bool)
-            sl = self._kind_slice[kind]
+            n_rows = self.n_rows
+            nis = np.empty(n_rows)
+            accepted = np.zeros(n_rows, dtype=bool)
+            start, is_pose, users, gate, clip = self._update_args[j]
             t_meas = float(m.t)
             last = self._long_t[j]
             rejected = self._kernels.update(
-                self.x, self.P, z, R, Rg, Rg is not R, sl.start, dim, kind == "pose", self._users_bool[j], self._gate[kind],
-                nis, accepted, self.nis_mean, j, self._nis_weight(j, t_meas), self.nis_clip * dim, self.nis_long,
+                self.x, self.P, z, R, Rg, Rg is not R, start, dim, is_pose, users, gate, nis, accepted,
+                self.nis_mean, j, self._nis_weight(j, t_meas), clip, self.nis_long,
                 1.0 if last == -math.inf else -math.expm1(-max(t_meas - last, 0.0) / self.long_time_constant),
             )
             if rejected < 0:
@@ -814,8 +820,8 @@ class FilterBank:
         if R is not self._last_R[j]:
             self._last_R[j] = R
             tr = 0.0  # np.trace's sum, in its order, without its call
-            for i in range(dim):
-                tr += float(R[i, i])
+            for v in R.diagonal().tolist():
+                tr += v
             self._last_trace_R[j] = tr
 
     # ------------------------------------------------------------------ selection

@@ -58,6 +58,17 @@ def _checked(deg: Degradation, n: int) -> Degradation:
     return deg
 
 
+_ZEROS22 = np.zeros((2, 2))
+
+
+def _diag2(a: float, b: float) -> np.ndarray:
+    """``[[a, 0], [0, b]]`` (a fresh array: a copy and two stores cost less than building it from lists)."""
+    out = _ZEROS22.copy()
+    out[0, 0] = a
+    out[1, 1] = b
+    return out
+
+
 def _frozen(a: np.ndarray) -> np.ndarray:
     """``a`` made read-only: one advertised ``R`` is shared by all of a sensor's measurements."""
     a.setflags(write=False)
@@ -252,9 +263,9 @@ class Odometry:
         zw = self.scale[1] * (ww + self._bias[1] + k * self._s[1] * n1)
         z = np.array([zv, zw])
         sv, sw = self._slip2[0] * zv * zv, self._slip2[1] * zw * zw
-        R = np.array([[self._R0[0] + sv, 0.0], [0.0, self._R0[1] + sw]])
+        R = _diag2(self._R0[0] + sv, self._R0[1] + sw)
         fs = self._gain_factors[1]
-        R_gain = np.array([[self._Rg0[0] + fs * sv, 0.0], [0.0, self._Rg0[1] + fs * sw]])
+        R_gain = _diag2(self._Rg0[0] + fs * sv, self._Rg0[1] + fs * sw)
         if not faults.faults:
             return Measurement(self.name, self.kind, state.t, z, R, True, R_gain)
         return faults.apply(self.name, self.kind, state.t, z, R, rng, R_gain=R_gain)
@@ -593,8 +604,8 @@ class Ladar:
             self._rate = step / dt
         self._last_scan, self._ref_pose, self._t, self._pose = scan, guess, t, pose
         z = np.array([v, w])
-        R = np.array([[Rv, 0.0], [0.0, Rw]])
-        R_gain = None if f == 1.0 else np.array([[Gv, 0.0], [0.0, Gw]])
+        R = _diag2(Rv, Rw)
+        R_gain = None if f == 1.0 else _diag2(Gv, Gw)
         if not self.faults.faults:
             return Measurement(self.name, self.kind, t, z, R, True, R_gain)
         return self.faults.apply(self.name, self.kind, t, z, R, rng, R_gain=R_gain)
