@@ -71,6 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reachability engine (both: run the two and compare)")
     p.add_argument("--max-states", type=int, default=100_000, help="symbolic-state bound (then: inconclusive)")
     p.add_argument("--timeout", type=float, default=None, help="seconds before giving up (then: inconclusive)")
+    p.add_argument("--complete-region", action="store_true",
+                   help="unsafe with parameters: complete the unsafe parameter region up to --max-states "
+                        "(by default the search stops 4x the states after the first witness, plus 1000)")
     p.add_argument("--scenario", metavar="FILE.json", help="unsafe: write a fault scenario from the counterexample "
                    "(fly it with gnc run --scenario)")
 

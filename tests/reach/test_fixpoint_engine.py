@@ -152,3 +152,56 @@ def test_parameter_region_constraints_are_reduced():
     res = fixpoint.check(read_hytech(TANKS))
     assert res.verdict == "unsafe" and res.unsafe_parameters_complete
     assert [sorted(format_constraint(c) for c in conj) for conj in res.unsafe_parameters] == [["3 >= d", "d > 1"]]
+
+
+# A thermostat whose clock t never stops: its exact reach set is infinite (every cycle a new t
+# range), so completing the unsafe parameter region can never finish.  The witness (x above 24
+# once h > 24) is found after two states.
+THERMOSTAT = """
+var x, t: analog; h: parameter;
+automaton therm
+synclabs: ;
+initially off & x = 20;
+loc off: while x >= 18 wait {{dx in [-2, -1], dt = 1}}
+  when x <= 19 goto on;
+loc on: while x <= h wait {{dx in [1, 3], dt = 1}}
+  when x >= 21 goto off;
+end
+var init_reg, bad: region;
+init_reg := loc[therm] = off & x = 20 & t = 0 & {h};
+bad := x > {bad};
+if empty(reach forward from init_reg endreach & bad) then prints "safe"; endif;
+"""
+
+
+def test_the_search_stops_when_every_admitted_parameter_valuation_is_unsafe():
+    # h is a parameter with one admitted value: the first hit's region is all of it, complete
+    system = read_hytech(THERMOSTAT.format(h="h = 23", bad="22"))
+    res = fixpoint.check(system, max_states=5000)
+    assert res.verdict == "unsafe" and replay(system, res.counterexample) == []
+    assert res.unsafe_parameters_complete
+    assert res.stats.symbolic_states < 10
+    assert [[str(c) for c in cj] for cj in res.unsafe_parameters] == [["h = 23"]]
+    # two pieces that only together cover the admitted [21, 25]: complete too
+    text = THERMOSTAT.format(h="h >= 21 & h <= 25", bad="30").replace(
+        "bad := x > 30;", "bad := loc[therm] = off & h <= 23 | loc[therm] = on & h >= 23;")
+    system = read_hytech(text)
+    res = fixpoint.check(system, max_states=5000)
+    assert res.verdict == "unsafe" and res.unsafe_parameters_complete and res.stats.symbolic_states < 10
+    assert len(res.unsafe_parameters) == 2
+
+
+def test_an_infinite_reach_set_answers_unsafe_with_a_region_marked_incomplete():
+    system = read_hytech(THERMOSTAT.format(h="h >= 21 & h <= 25", bad="24"))
+    res = fixpoint.check(system)
+    assert res.verdict == "unsafe" and replay(system, res.counterexample) == []
+    assert not res.unsafe_parameters_complete
+    assert "after the first witness" in res.reason and "--complete-region" in res.reason
+    from gnc.backends.reach.search import REGION_EXTRA, REGION_FACTOR
+
+    assert res.stats.symbolic_states <= REGION_FACTOR * 10 + REGION_EXTRA
+    assert [[str(c) for c in cj] for cj in res.unsafe_parameters] == [["25 >= h", "h > 24"]]
+    # without the region's budget the search runs to --max-states
+    res = fixpoint.check(system, max_states=1500, region_budget=False)
+    assert res.verdict == "unsafe" and not res.unsafe_parameters_complete
+    assert res.stats.symbolic_states == 1500 and "1500 symbolic states" in res.reason

@@ -103,5 +103,6 @@ def parameter_text(result) -> str:
         return ("not determined (a bound stopped the search before the region was computed; "
                 "the counterexample's parameters are unsafe)")
     conj = [" & ".join(format_constraint(c) for c in cj) or "True" for cj in region]
+    why = result.reason or "a bound stopped the search"
     return " | ".join(conj) + ("" if result.unsafe_parameters_complete
-                               else "  (incomplete: a bound stopped the search; more valuations may be unsafe)")
+                               else f"  (incomplete: {why}; more valuations may be unsafe)")

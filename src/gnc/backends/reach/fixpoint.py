@@ -78,7 +78,7 @@ the exact fixpoint (restricted to the relevant location tuples when phase 1 ran 
 
 
 def decide(system: System, max_states: int = 100_000, timeout: float | None = None,
-           two_phase: bool = True) -> tuple[FixpointOutcome, dict[str, Any]]:
+           two_phase: bool = True, region_budget: bool = True) -> tuple[FixpointOutcome, dict[str, Any]]:
     """The two-phase decision: a convex over-approximation first, the exact fixpoint where needed.
 
     Phase 1 (:func:`gnc.backends.reach.overapprox.overapproximate`) computes one time-closed convex
@@ -87,7 +87,8 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
     :func:`explore`, decides exactly -- *unsafe* only with an exactly replayed witness -- on the
     location tuples from which a hit is reachable in phase 1's location graph (all of them if
     phase 1 stopped at its bound).  Phase 1 gets at most half of ``timeout``.  Returns the
-    outcome and the phase information (``phase`` is one of :data:`PHASES`).
+    outcome and the phase information (``phase`` is one of :data:`PHASES`).  ``region_budget``:
+    see :func:`~gnc.backends.reach.search.explore`.
     """
     t0 = time.perf_counter()
     info: dict[str, Any] = {}
@@ -120,7 +121,8 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
             relevant = hull.relevant
             info["relevant_locations"] = len(relevant)
     info["phase"] = PHASES[1]
-    out = explore(system, max_states=max_states, timeout=timeout, relevant=relevant, product=product, t0=t0)
+    out = explore(system, max_states=max_states, timeout=timeout, relevant=relevant, product=product, t0=t0,
+                  region_budget=region_budget)
     return out, info
 
 
@@ -137,7 +139,8 @@ def closed_first(system: System) -> bool:
                    for t in loc.transitions for c in t.guard)
 
 
-def check(system: System, max_states: int = 100_000, timeout: float | None = None, two_phase: bool = True):
+def check(system: System, max_states: int = 100_000, timeout: float | None = None, two_phase: bool = True,
+          region_budget: bool = True):
     """Decide ``system``'s safety question with the polyhedral fixpoint (two phases, :func:`decide`).
 
     Returns a :class:`~gnc.backends.reach.result.CheckResult` (``stats.engine == "fixpoint"``,
@@ -147,7 +150,8 @@ def check(system: System, max_states: int = 100_000, timeout: float | None = Non
     """
     from gnc.backends.reach.result import CheckResult, Counterexample, Jump, Stats, Step
 
-    out, info = decide(system, max_states=max_states, timeout=timeout, two_phase=two_phase)
+    out, info = decide(system, max_states=max_states, timeout=timeout, two_phase=two_phase,
+                       region_budget=region_budget)
     cex = None
     if out.witness is not None:
         steps = tuple(
@@ -168,7 +172,7 @@ def check(system: System, max_states: int = 100_000, timeout: float | None = Non
         verdict=out.verdict,
         counterexample=cex,
         unsafe_parameters=out.unsafe_parameters,
-        unsafe_parameters_complete=out.complete,
+        unsafe_parameters_complete=out.complete if out.region_complete is None else out.region_complete,
         stats=stats,
         reason=out.reason or "",
         reached_unsafe=frozenset(out.reached_unsafe),

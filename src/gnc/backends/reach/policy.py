@@ -59,6 +59,8 @@ class Budget:
     max_states: int = DEFAULT_MAX_STATES
     timeout: float | None = None  #: seconds for the whole command (``None``: unbounded)
     start: float = field(default_factory=time.monotonic)  #: when the command started (monotonic)
+    #: complete the unsafe parameter region up to ``max_states`` (no budget after the first witness)
+    complete_region: bool = False
 
     @property
     def deadline(self) -> float | None:
@@ -95,7 +97,7 @@ def budget_from_args(args, start: float | None = None) -> Budget:
         if math.isinf(timeout):
             raise usage_error("--timeout must be finite", "leave --timeout out for no time limit")
     return Budget(max_states, None if timeout is None else float(timeout),
-                  time.monotonic() if start is None else start)
+                  time.monotonic() if start is None else start, bool(getattr(args, "complete_region", False)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -228,7 +230,8 @@ def run_paths(system, budget: Budget, max_states: int | None = None):
 
 def run_fixpoint(system, budget: Budget):
     module = fixpoint_module()
-    result = module.check(system, max_states=budget.max_states, timeout=budget.remaining())
+    result = module.check(system, max_states=budget.max_states, timeout=budget.remaining(),
+                          region_budget=not budget.complete_region)
     return _with_path_warnings(system, result, budget)
 
 

@@ -327,6 +327,50 @@ def closed_constraint(c):
     return e == 0 if c.is_equality() else e >= 0
 
 
+def negated_constraints(c) -> list:
+    """The complement of a PPL constraint as constraints whose union it is (``e >= 0``: ``e < 0``;
+    ``e > 0``: ``e <= 0``; ``e == 0``: ``e < 0`` and ``e > 0``)."""
+    from ppl import Linear_Expression, Variable
+
+    e = Linear_Expression(c.inhomogeneous_term())
+    for i, a in enumerate(c.coefficients()):
+        if a != 0:
+            e += a * Variable(i)
+    if c.is_equality():
+        return [e < 0, e > 0]
+    return [e <= 0] if c.is_strict_inequality() else [e < 0]
+
+
+def covered_by(target, pieces: Sequence[Any]) -> bool:
+    """Is the NNC polyhedron ``target`` inside the union of ``pieces``?  Exact: ``target`` minus
+    each piece in turn, as disjoint polyhedra (one per violated constraint of the piece)."""
+    from ppl import NNC_Polyhedron
+
+    remaining = [] if target.is_empty() else [target]
+    for piece in pieces:
+        if not remaining:
+            break
+        left = []
+        for R in remaining:
+            if piece.contains(R):
+                continue
+            if R.is_disjoint_from(piece):
+                left.append(R)
+                continue
+            cur = NNC_Polyhedron(R)
+            for c in piece.minimized_constraints():
+                for neg in negated_constraints(c):
+                    Q = NNC_Polyhedron(cur)
+                    Q.add_constraint(neg)
+                    if not Q.is_empty():
+                        left.append(Q)
+                cur.add_constraint(c)
+                if cur.is_empty():
+                    break
+        remaining = left
+    return not remaining
+
+
 def closure(P):
     """The topological closure of an NNC polyhedron, as a closed (``C_Polyhedron``) polyhedron."""
     from ppl import C_Polyhedron

@@ -24,7 +24,7 @@ from typing import Any, Iterable, Literal, Mapping, Sequence
 from gnc.backends.reach.concretise import Witness, concretise
 from gnc.backends.reach.polyhedra import (
     Space, affine_image, bounding_box, box_within, constraints_to_ppl, elapse, from_ppl_constraint,
-    intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr)
+    covered_by, intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr)
 from gnc.ir.automaton import Constraint, LinExpr, RegionDisjunct, System, Transition
 
 
@@ -49,9 +49,10 @@ class FixpointOutcome:
     """The engine's answer.
 
     ``unsafe_parameters`` is a union of conjunctions over the parameters (each a tuple of
-    :class:`Constraint`), ``None`` for a model without parameters; it is complete only when
-    ``complete`` (the search reached its fixpoint).  ``reason`` says why a search is
-    inconclusive.
+    :class:`Constraint`), ``None`` for a model without parameters; it is complete when
+    ``region_complete`` (the search reached its fixpoint, or every parameter valuation the initial
+    states admit is already unsafe).  ``complete`` says whether the search reached its fixpoint
+    (the reached set is all of it).  ``reason`` says why a search stopped.
     """
 
     verdict: Verdict
@@ -64,6 +65,8 @@ class FixpointOutcome:
     reached_locations: tuple[tuple[str, ...], ...] = ()
     #: with ``keep_reach``: the reached set, ``(location tuple, constraints)`` per symbolic state
     reach: tuple[tuple[tuple[str, ...], tuple[Constraint, ...]], ...] = ()
+    #: the unsafe parameter region is complete (``None``: as ``complete``)
+    region_complete: bool | None = None
 
     def reach_contains(self, locs: tuple[str, ...], values: Mapping[str, Fraction]) -> bool:
         """Whether the point ``values`` in location tuple ``locs`` lies in the kept reached set."""
@@ -562,9 +565,19 @@ class Targets:
         return got
 
 
+#: After the first exact witness of a model with parameters, the search goes on to complete the
+#: unsafe parameter region for at most this many times the states stored by then, plus
+#: :data:`REGION_EXTRA` (``region_budget``): an unsafe model whose reach set is infinite (an
+#: unbounded clock) answers *unsafe* with its witness and a region marked incomplete instead of
+#: running to ``max_states``.
+REGION_FACTOR = 4
+REGION_EXTRA = 1000
+
+
 def explore(system: System, max_states: int = 100_000, timeout: float | None = None,
             keep_reach: bool = False, relevant: frozenset | set | None = None,
-            product: "Product | None" = None, t0: float | None = None) -> FixpointOutcome:
+            product: "Product | None" = None, t0: float | None = None,
+            region_budget: bool = True) -> FixpointOutcome:
     """Run the fixpoint on ``system`` and return this engine's :class:`FixpointOutcome`.
 
     Parameters
@@ -576,6 +589,13 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         unless an exact counterexample was already found.
     timeout
         Wall-clock seconds before giving up (then *inconclusive*, or *unsafe* with a witness).
+        The search stops a little earlier (:func:`_reserve`) so that the answer is assembled
+        within the time.
+    region_budget
+        With parameters, stop completing the unsafe parameter region after the first witness
+        once :data:`REGION_FACTOR` times the states stored then, plus :data:`REGION_EXTRA`, are
+        stored (the region is then reported incomplete).  The search always stops, with a
+        complete region, once every parameter valuation the initial states admit is unsafe.
     keep_reach
         Return the reached set too (as IR constraints; for tests and tools).
     relevant
@@ -619,12 +639,26 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
 
     iterations = 0
     complete = True
+    region_complete: bool | None = None
     early: Witness | None = None
+    # the unsafe parameter region, kept as the search goes (pieces not contained in one another),
+    # and the parameter valuations the initial states admit: once those are covered, no state can
+    # add to the region
+    keep_dims = frozenset(i for i, n in enumerate(space.names) if n in params)
+    pieces: list[Any] = []
+    admitted = [_project(search.states[i].entry, keep_dims, space.dim) for i in waiting] if params else []
+    witness_at: int | None = None  # states stored when the first witness was found
+    state_bound = max_states
+    deadline = None if timeout is None else t0 + timeout - _reserve(timeout)
     while waiting:
-        if len(search.states) >= max_states:
-            complete, reason = False, f"the bound of {max_states} symbolic states was reached"
+        if len(search.states) >= state_bound:
+            complete = False
+            reason = (f"the bound of {max_states} symbolic states was reached" if state_bound == max_states else
+                      f"the search went on for {state_bound - witness_at} symbolic states after the first "
+                      f"witness (found at {witness_at}) to complete the unsafe parameter region; "
+                      "--complete-region goes on to --max-states")
             break
-        if timeout is not None and time.perf_counter() - t0 > timeout:
+        if deadline is not None and time.perf_counter() > deadline:
             complete, reason = False, f"the time limit of {timeout} s was reached"
             break
         k = waiting.popleft()
@@ -632,12 +666,25 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         iterations = max(iterations, st.depth + 1)
         for n, d, pattern, U in targets.at(st.locs):
             if discrete_holds(d.constraints, st.key, search) and not st.poly.is_disjoint_from(U):
-                hits.append((k, intersect(st.poly, U), d))
+                Q = intersect(st.poly, U)
+                hits.append((k, Q, d))
                 reached_unsafe.add(n)
-                if not params and early is None:
-                    # no parameter region to complete: the first exact witness settles it
+                if not params:
+                    if early is None:
+                        # no parameter region to complete: the first exact witness settles it
+                        early = concretise(system, product, search, k, d)
+                    continue
+                found = False
+                if witness_at is None:
                     early = concretise(system, product, search, k, d)
-        if early is not None:
+                    if early is not None:
+                        found, witness_at = True, len(search.states)
+                        if region_budget:
+                            state_bound = min(max_states, REGION_FACTOR * witness_at + REGION_EXTRA)
+                grew = _add_piece(pieces, _project(Q, keep_dims, space.dim))
+                if early is not None and (grew or found) and all(covered_by(A, pieces) for A in admitted):
+                    region_complete = True  # every admitted valuation is unsafe: nothing to add
+        if early is not None and (not params or region_complete):
             complete = False
             break
         if st.dead:
@@ -646,7 +693,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         guard_ok: dict[int, bool] = {}  # per edge of this state's jumps: can its own guard hold here
         images: dict = {}  # the reset images shared by this state's jumps (see jump_image)
         for jump in data.jumps:
-            if timeout is not None and time.perf_counter() - t0 > timeout:
+            if deadline is not None and time.perf_counter() > deadline:
                 # checked per jump too: one state's successors are a bounded but not small amount of work
                 complete, reason = False, f"the time limit of {timeout} s was reached"
                 break
@@ -677,7 +724,7 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
     stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
         len(search.states), len(search.passed), iterations, time.perf_counter() - t0, search.jumps_tried)
 
-    unsafe_params = _parameter_region(hits, space, params) if params else None
+    unsafe_params = _region_constraints(pieces, space) if params else None
     witness = early
     for k, Q, d in hits if witness is None else ():
         witness = concretise(system, product, search, k, d)
@@ -688,6 +735,9 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         extra["reach"] = tuple(
             (st.locs, tuple(from_ppl_constraint(c, space.names) for c in st.poly.minimized_constraints()))
             for st in search.states)
+    if region_complete is None:
+        region_complete = complete
+    extra["region_complete"] = region_complete
     if witness is not None:
         return FixpointOutcome("unsafe", witness, unsafe_params, stats(), complete, reason, **extra)
     if hits:
@@ -699,21 +749,32 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
     return FixpointOutcome("safe", None, unsafe_params, stats(), True, None, **extra)
 
 
-def _parameter_region(hits, space: Space, params: Sequence[str]) -> tuple[tuple[Constraint, ...], ...]:
-    """Project every hit on the parameters; drop pieces contained in others."""
+def _reserve(timeout: float) -> float:
+    """Seconds kept back from ``timeout`` for assembling the answer (the parameter region's
+    constraints, the witness): 2 %, at most 0.1 s."""
+    return min(0.02 * timeout, 0.1)
+
+
+def _project(P, keep_dims: frozenset[int], dim: int):
+    """``P`` projected on the dimensions ``keep_dims`` (the others unconstrained), a new polyhedron."""
     from ppl import NNC_Polyhedron, Variable
 
-    keep_dims = {i for i, n in enumerate(space.names) if n in params}
-    pieces: list[Any] = []
-    for _, Q, _ in hits:
-        R = NNC_Polyhedron(Q)
-        for i in range(space.dim):
-            if i not in keep_dims:
-                R.unconstrain(Variable(i))
-        if any(p.contains(R) for p in pieces):
-            continue
-        pieces = [p for p in pieces if not R.contains(p)] + [R]
-    out = []
-    for R in pieces:
-        out.append(tuple(from_ppl_constraint(c, space.names) for c in R.minimized_constraints()))
-    return tuple(out)
+    R = NNC_Polyhedron(P)
+    for i in range(dim):
+        if i not in keep_dims:
+            R.unconstrain(Variable(i))
+    return R
+
+
+def _add_piece(pieces: list, R) -> bool:
+    """Add ``R`` to the union ``pieces`` unless a piece contains it (dropping the pieces it
+    contains); whether the union grew."""
+    if any(p.contains(R) for p in pieces):
+        return False
+    pieces[:] = [p for p in pieces if not R.contains(p)] + [R]
+    return True
+
+
+def _region_constraints(pieces, space: Space) -> tuple[tuple[Constraint, ...], ...]:
+    """The unsafe parameter region's pieces as IR constraints."""
+    return tuple(tuple(from_ppl_constraint(c, space.names) for c in R.minimized_constraints()) for R in pieces)
