@@ -537,11 +537,8 @@ class FilterBank:
         scratch.predict(scratch.t + 0.01)
         for name, kind in zip(self.sensor_names, self.sensor_kinds):
             idx = list(KIND_STATE_INDICES[kind])
-            # numba specialises on read-only arrays (a sensor's shared, frozen R): load both variants
-            frozen = np.eye(len(idx))
-            frozen.setflags(write=False)
-            for R in (np.eye(len(idx)), frozen):
-                scratch.update(Measurement(name, kind, scratch.t, scratch.x[0, idx].copy(), R, True))
+            # (a read-only R is copied before the kernel: one variant to load)
+            scratch.update(Measurement(name, kind, scratch.t, scratch.x[0, idx].copy(), np.eye(len(idx)), True))
 
     # ------------------------------------------------------------------ filtering
 
@@ -680,8 +677,13 @@ class FilterBank:
             start, is_pose, users, gate, clip = self._update_args[j]
             t_meas = float(m.t)
             last = self._long_t[j]
+            split = Rg is not R
+            # one compiled variant: a sensor's shared, read-only R is copied (numba would compile a
+            # second specialisation of the kernel for read-only arrays, ~3 s from an empty cache)
+            Rk = R if R.flags.writeable else R.copy()
+            Rgk = Rk if not split else Rg if Rg.flags.writeable else Rg.copy()
             rejected = self._kernels.update(
-                self.x, self.P, z, R, Rg, Rg is not R, start, dim, is_pose, users, gate, nis, accepted,
+                self.x, self.P, z, Rk, Rgk, split, start, dim, is_pose, users, gate, nis, accepted,
                 self.nis_mean, j, self._nis_weight(j, t_meas), clip, self.nis_long,
                 1.0 if last == -math.inf else -math.expm1(-max(t_meas - last, 0.0) / self.long_time_constant),
             )
