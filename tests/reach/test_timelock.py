@@ -248,3 +248,17 @@ def test_hull_check_finds_every_exact_stuck_vertex(system):
         assert stuck_tuples <= flagged
     for lock in out.locks:  # a confirmed time-lock is stuck at its valuation, and reachable
         assert _pointwise_stuck(system, paths, lock.locs, lock.point)
+
+
+def test_no_hulls_is_a_possible_time_lock_and_makes_a_goal_network_safe_inconclusive():
+    from gnc.backends.reach.guards import vacuity_guard
+    from gnc.backends.reach.result import CheckResult
+    from gnc.backends.reach.vacuity import timelock_warnings
+
+    system = read_hytech(_model(ONE.format(exits="  when x >= 5 goto L1;"), "loc[A] = L0 & x = 0 & y = 0"))
+    out = timelock.check(system, Product(system), None)
+    assert not out.proved and out.reason
+    (w,) = timelock_warnings(system, out)
+    assert w.code == "HY204" and w.message.startswith("time-lock freedom is not established: the over-approx")
+    guarded = vacuity_guard(CheckResult("safe", warnings=(w,)))
+    assert guarded.verdict == "inconclusive" and guarded.reason.startswith("runs may stop (time-lock freedom")

@@ -100,10 +100,10 @@ class TimelockOutcome:
 class TupleData:
     """Per location tuple: the invariant's rows, the rate set, the moves' enabled sets."""
 
-    def __init__(self, product, locs: tuple[str, ...]) -> None:
+    def __init__(self, product, locs: tuple[str, ...], pre: dict | None = None) -> None:
         from ppl import Linear_Expression, Variable
 
-        from gnc.backends.reach.polyhedra import constraints_to_ppl, polyhedron
+        from gnc.backends.reach.polyhedra import polyhedron
 
         self.locs = locs
         data = product.data(locs)
@@ -126,25 +126,45 @@ class TupleData:
                     if got["bounded"] and got["sup_n"] <= 0:
                         continue  # no rate increases it: it never stops time
                 self.rows.append((linear + const == 0, linear <= 0, c.strict))
-        self.enabled: list[list] = []
-        for jump in data.jumps:
-            if not jump.consistent or _identity(jump, locs):
-                continue
-            mapping = dict(jump.resets)
-            target = product.data(jump.target).invariant_constraints
-            pre = [Constraint(c.expr.substitute(mapping), c.rel) for c in target] if mapping else list(target)
-            self.enabled.append(constraints_to_ppl(list(jump.guard) + pre, index))
+        self._blocks: dict[tuple[int, ...], bool] = {}
+        # the rows that stop time on their own first: the walk then finds them before the sets
+        # that contain them (which are not minimal), and leaves those out
+        alone = [self._blocking((i,)) for i in range(len(self.rows))]
+        self.rows = [r for r, a in zip(self.rows, alone) if a] + [r for r, a in zip(self.rows, alone) if not a]
+        self.singles = frozenset(range(sum(alone)))
+        self._blocks = {}
+        self._product, self._jumps = product, data.jumps
+        self._pre = {} if pre is None else pre  # shared by the tuples of one check: see _preimage
+        self._enabled: list[list] | None = None
+
+    @property
+    def enabled(self) -> list[list]:
+        """Per move (but the identities): guard, agreement, and the target invariant's preimage
+        under the reset, as PPL constraints (built when a face first needs them)."""
+        if self._enabled is None:
+            product = self._product
+            self._enabled = []
+            for jump in self._jumps:
+                if not jump.consistent or _identity(jump, self.locs):
+                    continue
+                self._enabled.append(_guard(product, jump) + _preimage(product, jump, self._pre))
+        return self._enabled
 
     def _blocking(self, S: tuple[int, ...]) -> bool:
-        from ppl import NNC_Polyhedron
+        """``{r in R : a_i.r <= 0, i in S}`` is empty: where the rows ``S`` are tight, time cannot pass."""
+        got = self._blocks.get(S)
+        if got is None:
+            from ppl import NNC_Polyhedron
 
-        C = NNC_Polyhedron(self.rates)
-        for i in S:
-            C.add_constraint(self.rows[i][1])
-        return C.is_empty()
+            C = NNC_Polyhedron(self.rates)
+            for i in S:
+                C.add_constraint(self.rows[i][1])
+            got = self._blocks[S] = C.is_empty()
+        return got
 
     def stuck(self, H, limits: bool = True) -> list[Piece] | None:
-        """The stuck points of ``H`` (inside this tuple), as pieces; ``None``: the walk was too long.
+        """The stuck points of ``H`` (a subset of this tuple's invariant or of its closure), as
+        pieces; ``None``: the walk was too long.
 
         ``limits``: also the closure candidates of strict invariant faces.
         """
@@ -152,10 +172,9 @@ class TupleData:
 
         from gnc.backends.reach.polyhedra import closure
 
-        Z0 = NNC_Polyhedron(H)
-        Z0.intersection_assign(self.invariant)
-        if Z0.is_empty():
-            return []
+        # H lies in the invariant (a hull's buckets and the exact states do; a closed hull in its
+        # closure, whose extra points only add candidates), and it is never modified here
+        Z0 = H
         if self.time_stopped:
             return self._subtract(Z0, limit=False)
         out: list[Piece] = []
@@ -166,29 +185,30 @@ class TupleData:
             C0.intersection_assign(NNC_Polyhedron(closure(self.invariant)))
         visited = 0
         stack: list[tuple[int, tuple[int, ...], Any, Any]] = [(0, (), Z0, C0)]
+        rows = len(self.rows)
+        found: list[frozenset] = []  # the blocking sets of more than one row found so far
         while stack:
             start, S, Z, C = stack.pop()
-            for i in range(start, len(self.rows)):
+            # every set below extends S by later rows; one with a row that blocks alone is not minimal
+            if not self._blocking(S + tuple(j for j in range(start, rows) if not S or j not in self.singles)):
+                continue  # no extension of S by the later rows blocks time: nothing below
+            for i in range(start, rows):
+                if S and i in self.singles:
+                    continue
                 visited += 1
                 if visited > MAX_FACES:
                     return None
                 face, _, strict = self.rows[i]
                 S2 = S + (i,)
-                Z2 = None
-                if Z is not None and not strict:
-                    Z2 = NNC_Polyhedron(Z)
-                    Z2.add_constraint(face)
-                    if Z2.is_empty():
-                        Z2 = None
-                C2 = None
-                if C is not None:
-                    C2 = NNC_Polyhedron(C)
-                    C2.add_constraint(face)
-                    if C2.is_empty():
-                        C2 = None
+                if found and any(B <= set(S2) for B in found):
+                    continue  # its face lies in a face already done
+                Z2 = None if Z is None or strict else _on_face(Z, face)
+                C2 = None if C is None else _on_face(C, face)
                 if Z2 is None and C2 is None:
                     continue
                 if self._blocking(S2):
+                    if len(S2) > 1:
+                        found.append(frozenset(S2))
                     if Z2 is not None:
                         out.extend(self._subtract(Z2, limit=False))
                     if C2 is not None and any(self.rows[j][2] for j in S2):
@@ -232,6 +252,61 @@ class TupleData:
             if len(pieces) > MAX_PIECES:
                 break
         return [Piece(P, True, False) for P in pieces]
+
+
+def _guard(product, jump) -> list:
+    """The joint guard of ``jump`` in PPL: its edges' own guards (converted once per edge) and the
+    agreement of double assignments (the constraints ``jump.guard`` has beyond the edges')."""
+    out = []
+    n = 0
+    for _i, t in jump.moves:
+        out.extend(product.edge_guard(t))
+        n += len(t.guard)
+    if len(jump.guard) > n:
+        out.extend(product.ppl(jump.guard[n:]))
+    return out
+
+
+def _preimage(product, jump, cache: dict) -> list:
+    """The target invariant of ``jump`` before its reset, as PPL constraints (``cache``: one
+    check's, keyed by the target and the resets -- never by the guards' constraints, whose
+    fractions cost more to hash than to convert).  A constraint that reads no reset variable is
+    its own preimage."""
+    from gnc.backends.reach.polyhedra import constraints_to_ppl
+
+    assigned = tuple(v for v, _ in jump.resets)
+    key = (jump.target, assigned)
+    got = cache.get(key)
+    if got is None:
+        target = product.data(jump.target).invariant_constraints
+        free = [c for c in target if not any(n in assigned for n, _ in c.expr.coeffs)]
+        got = cache[key] = (constraints_to_ppl(free, product.index), len(free) == len(target))
+    kept, whole = got
+    if whole:
+        return kept
+    key = (jump.target, jump.resets)  # a few resets: cheap to hash
+    got = cache.get(key)
+    if got is None:
+        mapping = dict(jump.resets)
+        target = product.data(jump.target).invariant_constraints
+        moved = [Constraint(c.expr.substitute(mapping), c.rel) for c in target
+                 if any(n in assigned for n, _ in c.expr.coeffs)]
+        got = cache[key] = kept + constraints_to_ppl(moved, product.index)
+    return got
+
+
+def _on_face(Z, face):
+    """``Z & face`` (an equality), ``None`` when empty; ``Z`` itself when it lies in the face."""
+    from ppl import NNC_Polyhedron, Poly_Con_Relation
+
+    rel = Z.relation_with(face)
+    if rel.implies(Poly_Con_Relation.is_disjoint()):
+        return None
+    if rel.implies(Poly_Con_Relation.is_included()):
+        return Z
+    Z2 = NNC_Polyhedron(Z)
+    Z2.add_constraint(face)
+    return None if Z2.is_empty() else Z2
 
 
 def _identity(jump, locs) -> bool:
@@ -313,11 +388,12 @@ def hull_candidates(product, hull) -> tuple[dict[tuple, list[Piece]], bool]:
     bucket counts as a candidate as a whole)."""
     out: dict[tuple, list[Piece]] = {}
     datas: dict[tuple, TupleData] = {}
+    pre: dict = {}
     whole = True
     for (locs, _key), H in hull.polyhedra.items():
         td = datas.get(locs)
         if td is None:
-            td = datas[locs] = TupleData(product, locs)
+            td = datas[locs] = TupleData(product, locs, pre)
         got = td.stuck(_as_nnc(H))
         if got is None:
             whole = False
@@ -359,12 +435,13 @@ def _confirm(system, product, hull, cands, params, seconds, max_states):
     complete = out.complete
     exact: dict[tuple, list[Piece]] = {}
     datas: dict[tuple, TupleData] = {}
+    pre: dict = {}
     for locs, cons in out.reach:
         if locs not in cands:
             continue
         td = datas.get(locs)
         if td is None:
-            td = datas[locs] = TupleData(product, locs)
+            td = datas[locs] = TupleData(product, locs, pre)
         P = polyhedron(product.space.dim, constraints_to_ppl(cons, product.index))
         got = td.stuck(P)
         if got is None:
