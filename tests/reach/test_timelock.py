@@ -30,11 +30,11 @@ from gnc.backends.reach.search import Product, Search, Targets, explore  # noqa:
 from gnc.parser.hytech import read_hytech  # noqa: E402
 
 
-def _outcome(system):
+def _outcome(system, max_states: int = 5000):
     product = Product(system)
     search = Search(product, discrete_dims=tuple(i for i, k in enumerate(product.space.kinds) if k == "discrete"))
-    hull = overapproximate(system, product, search, Targets(product, system), 5000, None)
-    return product, hull, timelock.check(system, product, hull, seconds=None, max_states=5000)
+    hull = overapproximate(system, product, search, Targets(product, system), max_states, None)
+    return product, hull, timelock.check(system, product, hull, seconds=None, max_states=max_states)
 
 
 def _model(body: str, init: str, bad: str = "False") -> str:
@@ -232,10 +232,10 @@ def _vertices(cons, product):
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(small_systems())
 def test_hull_check_finds_every_exact_stuck_vertex(system):
-    product, hull, out = _outcome(system)
+    product, hull, out = _outcome(system, max_states=300)  # (a cycle's exact states need not converge)
     if not hull.complete:
         return
-    reach = explore(system, max_states=400, keep_reach=True, product=product)
+    reach = explore(system, max_states=300, keep_reach=True, product=product)
     paths = PathProduct(system)
     flagged = {l.locs for l in out.locks + out.possible}
     stuck_tuples = set()
@@ -262,3 +262,15 @@ def test_no_hulls_is_a_possible_time_lock_and_makes_a_goal_network_safe_inconclu
     assert w.code == "HY204" and w.message.startswith("time-lock freedom is not established: the over-approx")
     guarded = vacuity_guard(CheckResult("safe", warnings=(w,)))
     assert guarded.verdict == "inconclusive" and guarded.reason.startswith("runs may stop (time-lock freedom")
+
+
+def test_bounding_box_of_a_state_beyond_the_floats():
+    """A cyclic model's exact states (the confirmation's search) can have bounds of hundreds of
+    digits: the box is then infinite on that side, never an OverflowError."""
+    from ppl import Variable
+
+    from gnc.backends.reach.polyhedra import bounding_box, polyhedron
+
+    big = 10 ** 400
+    P = polyhedron(2, [Variable(0) >= big, Variable(0) <= big + 1, Variable(1) >= -big, Variable(1) <= 0])
+    assert bounding_box(P) == ((float("inf"), float("-inf")), (float("inf"), 0.0))

@@ -406,10 +406,19 @@ def bounding_box(P) -> tuple:
     for i in range(d):
         e = Linear_Expression(Variable(i))
         m = P.minimize(e)
-        lo.append(int(m["inf_n"]) / int(m["inf_d"]) if m["bounded"] else -_INF)
+        lo.append(_ratio(int(m["inf_n"]), int(m["inf_d"])) if m["bounded"] else -_INF)
         m = P.maximize(e)
-        hi.append(int(m["sup_n"]) / int(m["sup_d"]) if m["bounded"] else _INF)
+        hi.append(_ratio(int(m["sup_n"]), int(m["sup_d"])) if m["bounded"] else _INF)
     return tuple(lo), tuple(hi)
+
+
+def _ratio(n: int, d: int) -> float:
+    """``n / d`` correctly rounded, and beyond the floats' range the infinity of its sign (still
+    monotone: a cyclic model's exact states can have bounds of hundreds of digits)."""
+    try:
+        return n / d
+    except OverflowError:
+        return _INF if (n > 0) == (d > 0) else -_INF
 
 
 def box_within(inner: tuple, outer: tuple) -> bool:
