@@ -218,3 +218,15 @@ def test_unsupported_hytech_features_are_named():
         read_hytech(HEAD + "automaton A\nsynclabs: ;\ninitially L0;\nloc L0: wait {}\nend\n"
                     "var r, i: region;\ni := loc[A] = L0;\nr := hull(reach forward from i endreach);\n", "t.hy")
     assert info.value.diagnostics[0].code == "HY001" and "convex hulls" in info.value.diagnostics[0].help
+
+
+def test_printing_the_whole_reach_set_asks_no_question():
+    """`print omit all locations reached;` prints the reach set: it is not the question "is the
+    reach set empty?" (which every model answers 'no', and gnc had reported 'unsafe (True)' at the
+    initial state); the `if empty(reached & bad)` beside it is the question."""
+    base = (HEAD + "automaton A\nsynclabs: ;\ninitially L0;\nloc L0: wait {}\nloc L1: wait {}\nend\n"
+            "var i, r, b: region;\ni := loc[A] = L0;\nb := loc[A] = L1;\nr := reach forward from i endreach;\n")
+    s = read_hytech(base + "print omit all locations r;\nif empty(r & b) then prints \"safe\"; endif;\n", "t.hy")
+    assert [d.locations for d in s.unsafe.disjuncts] == [(("A", "L1"),)]
+    # a print of the reach set alone is no question: HY111, pointing at the print
+    assert errors(base + "print omit all locations r;\n") == [("HY111", 12, 26)]

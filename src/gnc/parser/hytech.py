@@ -19,7 +19,8 @@ collected in a :class:`~gnc.diagnostics.DiagnosticBag` and raised together as on
 
 The analysis section defines the initial region (the ``from`` of ``reach forward``) and the unsafe
 region: every region intersected with a reach set that the commands test with ``empty(...)`` or
-print (``print ... hide non_parameters in reached & bad endhide``).  Several such regions for the
+print (``print ... hide non_parameters in reached & bad endhide``; printing the whole reach set,
+``print omit all locations reached;``, asks nothing).  Several such regions for the
 same initial region are united.  Without an analysis section there is no question to answer
 (``HY111``).
 """
@@ -222,10 +223,11 @@ class _ReachValue:
 
 
 class _Analysis:
-    __slots__ = ("questions",)
+    __slots__ = ("questions", "printed")
 
     def __init__(self) -> None:
         self.questions: list[tuple[_ReachValue, Span | None]] = []
+        self.printed: list[Span | None] = []  #: where a whole reach set is printed (no question)
 
 
 # ---- the reader ------------------------------------------------------------------------------
@@ -815,8 +817,13 @@ class _Reader:
         elif kind == "print_cmd":
             node = self.expr(tree.children[-1])
             value = self.region(node)
+            # printing a reach set intersected with a region asks whether (and where) it is hit;
+            # printing the whole reach set (`print omit all locations reached;`) asks nothing
             if isinstance(value, _ReachValue):
-                self._record(value, node.span)
+                if _unrestricted(value):
+                    self.analysis.printed.append(node.span)
+                else:
+                    self._record(value, node.span)
         elif kind == "trace_cmd":
             for c in tree.children:
                 self.region(self.expr(c))
@@ -842,8 +849,10 @@ class _Reader:
         if not questions:
             if getattr(self, "analysis_errors", False):
                 return Region(), Region()
+            printed = self.analysis.printed
             self.bag.error("HY111", "no reachability question: the analysis section must test a reach set "
-                           "against a region", None,
+                           "against a region" + (" (printing the whole reach set asks nothing)" if printed else ""),
+                           printed[0] if printed else None,
                            help="e.g. `reached := reach forward from init_reg endreach; "
                            "if empty(reached & unsafe_reg) then prints \"safe\"; endif;`")
             return Region(), Region()
@@ -881,6 +890,11 @@ class _Reader:
             for combo in cartesian(*choices):
                 out.append(RegionDisjunct(tuple(combo), tuple(cons), dspan or span))
         return Region(tuple(out), span)
+
+
+def _unrestricted(value: _ReachValue) -> bool:
+    """The reach set itself, not intersected with any region."""
+    return all(not locs and not cons for locs, cons, _span in value.restrict)
 
 
 def _cover_spans(a: Span | None, b: Span | None) -> Span | None:
@@ -938,8 +952,10 @@ def _unsupported_hint(text: str, tok) -> str | None:
     words = re.findall(r"[A-Za-z_][A-Za-z0-9_]*", before + " " + str(tok))
     for word in reversed(words[-2:]):
         if word in _UNSUPPORTED:
+            if word == "define":  # m4 macros of HyTech's preprocessor
+                return "HyTech's 'define' constants (m4 macros) are not read by gnc: write their values in place"
             return f"{_UNSUPPORTED[word]} are HyTech features that gnc does not read" if word not in (
-                "post", "pre", "iterate", "define") else f"HyTech's {_UNSUPPORTED[word]} is not read by gnc"
+                "post", "pre", "iterate") else f"HyTech's {_UNSUPPORTED[word]} is not read by gnc"
     return None
 
 
