@@ -166,18 +166,41 @@ goal Fence : maintain position where x <= 7
 """
 
 
-def test_goal_network_safe_becomes_inconclusive(tmp_path):
-    """A 5 cm hop after a leg arriving within 1/4: the hop's corridor narrows to its tolerance
-    faster than the rover (at least 1/2 m/s along the leg) can correct a 1/4 offset, so where the
-    first leg arrives at the corner of its square the run stops: no unsafe state is reachable,
-    but only because those runs stop."""
+SIDESTEP = """\
+use rover
+
+site c1 = (6, 0)
+site c2 = (6, 1/100)
+
+goal Tour : maintain position on route
+    elaborates ToC1 then Sidestep
+
+goal ToC1 : achieve position at c1 within 1 tolerance 1/2
+
+goal Sidestep : achieve position at c2 within 1 tolerance 1/100
+
+verify
+    unsafe wall : active(Sidestep) and position.x >= 8
+"""
+
+
+@pytest.mark.parametrize("name, text, where", [
+    # a 5 cm hop after a leg arriving within 1/4: the hop's corridor narrows to its tolerance
+    # faster than the rover (at least 1/2 m/s along the leg) can correct a 1/4 offset
+    ("short_hop", SHORT_HOP, "(goals=ToC1): from the reachable states such as x = 25/4, y = 1/4"),
+    # the built-in rover (1/10 to 1 m/s): a 1 cm sidestep after a leg arriving within 1/2
+    ("sidestep", SIDESTEP, "(goals=ToC1): from the reachable states such as x = 13/2, y = 1/2"),
+])
+def test_goal_network_safe_becomes_inconclusive(tmp_path, name, text, where):
+    """Where the first leg arrives at the corner of its square the next leg cannot start and the
+    run stops: no unsafe state is reachable, but only because those runs stop."""
     from gnc.backends.reach.guards import guard_goal_network
     from gnc.lowering.automata import lower
     from gnc.parser.loader import load_file
     from gnc.pipeline import analyse
 
-    path = tmp_path / "short_hop.gn"
-    path.write_text(SHORT_HOP, encoding="utf-8")
+    path = tmp_path / f"{name}.gn"
+    path.write_text(text, encoding="utf-8")
     report = analyse(load_file(str(path)))
     system = lower(report).system
     raw = decide(system, "auto", Budget())
@@ -185,7 +208,7 @@ def test_goal_network_safe_becomes_inconclusive(tmp_path):
     result = guard_goal_network(raw, len(report.network.goals))
     assert result.verdict == "inconclusive"
     (w,) = [w for w in result.warnings if w.code == "HY202"]
-    assert w.message.startswith("time-lock in (goals=ToC1): from the reachable states such as x = 25/4, y = 1/4")
+    assert w.message.startswith("time-lock in " + where)
     assert "time-locks" in result.reason
 
 
@@ -274,3 +297,12 @@ def test_bounding_box_of_a_state_beyond_the_floats():
     big = 10 ** 400
     P = polyhedron(2, [Variable(0) >= big, Variable(0) <= big + 1, Variable(1) >= -big, Variable(1) <= 0])
     assert bounding_box(P) == ((float("inf"), float("-inf")), (float("inf"), 0.0))
+
+
+def test_a_hull_candidate_the_exact_states_refute():
+    # two initial values of y, hulled into [0, 2] by phase 1; the exits cover y <= 1/2 and y >= 3/2
+    body = ONE.format(exits="  when x >= 5 & y <= 1/2 goto L1;\n  when x >= 5 & y >= 3/2 goto L1;")
+    text = _model(body, "loc[A] = L0 & x = 0 & y = 0 | loc[A] = L0 & x = 0 & y = 2", "loc[A] = L1 & y > 2")
+    _p, hull, out = _outcome(read_hytech(text))
+    assert out.candidates == 1 and out.proved and not out.locks and not out.possible
+    assert _warnings(text) == []

@@ -420,8 +420,9 @@ def check(system: System, product, hull, seconds: float | None = None,
         return TimelockOutcome(True, seconds=time.perf_counter() - t0)
     cand_params = _project([p.poly for ps in cands.values() for p in ps], product, params) if params else None
     locks, possible = _confirm(system, product, hull, cands, params, seconds, max_states)
-    return TimelockOutcome(False, locks, possible, candidates=len(cands), seconds=time.perf_counter() - t0,
-                           candidate_parameters=cand_params)
+    # every candidate refuted by a complete exact search: proved as well
+    return TimelockOutcome(not locks and not possible, locks, possible, candidates=len(cands),
+                           seconds=time.perf_counter() - t0, candidate_parameters=cand_params)
 
 
 def _confirm(system, product, hull, cands, params, seconds, max_states):
