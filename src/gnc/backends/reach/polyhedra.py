@@ -432,3 +432,29 @@ def box_within(inner: tuple, outer: tuple) -> bool:
         if a > b:
             return False
     return True
+
+
+_INCLUDED: list = []
+
+
+def within(P, constraints: list) -> bool:
+    """Whether ``P`` satisfies every constraint of ``constraints`` (``P <= Q`` for ``Q``'s minimised constraints).
+
+    One PPL ``relation_with`` per constraint, on ``P``'s generators (kept by PPL once computed),
+    stopping at the first constraint ``P`` does not satisfy; that constraint is moved to the front
+    of the list (the list is the caller's own), where the next test of the same ``Q`` starts:
+    the states of one location tuple mostly share their constraints and differ in a few, so a
+    non-containment is usually settled by the first test.  Exact, for closed and NNC polyhedra
+    alike (a strict constraint is satisfied only if ``P`` lies in its open half-space).
+    """
+    if not _INCLUDED:
+        from ppl import Poly_Con_Relation
+
+        _INCLUDED.append(Poly_Con_Relation.is_included())
+    inc = _INCLUDED[0]
+    for i, c in enumerate(constraints):
+        if not P.relation_with(c).implies(inc):
+            if i:
+                constraints.insert(0, constraints.pop(i))
+            return False
+    return True

@@ -24,7 +24,7 @@ from typing import Any, Iterable, Literal, Mapping, Sequence
 from gnc.backends.reach.concretise import Witness, concretise
 from gnc.backends.reach.polyhedra import (
     Space, affine_image, bounding_box, box_within, constraints_to_ppl, elapse, from_ppl_constraint,
-    covered_by, intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr)
+    covered_by, intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr, within)
 from gnc.ir.automaton import Constraint, LinExpr, RegionDisjunct, System, Transition
 
 
@@ -368,13 +368,32 @@ class State:
     key: tuple | None = None
     #: the entry set (before the time elapse) whose time piece ``poly`` is; never mutated
     entry: Any = None
-    #: the bounding box of ``poly``'s closure, see :func:`bounding_box` (computed on first use)
+    #: ``poly``'s constraints, in the order of :func:`within` (computed on first use)
+    cons: list | None = None
+    #: the bounding box of ``poly``'s closure, see :func:`bounding_box` (computed on first use,
+    #: only in location tuples with more than :data:`BOX_FROM` stored states)
     box: tuple | None = None
 
     def bounds(self) -> tuple:
         if self.box is None:
             self.box = bounding_box(self.poly)
         return self.box
+
+    def contains(self, poly, box: tuple | None = None) -> bool:
+        """Whether this state's polyhedron contains ``poly`` (``box``: ``poly``'s, a prefilter)."""
+        if box is not None and not box_within(box, self.bounds()):
+            return False
+        if self.cons is None:
+            self.cons = list(self.poly.constraints())
+        return within(poly, self.cons)
+
+
+BOX_FROM = 96
+"""Stored states of one location tuple from which a containment test is prefiltered by bounding
+boxes.  :func:`~.polyhedra.within` rejects most non-containments with one PPL ``relation_with``
+(about 1 us more than a box comparison), and a box costs two PPL linear programs per dimension
+(about 50 us on 4 dimensions): worth it only where a new state meets many stored ones (the
+leaking gas burner's exact search: thousands per tuple, none containing another)."""
 
 
 @dataclass
@@ -447,17 +466,22 @@ class Search:
         buckets = self.passed.get(locs)
         if not buckets:
             return False
-        box = None
-        for k in self._candidates(key, buckets):
-            for j in buckets.get(k, ()):
-                Q = self.states[j]
-                if Q.mode == "zero":
-                    continue
-                if box is None:
-                    box = bounding_box(poly)
-                if box_within(box, Q.bounds()) and Q.poly.contains(poly):
-                    return True
+        stored = self._stored(key, buckets)
+        box = bounding_box(poly) if len(stored) > BOX_FROM else None
+        for j in stored:
+            Q = self.states[j]
+            if Q.mode != "zero" and Q.contains(poly, box):
+                return True
         return False
+
+    def _stored(self, key: tuple, buckets: Mapping[tuple, list[int]]) -> list[int]:
+        """The stored states (numbers) that may contain a state with discrete values ``key``."""
+        if len(buckets) == 1 and key in buckets:
+            return buckets[key]
+        out: list[int] = []
+        for k in self._candidates(key, buckets):
+            out.extend(buckets.get(k, ()))
+        return out
 
     @staticmethod
     def _candidates(key: tuple, buckets: Mapping[tuple, list[int]]) -> list[tuple]:
@@ -484,18 +508,19 @@ class Search:
         if st.key is None:
             st.key = self.key(st.poly) if self.discrete_dims else ()
         key = st.key
-        for k in self._candidates(key, buckets):
-            for j in buckets.get(k, ()):
-                Q = self.states[j]
-                if j < checked_below and Q.mode != "zero":
-                    continue
-                if box_within(st.bounds(), Q.bounds()) and Q.poly.contains(st.poly):
-                    return False
+        stored = self._stored(key, buckets)
+        box = st.bounds() if len(stored) > BOX_FROM else None
+        for j in stored:
+            Q = self.states[j]
+            if j < checked_below and Q.mode != "zero":
+                continue
+            if Q.contains(st.poly, box):
+                return False
         same = buckets.setdefault(key, [])
         keep = []
         for j in same:
             old = self.states[j]
-            if box_within(old.bounds(), st.bounds()) and st.poly.contains(old.poly):
+            if st.contains(old.poly, old.bounds() if box is not None else None):
                 self.states[j].dead = True  # its successors are among st's
             else:
                 keep.append(j)
