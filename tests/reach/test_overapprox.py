@@ -98,6 +98,50 @@ def test_two_phase_answers_exactly_as_the_exact_fixpoint(system):
         assert replay(system, both.counterexample) == []
 
 
+def _restricted_on_the_way(system, pops) -> bool:
+    """:meth:`~.search.Exploration.restrict` after ``pops`` states of the unrestricted search gives
+    what a search restricted from the start gives: the same states in the same order, hits and
+    witness (what :func:`~.fixpoint.decide` relies on when phase 1 ends while the search runs; a
+    model without parameters).  Returns whether states outside the relevant tuples were stored
+    before."""
+    _, hull = _phase1(system)
+    if not hull.complete or hull.safe or system.parameters:
+        return False
+    fresh = search.explore(system, max_states=BOUND, timeout=5.0, keep_reach=True, relevant=hull.relevant)
+    run = search.Exploration(system, BOUND, 5.0, keep_reach=True)
+    run.advance(pops=pops)
+    restricted = not run.finished  # (else it is the exact engine's answer, which decide() returns)
+    if restricted:
+        run.restrict(hull.relevant)
+    run.advance()
+    late = run.outcome()
+    if not (fresh.complete or fresh.witness) or not (late.complete or late.witness):
+        return False  # a bound ended one of them
+    assert late.verdict == fresh.verdict
+    assert late.witness == fresh.witness
+    assert late.reached_unsafe == fresh.reached_unsafe
+    if restricted and late.witness is None:  # (a witness ends a search early)
+        assert late.reach == fresh.reach
+        assert late.stats.symbolic_states == fresh.stats.symbolic_states
+    return restricted and run.discounted > 0
+
+
+@SETTINGS
+@given(small_systems(), st.integers(0, 30))
+def test_a_search_restricted_on_the_way_computes_what_a_restricted_search_computes(system, pops):
+    _restricted_on_the_way(system, pops)
+
+
+def test_restricting_on_the_way_where_the_relevant_tuples_are_fewer():
+    """A safe model whose hull meets the unsafe region, with tuples that cannot lead there: restrict
+    after every number of states taken from the waiting list; the reached sets are equal state by
+    state."""
+    system = read_hytech_file(str(ROOT / "tests" / "data" / "hull_spurious.hy"))
+    dropped = [_restricted_on_the_way(system, pops) for pops in range(8)]
+    assert any(dropped)  # states outside the relevant tuples were stored, then skipped
+    assert fixpoint.check(system).verdict == "safe"
+
+
 @SETTINGS
 @given(small_systems())
 def test_a_closed_phase_one_proof_is_never_contradicted(system):

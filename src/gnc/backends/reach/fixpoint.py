@@ -56,8 +56,8 @@ from typing import Any
 
 from gnc.backends.reach.concretise import Witness, WitnessStep, concretise, replay
 from gnc.backends.reach.search import (
-    FIXED_RATES, FixpointOutcome, FixpointStats, Product, Search, Targets, Verdict, explore, jump_image,
-    time_pieces)
+    FIXED_RATES, Exploration, FixpointOutcome, FixpointStats, Product, Search, Targets, Verdict, explore,
+    jump_image, time_pieces)
 from gnc.ir.automaton import System
 
 __all__ = ["FIXED_RATES", "PHASES", "FixpointOutcome", "FixpointStats", "Verdict",
@@ -81,19 +81,27 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
            two_phase: bool = True, region_budget: bool = True) -> tuple[FixpointOutcome, dict[str, Any]]:
     """The two-phase decision: a convex over-approximation first, the exact fixpoint where needed.
 
-    Phase 1 (:func:`gnc.backends.reach.overapprox.overapproximate`) computes one time-closed convex
+    Phase 1 (:func:`gnc.backends.reach.overapprox.hull_steps`) computes one time-closed convex
     polyhedron per location tuple and discrete valuation.  If none meets the unsafe region the
     answer is *safe* (the over-approximation contains every reachable state).  Otherwise phase 2,
-    :func:`explore`, decides exactly -- *unsafe* only with an exactly replayed witness -- on the
-    location tuples from which a hit is reachable in phase 1's location graph (all of them if
-    phase 1 stopped at its bound).  Phase 1 gets at most half of ``timeout``.  Returns the
-    outcome and the phase information (``phase`` is one of :data:`PHASES`).  ``region_budget``:
-    see :func:`~gnc.backends.reach.search.explore`.
+    the exact search (:class:`~.search.Exploration`), decides -- *unsafe* only with an exactly
+    replayed witness -- on the location tuples from which a hit is reachable in phase 1's
+    location graph (all of them if phase 1 stopped at its bound).  Phase 1 gets at most half of
+    ``timeout``.  ``region_budget``: see :func:`~gnc.backends.reach.search.explore`.
+
+    Phase 2 does not wait for phase 1 to end: from phase 1's first hit on, the two run by turns
+    (:data:`SLICE` seconds each).  An unsafe model's exact search often finds its witness long
+    before the hulls converge (Fischer with 5 processes: 0.6 s against 4.9 s for phase 1), and
+    an exact search that ends first answers exactly as the exact engine alone.  When phase 1
+    ends first, the running search of a model without parameters is restricted to the relevant
+    tuples on the way (:meth:`~.search.Exploration.restrict`, which leaves it computing what a
+    search restricted from the start computes); with parameters a restricted search starts.
+    Returns the outcome and the phase information (``phase`` is one of :data:`PHASES`).
     """
     t0 = time.perf_counter()
     info: dict[str, Any] = {}
     product = Product.shared(system)
-    relevant = None
+    run = None
     if two_phase:
         from gnc.backends.reach.overapprox import overapproximate
 
@@ -108,7 +116,12 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
             hull = overapproximate(system, product, search, targets, max_states, deadline, closed=True,
                                    stop_at_hit=True)
         if hull is None or not (hull.complete and hull.safe):
-            hull = overapproximate(system, product, search, targets, max_states, deadline)
+            hull, run = _phase_one_and_two(system, product, search, targets, max_states, deadline, timeout, t0,
+                                           region_budget)
+        if hull is None:  # the exact search answered before phase 1 ended
+            info["phase"] = PHASES[1]
+            info["phase_one_ended"] = False
+            return _kept(run).outcome(), info
         info.update(hull_polyhedra=hull.buckets, hull_iterations=hull.processed,
                     hull_widenings=hull.widened, hull_seconds=round(hull.seconds, 6))
         if hull.complete and hull.safe:
@@ -118,12 +131,66 @@ def decide(system: System, max_states: int = 100_000, timeout: float | None = No
                                   reached_locations=tuple(sorted({l for l in hull.edges})))
             return out, info
         if hull.complete:
-            relevant = hull.relevant
-            info["relevant_locations"] = len(relevant)
+            info["relevant_locations"] = len(hull.relevant)
+            if run is None or system.parameters:
+                run = Exploration(system, max_states, timeout, relevant=hull.relevant, product=product, t0=t0,
+                                  region_budget=region_budget)
+            else:
+                run.restrict(hull.relevant)
     info["phase"] = PHASES[1]
-    out = explore(system, max_states=max_states, timeout=timeout, relevant=relevant, product=product, t0=t0,
-                  region_budget=region_budget)
-    return out, info
+    if run is None:
+        run = Exploration(system, max_states, timeout, product=product, t0=t0, region_budget=region_budget)
+    run.advance()
+    return _kept(run).outcome(), info
+
+
+SLICE = 0.01
+"""Seconds of each turn when phase 1 and the exact search run by turns (see :func:`decide`)."""
+
+
+def _phase_one_and_two(system, product, search, targets, max_states, deadline, timeout, t0, region_budget):
+    """Phase 1 on NNC polyhedra, alone up to its first hit, then by turns with the exact search.
+
+    Returns ``(hull, run)``: phase 1's :class:`~.overapprox.HullOutcome` (``None`` if the exact
+    search ended first) and the exact search begun (``None`` if phase 1 met no unsafe region, or
+    if the search reached ``max_states``: the search after phase 1 may be restricted to fewer).
+    """
+    from gnc.backends.reach.overapprox import hull_steps
+
+    steps = hull_steps(system, product, search, targets, max_states, deadline)
+    run = None
+    gave_up = False  # the search reached its bound: phase 1 goes on alone
+    clock = time.perf_counter
+    while True:
+        try:
+            progress = next(steps)
+            if run is None:
+                if gave_up or not progress.hit:
+                    continue
+                run = Exploration(system, max_states, timeout, product=product, t0=t0, region_budget=region_budget)
+            end = clock() + SLICE
+            while clock() < end:
+                next(steps)
+        except StopIteration as done:
+            return done.value, run
+        if run.advance(clock() + SLICE):
+            if run.stopped_at_bound():
+                gave_up, run = True, None  # the bound may be reached where the restricted search is not
+                continue
+            steps.close()
+            return None, run
+
+
+_last_search: "Exploration | None" = None
+
+
+def _kept(run: Exploration) -> Exploration:
+    """Keep the last exact search alive: freeing its polyhedra one by one costs a tenth of a large
+    search; the next search frees it, or nobody when ``gnc check`` ends without the interpreter's
+    shutdown (:func:`gnc.entry.leave_without_cleanup`)."""
+    global _last_search
+    _last_search = run
+    return run
 
 
 def closed_first(system: System) -> bool:

@@ -197,6 +197,42 @@ def overapproximate(system: System, product, search, targets, max_work: int,
     stop (``complete = False``) at the first bucket that meets the unsafe region, when only a
     proof of safety is of use.
     """
+    steps = hull_steps(system, product, search, targets, max_work, deadline, closed)
+    while True:
+        try:
+            progress = next(steps)
+        except StopIteration as done:
+            return done.value
+        if stop_at_hit and progress.hit:
+            steps.close()
+            return progress.stopped()
+
+
+@dataclass
+class HullProgress:
+    """Where :func:`hull_steps` is: yielded after each bucket's unsafe tests, before its jumps."""
+
+    H: dict
+    t0: float
+    processed: int = 0
+    widened: int = 0
+    hit: bool = False
+
+    def stopped(self) -> HullOutcome:
+        """The outcome of an iteration stopped here (incomplete: nothing may be concluded)."""
+        return HullOutcome(False, False, len(self.H), len({locs for locs, _ in self.H}), self.processed,
+                           self.widened, time.perf_counter() - self.t0)
+
+
+def hull_steps(system: System, product, search, targets, max_work: int, deadline: float | None,
+               closed: bool = False):
+    """:func:`overapproximate` as a generator: yields its :class:`HullProgress` once per bucket,
+    after the bucket's unsafe tests and before its jumps, and returns the :class:`HullOutcome`.
+
+    A consumer may stop it at any yield (:func:`overapproximate`'s ``stop_at_hit``) or interleave
+    it with other work (:func:`gnc.backends.reach.fixpoint.decide` runs the exact search beside
+    it once it has met the unsafe region); resumed, it computes what an uninterrupted run does.
+    """
     from ppl import C_Polyhedron, NNC_Polyhedron
 
     from gnc.backends.reach.polyhedra import constraints_to_ppl, intersect, polyhedron
@@ -274,6 +310,7 @@ def overapproximate(system: System, product, search, targets, max_work: int,
             key = search.key(P) if search.discrete_dims else ()
             insert(locs, key, P)
 
+    progress = HullProgress(H, t0)
     processed = 0
     complete = True
     while waiting:
@@ -293,9 +330,8 @@ def overapproximate(system: System, product, search, targets, max_work: int,
                     not P.is_disjoint_from(view.target(U) if closed else U):
                 hit_locations.add(locs)
                 hit_disjuncts.add(n)
-        if stop_at_hit and hit_locations:
-            complete = False
-            break
+        progress.processed, progress.widened, progress.hit = processed, widened, bool(hit_locations)
+        yield progress
         fixed = search.fixed_discrete(key)
         out = edges.setdefault(locs, set())
         guard_ok: dict[int, bool] = {}

@@ -631,147 +631,220 @@ def explore(system: System, max_states: int = 100_000, timeout: float | None = N
         states computed in the set, the hits, witnesses and parameter region are exactly those
         of the unrestricted search.
     """
-    from ppl import NNC_Polyhedron
+    run = Exploration(system, max_states, timeout, keep_reach, relevant, product, t0, region_budget)
+    run.advance()
+    return run.outcome()
 
-    if t0 is None:
-        t0 = time.perf_counter()
-    if product is None:
-        product = Product(system)
-    space = product.space
-    guards: dict[int, list] = {}  # PPL constraints of each joint jump's guard (jumps are cached per tuple)
-    search = Search(product, discrete_dims=tuple(
-        i for i, k in enumerate(space.kinds) if k == "discrete"))
-    targets = Targets(product, system)
-    params = system.parameters
-    waiting: deque[int] = deque()
-    hits: list[tuple[int, Any, RegionDisjunct]] = []
-    reached_unsafe: set[int] = set()
-    reason: str | None = None
 
-    for d in system.initial.disjuncts:
-        init_poly = polyhedron(space.dim, constraints_to_ppl(d.constraints, product.index))
-        for locs in product.all_tuples(d):
-            if relevant is not None and tuple(locs) not in relevant:
-                continue
-            data = product.data(tuple(locs))
-            P = intersect(init_poly, data.invariant)
-            if P.is_empty():
-                continue
-            for mode, piece in time_pieces(P, data, product.index, space.dim):
-                st = State(tuple(locs), piece, None, None, d, 0, mode, entry=P)
-                if search.add(st):
-                    waiting.append(len(search.states) - 1)
+class Exploration:
+    """The passed/waiting-list fixpoint of :func:`explore`, advanced in slices (:meth:`advance`).
 
-    iterations = 0
-    complete = True
-    region_complete: bool | None = None
-    early: Witness | None = None
-    # the unsafe parameter region, kept as the search goes (pieces not contained in one another),
-    # and the parameter valuations the initial states admit: once those are covered, no state can
-    # add to the region
-    keep_dims = frozenset(i for i, n in enumerate(space.names) if n in params)
-    pieces: list[Any] = []
-    admitted = [_project(search.states[i].entry, keep_dims, space.dim) for i in waiting] if params else []
-    witness_at: int | None = None  # states stored when the first witness was found
-    state_bound = max_states
-    deadline = None if timeout is None else t0 + timeout - _reserve(timeout)
-    while waiting:
-        if len(search.states) >= state_bound:
-            complete = False
-            reason = (f"the bound of {max_states} symbolic states was reached" if state_bound == max_states else
-                      f"the search went on for {state_bound - witness_at} symbolic states after the first "
-                      f"witness (found at {witness_at}) to complete the unsafe parameter region; "
-                      "--complete-region goes on to --max-states")
-            break
-        if deadline is not None and time.perf_counter() > deadline:
-            complete, reason = False, f"the time limit of {timeout} s was reached"
-            break
-        k = waiting.popleft()
-        st = search.states[k]
-        iterations = max(iterations, st.depth + 1)
-        for n, d, pattern, U in targets.at(st.locs):
-            if discrete_holds(d.constraints, st.key, search) and not st.poly.is_disjoint_from(U):
-                Q = intersect(st.poly, U)
-                hits.append((k, Q, d))
-                reached_unsafe.add(n)
-                if not params:
-                    if early is None:
-                        # no parameter region to complete: the first exact witness settles it
-                        early = concretise(system, product, search, k, d)
+    :func:`~gnc.backends.reach.fixpoint.decide` runs it by turns with the rest of phase 1 once
+    phase 1 has met the unsafe region, and may :meth:`restrict` it on the way to the relevant
+    location tuples phase 1 found; it then computes what a search restricted from the start
+    computes (see :meth:`restrict`).
+    """
+
+    def __init__(self, system: System, max_states: int = 100_000, timeout: float | None = None,
+                 keep_reach: bool = False, relevant: frozenset | set | None = None,
+                 product: "Product | None" = None, t0: float | None = None, region_budget: bool = True) -> None:
+        self.t0 = t0 = time.perf_counter() if t0 is None else t0
+        self.system = system
+        self.product = product = Product(system) if product is None else product
+        self.max_states, self.timeout, self.keep_reach = max_states, timeout, keep_reach
+        self.region_budget = region_budget
+        self.relevant = relevant
+        space = product.space
+        self.guards: dict = {}  # PPL constraints of each joint jump's guard (jumps are cached per tuple)
+        self.search = search = Search(product, discrete_dims=tuple(
+            i for i, k in enumerate(space.kinds) if k == "discrete"))
+        self.targets = Targets(product, system)
+        self.waiting: deque[int] = deque()
+        self.hits: list[tuple[int, Any, RegionDisjunct]] = []
+        self.reached_unsafe: set[int] = set()
+        self.reason: str | None = None
+        self.iterations = 0
+        self.complete = True
+        self.finished = False
+        self.region_complete: bool | None = None
+        self.early: Witness | None = None
+        #: stored states outside ``relevant`` (stored before :meth:`restrict`), not counted
+        #: against ``max_states``
+        self.discounted = 0
+        for d in system.initial.disjuncts:
+            init_poly = polyhedron(space.dim, constraints_to_ppl(d.constraints, product.index))
+            for locs in product.all_tuples(d):
+                if relevant is not None and tuple(locs) not in relevant:
                     continue
-                found = False
-                if witness_at is None:
-                    early = concretise(system, product, search, k, d)
-                    if early is not None:
-                        found, witness_at = True, len(search.states)
-                        if region_budget:
-                            state_bound = min(max_states, REGION_FACTOR * witness_at + REGION_EXTRA)
-                grew = _add_piece(pieces, _project(Q, keep_dims, space.dim))
-                if early is not None and (grew or found) and all(covered_by(A, pieces) for A in admitted):
-                    region_complete = True  # every admitted valuation is unsafe: nothing to add
-        if early is not None and (not params or region_complete):
-            complete = False
-            break
-        if st.dead:
-            continue
-        data = product.data(st.locs)
-        guard_ok: dict[int, bool] = {}  # per edge of this state's jumps: can its own guard hold here
-        images: dict = {}  # the reset images shared by this state's jumps (see jump_image)
-        for jump in data.jumps:
-            if deadline is not None and time.perf_counter() > deadline:
-                # checked per jump too: one state's successors are a bounded but not small amount of work
-                complete, reason = False, f"the time limit of {timeout} s was reached"
+                data = product.data(tuple(locs))
+                P = intersect(init_poly, data.invariant)
+                if P.is_empty():
+                    continue
+                for mode, piece in time_pieces(P, data, product.index, space.dim):
+                    st = State(tuple(locs), piece, None, None, d, 0, mode, entry=P)
+                    if search.add(st):
+                        self.waiting.append(len(search.states) - 1)
+        params = system.parameters
+        # the unsafe parameter region, kept as the search goes (pieces not contained in one
+        # another), and the parameter valuations the initial states admit: once those are
+        # covered, no state can add to the region
+        self.keep_dims = keep_dims = frozenset(i for i, n in enumerate(space.names) if n in params)
+        self.pieces: list[Any] = []
+        self.admitted = [_project(search.states[i].entry, keep_dims, space.dim) for i in self.waiting] \
+            if params else []
+        self.witness_at: int | None = None  # states stored when the first witness was found
+        self.state_bound = max_states
+        self.deadline = None if timeout is None else t0 + timeout - _reserve(timeout)
+
+    def restrict(self, relevant: frozenset | set) -> None:
+        """From now on, explore only the location tuples in ``relevant`` (see :func:`explore`);
+        for a model without parameters.
+
+        Every stored state of a relevant tuple has only relevant ancestors (a jump into a tuple
+        from which the unsafe region is reachable comes from such a tuple, and phase 1's location
+        graph contains every jump of the exact search), and a state outside the set has only
+        successors outside it; so the relevant states stored so far, in their order in the
+        waiting list, are those of the search restricted from the start, and so is everything
+        computed after.  The states already stored outside the set are skipped when they come
+        up and do not count against ``max_states``.  (With parameters the search's stopping
+        rules count the states and the initial valuations it has seen, so
+        :func:`~gnc.backends.reach.fixpoint.decide` starts a restricted search instead.)
+        """
+        assert not self.system.parameters
+        self.relevant = relevant
+        self.discounted = sum(1 for st in self.search.states if st.locs not in relevant)
+
+    def advance(self, until: float | None = None, pops: int | None = None) -> bool:
+        """Work until the search is done (``True``), or ``time.perf_counter()`` passes ``until``, or
+        ``pops`` states were taken from the waiting list (``False``)."""
+        if self.finished:
+            return True
+        system, product, search, targets = self.system, self.product, self.search, self.targets
+        space, guards, waiting, hits = product.space, self.guards, self.waiting, self.hits
+        relevant, timeout, deadline = self.relevant, self.timeout, self.deadline
+        params, keep_dims, pieces, admitted = system.parameters, self.keep_dims, self.pieces, self.admitted
+        discounted = self.discounted
+        clock = time.perf_counter
+        while waiting:
+            if len(search.states) - discounted >= self.state_bound:
+                self.complete = False
+                self.reason = (
+                    f"the bound of {self.max_states} symbolic states was reached"
+                    if self.state_bound == self.max_states else
+                    f"the search went on for {self.state_bound - self.witness_at} symbolic states after the "
+                    f"first witness (found at {self.witness_at}) to complete the unsafe parameter region; "
+                    "--complete-region goes on to --max-states")
                 break
-            if not jump.consistent or not discrete_holds(jump.guard, st.key, search):
+            now = clock()
+            if deadline is not None and now > deadline:
+                self.complete, self.reason = False, f"the time limit of {timeout} s was reached"
+                break
+            if until is not None and now > until:
+                return False
+            if pops is not None:
+                if pops <= 0:
+                    return False
+                pops -= 1
+            k = waiting.popleft()
+            st = search.states[k]
+            if relevant is not None and st.locs not in relevant:
+                continue  # stored before restrict(): no run to the unsafe region passes there
+            self.iterations = max(self.iterations, st.depth + 1)
+            for n, d, pattern, U in targets.at(st.locs):
+                if discrete_holds(d.constraints, st.key, search) and not st.poly.is_disjoint_from(U):
+                    Q = intersect(st.poly, U)
+                    hits.append((k, Q, d))
+                    self.reached_unsafe.add(n)
+                    if not params:
+                        if self.early is None:
+                            # no parameter region to complete: the first exact witness settles it
+                            self.early = concretise(system, product, search, k, d)
+                        continue
+                    found = False
+                    if self.witness_at is None:
+                        self.early = concretise(system, product, search, k, d)
+                        if self.early is not None:
+                            found, self.witness_at = True, len(search.states)
+                            if self.region_budget:
+                                self.state_bound = min(self.max_states, REGION_FACTOR * self.witness_at + REGION_EXTRA)
+                    grew = _add_piece(pieces, _project(Q, keep_dims, space.dim))
+                    if self.early is not None and (grew or found) and all(covered_by(A, pieces) for A in admitted):
+                        self.region_complete = True  # every admitted valuation is unsafe: nothing to add
+            if self.early is not None and (not params or self.region_complete):
+                self.complete = False
+                break
+            if st.dead:
                 continue
-            if relevant is not None and jump.target not in relevant:
-                continue  # no run to the unsafe region passes there
-            search.jumps_tried += 1
-            if not moves_possible(st.poly, jump, guard_ok, product, data.shared_edges):
-                continue
-            P = jump_image(st.poly, jump, guards, product, space.dim, search.fixed_discrete(st.key), images)
-            tdata = product.data(jump.target)
-            if P.is_empty():
-                continue
-            key = search.successor_key(st.key, jump.resets, P) if search.discrete_dims else ()
-            if search.covered_in_time(jump.target, P, key):
-                continue  # every time successor is already stored
-            checked = len(search.states)
-            for mode, piece in time_pieces(P, tdata, product.index, space.dim):
-                nst = State(jump.target, piece, k, jump, None, st.depth + 1, mode, key=key, entry=P)
-                # The "any" and "zero" pieces contain P, so no time-closed state checked above
-                # contains them; a "positive" piece need not contain P and is checked in full.
-                if search.add(nst, checked if mode != "positive" else 0):
-                    waiting.append(len(search.states) - 1)
-        if not complete:
-            break
+            data = product.data(st.locs)
+            guard_ok: dict[int, bool] = {}  # per edge of this state's jumps: can its own guard hold here
+            images: dict = {}  # the reset images shared by this state's jumps (see jump_image)
+            for jump in data.jumps:
+                if deadline is not None and clock() > deadline:
+                    # checked per jump too: one state's successors are a bounded but not small amount of work
+                    self.complete, self.reason = False, f"the time limit of {timeout} s was reached"
+                    break
+                if not jump.consistent or not discrete_holds(jump.guard, st.key, search):
+                    continue
+                if relevant is not None and jump.target not in relevant:
+                    continue  # no run to the unsafe region passes there
+                search.jumps_tried += 1
+                if not moves_possible(st.poly, jump, guard_ok, product, data.shared_edges):
+                    continue
+                P = jump_image(st.poly, jump, guards, product, space.dim, search.fixed_discrete(st.key), images)
+                tdata = product.data(jump.target)
+                if P.is_empty():
+                    continue
+                key = search.successor_key(st.key, jump.resets, P) if search.discrete_dims else ()
+                if search.covered_in_time(jump.target, P, key):
+                    continue  # every time successor is already stored
+                checked = len(search.states)
+                for mode, piece in time_pieces(P, tdata, product.index, space.dim):
+                    nst = State(jump.target, piece, k, jump, None, st.depth + 1, mode, key=key, entry=P)
+                    # The "any" and "zero" pieces contain P, so no time-closed state checked above
+                    # contains them; a "positive" piece need not contain P and is checked in full.
+                    if search.add(nst, checked if mode != "positive" else 0):
+                        waiting.append(len(search.states) - 1)
+            if not self.complete:
+                break
+        self.finished = True
+        return True
 
-    stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
-        len(search.states), len(search.passed), iterations, time.perf_counter() - t0, search.jumps_tried)
+    def stopped_at_bound(self) -> bool:
+        """Whether the search ended at ``max_states`` (not at its fixpoint, a witness or the time limit)."""
+        return self.finished and not self.complete and self.early is None and self.reason is not None \
+            and self.reason.startswith("the bound")
 
-    unsafe_params = _region_constraints(pieces, space) if params else None
-    witness = early
-    for k, Q, d in hits if witness is None else ():
-        witness = concretise(system, product, search, k, d)
+    def outcome(self) -> FixpointOutcome:
+        """The answer of the finished search (its hits concretised, the parameter region in IR constraints)."""
+        system, product, search, hits = self.system, self.product, self.search, self.hits
+        space, params, complete, reason = product.space, system.parameters, self.complete, self.reason
+        relevant = self.relevant
+        stored = len(search.states) - self.discounted
+        passed = tuple(l for l in search.passed if relevant is None or l in relevant)
+        stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
+            stored, len(passed), self.iterations, time.perf_counter() - self.t0, search.jumps_tried)
+
+        unsafe_params = _region_constraints(self.pieces, space) if params else None
+        witness = self.early
+        for k, Q, d in hits if witness is None else ():
+            witness = concretise(system, product, search, k, d)
+            if witness is not None:
+                break
+        extra: dict[str, Any] = dict(reached_unsafe=tuple(sorted(self.reached_unsafe)), reached_locations=passed)
+        if self.keep_reach:
+            extra["reach"] = tuple(
+                (st.locs, tuple(from_ppl_constraint(c, space.names) for c in st.poly.minimized_constraints()))
+                for st in search.states if relevant is None or st.locs in relevant)
+        extra["region_complete"] = complete if self.region_complete is None else self.region_complete
         if witness is not None:
-            break
-    extra: dict[str, Any] = dict(reached_unsafe=tuple(sorted(reached_unsafe)), reached_locations=tuple(search.passed))
-    if keep_reach:
-        extra["reach"] = tuple(
-            (st.locs, tuple(from_ppl_constraint(c, space.names) for c in st.poly.minimized_constraints()))
-            for st in search.states)
-    if region_complete is None:
-        region_complete = complete
-    extra["region_complete"] = region_complete
-    if witness is not None:
-        return FixpointOutcome("unsafe", witness, unsafe_params, stats(), complete, reason, **extra)
-    if hits:
-        return FixpointOutcome("inconclusive", None, unsafe_params, stats(), complete,
-                               "the unsafe region is reached only in the closure of the computed states; "
-                               "no exact witness exists along the symbolic paths found", **extra)
-    if not complete:
-        return FixpointOutcome("inconclusive", None, unsafe_params, stats(), False, reason, **extra)
-    return FixpointOutcome("safe", None, unsafe_params, stats(), True, None, **extra)
+            return FixpointOutcome("unsafe", witness, unsafe_params, stats(), complete, reason, **extra)
+        if hits:
+            return FixpointOutcome("inconclusive", None, unsafe_params, stats(), complete,
+                                   "the unsafe region is reached only in the closure of the computed states; "
+                                   "no exact witness exists along the symbolic paths found", **extra)
+        if not complete:
+            return FixpointOutcome("inconclusive", None, unsafe_params, stats(), False, reason, **extra)
+        return FixpointOutcome("safe", None, unsafe_params, stats(), True, None, **extra)
 
 
 def _reserve(timeout: float) -> float:
