@@ -187,11 +187,18 @@ def elapse(P, rays):
     # Adding the rays to P's own generators inside PPL: no round trip of P's generators through
     # Python objects (which costs more than the elapse itself on 10-dimensional states).
     E = type(P)(P)
-    gs = Generator_System()
-    for r in rays:
-        gs.insert(r)
-    E.add_generators(gs)
+    got = _RAY_SYSTEMS.get(id(rays))
+    if got is None or got[0] is not rays:
+        gs = Generator_System()
+        for r in rays:
+            gs.insert(r)
+        got = _RAY_SYSTEMS[id(rays)] = (rays, gs)  # (the list kept alive for its id)
+    E.add_generators(got[1])
     return E
+
+
+#: the generator system of each ray list :func:`elapse` was given (a product's cones are few)
+_RAY_SYSTEMS: dict[int, tuple] = {}
 
 
 def positive_elapse(P, rates: Sequence[Constraint], index: Mapping[str, int], dim: int):
