@@ -55,6 +55,18 @@ def reinstall() -> None:
         install()
 
 
+_without_cleanup = False
+
+
+def leave_without_cleanup() -> None:
+    """Let :func:`console` end the process without the interpreter's shutdown once the command has
+    written its answer (``os._exit`` after flushing both streams): a command that holds nothing to
+    close -- ``gnc check``, whose last search may hold some 10^4 polyhedra -- need not have every
+    object freed one by one (0.36 s of ``chain-u N=128``'s 3.4 s)."""
+    global _without_cleanup
+    _without_cleanup = True
+
+
 def raising(on: bool) -> bool:
     """Switch between 'raise KeyboardInterrupt' (inside a command) and 'exit now'; returns the old mode."""
     global _raising
@@ -75,6 +87,12 @@ def console() -> None:
     except OSError:  # a closed pipe: the status still counts, without a shutdown warning
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
+    if _without_cleanup and status != INTERRUPTED:
+        try:
+            sys.stderr.flush()
+        except OSError:
+            pass
+        os._exit(status)
     if status == INTERRUPTED:
         # An interrupt that crossed an ``exec`` of a string (dataclasses build methods that way)
         # leaves CPython set to re-raise SIGINT at exit; leave now, with the status promised.

@@ -38,7 +38,10 @@ def kind_of(file: str) -> str:
 
 
 def run(args) -> int:
+    from gnc import entry
     from gnc.backends.reach import policy
+
+    entry.leave_without_cleanup()  # the answer is written in one piece; nothing is left to close
 
     start = time.monotonic()
     files = args.file if isinstance(args.file, list) else [args.file]
