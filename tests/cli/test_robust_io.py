@@ -83,6 +83,17 @@ def test_absurd_literals_are_a_diagnostic_in_every_command(gnc, tmp_path, litera
     _clean(run)
 
 
+def test_a_module_name_no_file_system_can_hold_is_a_module_not_found(gnc, tmp_path):
+    # looking up r111...1.gn (5000 characters) raised ENAMETOOLONG: an internal error, found by
+    # the byte-mutation fuzzer
+    path = tmp_path / "m.gn"
+    path.write_text("use r" + "1" * 5000 + "\ngoal G : achieve position\n")
+    run = gnc("check", "--static", str(path))
+    assert run.status == 2
+    assert "m.gn:1:5: error[GN101]: module 'r111" in run.err
+    _clean(run)
+
+
 def test_literals_at_the_limits_are_exact(gnc, tmp_path):
     from gnc.parser.literals import MAX_DIGITS, MAX_EXPONENT, exact_number
 

@@ -148,6 +148,15 @@ def _candidates(name: ast.Name, folder: Path) -> list[Path]:
     return [folder / rel, stdlib_dir() / rel]
 
 
+def _is_file(path: Path) -> bool:
+    """``path.is_file()``, false for a path the file system cannot even look up (a module name
+    longer than a file name may be: ``ENAMETOOLONG``), which is a module not found."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
 def _load_uses(module, folder, bag, sources, loaded, order, names, stack):
     from gnc.ir import ast
     from gnc.parser.goalnet import parse_text
@@ -155,7 +164,7 @@ def _load_uses(module, folder, bag, sources, loaded, order, names, stack):
     for decl in module.decls:
         if not isinstance(decl, ast.Use):
             continue
-        found = next((p for p in _candidates(decl.module, folder) if p.is_file()), None)
+        found = next((p for p in _candidates(decl.module, folder) if _is_file(p)), None)
         if found is None:
             known = [p.stem for p in stdlib_dir().glob("*.gn")] + [p.stem for p in folder.glob("*.gn")]
             bag.error("GN101", f"module '{decl.module.dotted}' not found", decl.module.span,
