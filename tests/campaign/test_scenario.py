@@ -104,3 +104,37 @@ def test_a_scenario_follows_its_faults_into_the_other_tactic(tmp_path, capsys):
     flown = json.loads(capsys.readouterr().out)["scenario"]
     assert flown["reached"] is True
     assert [p.get("problem") for p in flown["placements"]] == [None, None]
+
+
+# Three legs under a timing constraint the model misses only by driving at its slowest speed
+# (0.1 m/s): the flight's rover (0.5 m/s) meets it, and the explanation names that constraint
+# and its span in the flight, not the timed goals (none of them is the region's cause).
+TIMING = """use rover
+site a = (8, 0)
+site b = (8, 8)
+site c = (0, 8)
+goal Root : maintain position on route
+    elaborates L1 then L2 then L3
+goal L1 : achieve position at a within 0.5
+    duration [0, 120]
+goal L2 : achieve position at b within 0.5
+    duration [0, 120]
+goal L3 : achieve position at c within 0.5
+    duration [0, 120]
+timing start(L1) -> end(L3) in [0, 180]
+"""
+
+
+def test_a_missed_timing_constraint_is_explained_by_its_span_in_the_flight(tmp_path, capsys):
+    gn = tmp_path / "timing.gn"
+    gn.write_text(TIMING)
+    path = tmp_path / "timing.json"
+    assert main(["check", str(gn), "--scenario", str(path)]) == 1
+    capsys.readouterr()
+    data = json.loads(path.read_text())
+    assert data["timings"] == [{"from": "start(L1)", "to": "end(L3)", "bounds": ["0", "180"]}]
+    assert "start(L1) -> end(L3)" in data["region"]["reason"]
+    assert main(["run", str(gn), "--scenario", str(path)]) == 0
+    out = capsys.readouterr().out
+    why = [line for line in out.splitlines() if line.strip().startswith("why:")]
+    assert len(why) == 1 and "start(L1) -> end(L3) took" in why[0] and "under its bound of 180 s" in why[0]

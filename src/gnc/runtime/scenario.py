@@ -44,7 +44,8 @@ Scenario file (JSON, ``"format": "gnc-scenario/1"``): ``mission`` (file name, sh
 ``path`` (the counterexample's steps: ``locations``, ``t`` (model entry time), ``dwell``),
 ``degradations`` (``variable``, ``from``, ``to``, ``t``, ``location``, ``run``, ``offset``,
 ``dwell``, ``fraction``, ``faults``: ``[{"sensor", "mode"}]``), ``timed_goals`` (goal ->
-``[lb, ub]``), ``notes``.
+``[lb, ub]``), ``timings`` (the timing constraints: ``from``, ``to`` time points such as
+``start(A)``, ``bounds``), ``notes``.
 
 Diagnostics: ``RT040`` the scenario file cannot be read or is not a scenario, ``RT041`` the
 verdict has no counterexample (safe or inconclusive: nothing to fly), ``RT042`` the scenario
@@ -148,6 +149,9 @@ def make_scenario(report, result_json: dict, region_index: int | None, unsafe_re
         if bounds is not None:
             lb, ub = bounds
             timed[g.name] = [str(lb), None if ub is None else str(ub)]
+    timings = [{"from": str(tm.source), "to": str(tm.target),
+                "bounds": [None if tm.lo is None else str(tm.lo), None if tm.hi is None else str(tm.hi)]}
+               for tm in net.timings]
     return {
         "format": FORMAT,
         "mission": {"file": os.path.basename(file), "sha256": _sha256(file)},
@@ -158,6 +162,7 @@ def make_scenario(report, result_json: dict, region_index: int | None, unsafe_re
         "runs": [{"location": loc, "t": str(s), "dwell": str(d)} for loc, s, d in runs],
         "degradations": degradations,
         "timed_goals": timed,
+        "timings": timings,
         "notes": notes,
     }
 
@@ -301,6 +306,23 @@ class Flown:
             lines.append(f"scenario: did NOT reach the unsafe region ({where})")
         lines += [f"  why: {e}" for e in self.explanation]
         return "\n".join(lines)
+
+
+def _time_point(result, point: str) -> float | None:
+    """When the time point ``start(G)`` / ``end(G)`` occurred in a flight: the first visit in which
+    ``G`` runs, or the first visit after the last one in which it runs (the flight's end)."""
+    kind, _, rest = point.partition("(")
+    goal = rest.rstrip(")")
+    visits = list(result.visits)
+    runs = [k for k, v in enumerate(visits) if goal in v.running]
+    if not runs:
+        return None
+    if kind == "start":
+        return visits[runs[0]].t
+    k = runs[-1] + 1
+    if k < len(visits):
+        return visits[k].t
+    return result.t_end if result.t_fail is None else None
 
 
 def _visit_spans(result) -> list[tuple[str, float, float]]:
@@ -503,13 +525,23 @@ def _why_not(result, nominal, scenario, placements, net) -> list[str]:
                        f"{p['location']}, but the flight detected the fault at t = {ev.t:.2f} s, in {at} "
                        f"(the model lets health degrade at any instant; the runtime sees a fault only "
                        f"through the health vote's detection latency)")
-    if want.get(GOALS) == SAFING:
+    if want.get(GOALS) == SAFING and result.t_fail is None:
+        reason = scenario["region"].get("reason", "")
+        slower = "the model reaches it only by driving slower than the simulated rover does (the model's speed interval)"
+        timings = [tm for tm in scenario.get("timings", [])
+                   if f"{tm['from']} -> {tm['to']}" in reason and tm["bounds"][1] is not None]
+        for tm in timings:  # the region is a missed timing constraint: its span in the flight
+            a, b = _time_point(nominal, tm["from"]), _time_point(nominal, tm["to"])
+            if a is not None and b is not None and b - a < _num(tm["bounds"][1]):
+                why.append(f"a bound the runtime never reaches: {tm['from']} -> {tm['to']} took {b - a:.2f} s in the "
+                           f"flight, under its bound of {_num(tm['bounds'][1]):g} s; {slower}")
         timed = scenario.get("timed_goals", {})
-        for name, a, b in _visit_spans(nominal):
+        culprit = scenario["region"].get("from")
+        for name, a, b in _visit_spans(nominal) if not timings else ():
             for goal, (lb, ub) in timed.items():
-                if ub is None or goal not in name.split("_"):
+                if ub is None or goal not in name.split("_") or (culprit in timed and goal != culprit):
                     continue
-                if b - a < _num(ub) and result.t_fail is None:
+                if b - a < _num(ub):
                     why.append(f"a bound the runtime never reaches: {goal} ran {b - a:.2f} s in the flight, "
                                f"under its timeout of {_num(ub):g} s; the model reaches the timeout only by driving "
                                "slower than the simulated rover does (the model's speed interval)")
