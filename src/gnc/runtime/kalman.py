@@ -88,7 +88,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gnc.runtime.types import MEASUREMENT_KINDS, Measurement
+from gnc.runtime.types import MEASUREMENT_KINDS, Measurement, fast_init
 
 __all__ = [
     "KIND_STATE_INDICES",
@@ -253,6 +253,7 @@ class Estimate:
     dead_reckoning: bool
 
 
+@fast_init
 @dataclass(frozen=True, slots=True)
 class UpdateResult:
     """What one measurement did to the bank.

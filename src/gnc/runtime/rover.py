@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gnc.runtime.types import RoverState
+from gnc.runtime.types import RoverState, fast_init
 
 if TYPE_CHECKING:
     from gnc.runtime.world import Leg
@@ -59,6 +59,7 @@ def wrap_angle(a: float) -> float:
     return math.pi if w == -math.pi else w
 
 
+@fast_init
 @dataclass(frozen=True, slots=True)
 class Command:
     """A velocity command to the rover.

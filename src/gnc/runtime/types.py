@@ -27,7 +27,7 @@ from gnc.runtime.faults import FAULT_MODES as _FAULT_MODES
 if TYPE_CHECKING:
     from gnc.runtime.world import World
 
-__all__ = ["FAULT_MODES", "MEASUREMENT_KINDS", "Measurement", "RoverState", "Sensor"]
+__all__ = ["FAULT_MODES", "MEASUREMENT_KINDS", "Measurement", "RoverState", "Sensor", "fast_init"]
 
 #: The fault modes a sensor accepts in :meth:`Sensor.inject` (:mod:`gnc.runtime.faults`).
 FAULT_MODES: frozenset[str] = frozenset(_FAULT_MODES)
@@ -36,6 +36,36 @@ FAULT_MODES: frozenset[str] = frozenset(_FAULT_MODES)
 MEASUREMENT_KINDS: dict[str, int] = {"position": 2, "pose": 3, "velocity": 2}
 
 
+def fast_init(cls):
+    """Give a frozen, slotted dataclass an ``__init__`` that stores each field through its slot's
+    descriptor: the same parameters, defaults and values as the generated one, which goes through
+    ``object.__setattr__`` per field (the price of ``frozen``: ~2 us for a state of eight fields,
+    ~1 us this way). For the values the flight loop makes at every instant (states, measurements,
+    the bank's update results); they stay frozen (assignment still raises)."""
+    import dataclasses
+
+    params, body, names = [], [], {}
+    for f in dataclasses.fields(cls):
+        if f.default_factory is not dataclasses.MISSING or not f.init:
+            raise TypeError(f"fast_init: {cls.__name__}.{f.name} needs the generated __init__")
+        if f.default is dataclasses.MISSING:
+            params.append(f.name)
+        else:
+            params.append(f"{f.name}=_default_{f.name}")
+            names[f"_default_{f.name}"] = f.default
+        names[f"_set_{f.name}"] = getattr(cls, f.name).__set__  # the slot's member descriptor
+        body.append(f"    _set_{f.name}(self, {f.name})")
+    if hasattr(cls, "__post_init__"):
+        raise TypeError(f"fast_init: {cls.__name__} has a __post_init__")
+    exec(f"def __init__(self, {', '.join(params)}):\n" + "\n".join(body), names)  # noqa: S102
+    init = names["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"
+    init.__doc__ = cls.__init__.__doc__
+    cls.__init__ = init
+    return cls
+
+
+@fast_init
 @dataclass(frozen=True, slots=True)
 class RoverState:
     """The true state of the rover (unicycle model).
@@ -78,6 +108,7 @@ class RoverState:
         return np.array([self.x, self.y, self.theta])
 
 
+@fast_init
 @dataclass(frozen=True, slots=True)
 class Measurement:
     """One sensor output.
