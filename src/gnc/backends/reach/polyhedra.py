@@ -350,32 +350,38 @@ def negated_constraints(c) -> list:
 
 def covered_by(target, pieces: Sequence[Any]) -> bool:
     """Is the NNC polyhedron ``target`` inside the union of ``pieces``?  Exact: ``target`` minus
-    each piece in turn, as disjoint polyhedra (one per violated constraint of the piece)."""
-    from ppl import NNC_Polyhedron
-
+    each piece in turn (:func:`subtract`)."""
     remaining = [] if target.is_empty() else [target]
     for piece in pieces:
         if not remaining:
             break
-        left = []
-        for R in remaining:
-            if piece.contains(R):
-                continue
-            if R.is_disjoint_from(piece):
-                left.append(R)
-                continue
-            cur = NNC_Polyhedron(R)
-            for c in piece.minimized_constraints():
-                for neg in negated_constraints(c):
-                    Q = NNC_Polyhedron(cur)
-                    Q.add_constraint(neg)
-                    if not Q.is_empty():
-                        left.append(Q)
-                cur.add_constraint(c)
-                if cur.is_empty():
-                    break
-        remaining = left
+        remaining = subtract(remaining, piece)
     return not remaining
+
+
+def subtract(fragments: Sequence[Any], piece) -> list:
+    """The union of the disjoint NNC polyhedra ``fragments`` minus ``piece``, as disjoint
+    polyhedra (one per violated constraint of the piece)."""
+    from ppl import NNC_Polyhedron
+
+    left = []
+    for R in fragments:
+        if piece.contains(R):
+            continue
+        if R.is_disjoint_from(piece):
+            left.append(R)
+            continue
+        cur = NNC_Polyhedron(R)
+        for c in piece.minimized_constraints():
+            for neg in negated_constraints(c):
+                Q = NNC_Polyhedron(cur)
+                Q.add_constraint(neg)
+                if not Q.is_empty():
+                    left.append(Q)
+            cur.add_constraint(c)
+            if cur.is_empty():
+                break
+    return left
 
 
 def closure(P):

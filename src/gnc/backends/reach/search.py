@@ -24,7 +24,7 @@ from typing import Any, Iterable, Literal, Mapping, Sequence
 from gnc.backends.reach.concretise import Witness, concretise
 from gnc.backends.reach.polyhedra import (
     Space, affine_image, bounding_box, box_within, constraints_to_ppl, elapse, from_ppl_constraint,
-    covered_by, intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr, within)
+    intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr, subtract, within)
 from gnc.ir.automaton import Constraint, LinExpr, RegionDisjunct, System, Transition
 
 
@@ -690,8 +690,11 @@ class Exploration:
         # covered, no state can add to the region
         self.keep_dims = keep_dims = frozenset(i for i, n in enumerate(space.names) if n in params)
         self.pieces: list[Any] = []
-        self.admitted = [_project(search.states[i].entry, keep_dims, space.dim) for i in self.waiting] \
-            if params else []
+        admitted = [_project(search.states[i].entry, keep_dims, space.dim) for i in self.waiting] if params else []
+        #: per admitted set, what the region does not cover yet (disjoint polyhedra): the union of
+        #: the pieces only grows (a piece dropped is inside the one that replaced it), so each
+        #: new piece is subtracted once (see :func:`~.polyhedra.covered_by`)
+        self.uncovered = [[] if A.is_empty() else [A] for A in admitted]
         self.witness_at: int | None = None  # states stored when the first witness was found
         self.state_bound = max_states
         self.deadline = None if timeout is None else t0 + timeout - _reserve(timeout)
@@ -722,7 +725,7 @@ class Exploration:
         system, product, search, targets = self.system, self.product, self.search, self.targets
         space, guards, waiting, hits = product.space, self.guards, self.waiting, self.hits
         relevant, timeout, deadline = self.relevant, self.timeout, self.deadline
-        params, keep_dims, pieces, admitted = system.parameters, self.keep_dims, self.pieces, self.admitted
+        params, keep_dims, pieces, uncovered = system.parameters, self.keep_dims, self.pieces, self.uncovered
         discounted = self.discounted
         clock = time.perf_counter
         while waiting:
@@ -767,8 +770,11 @@ class Exploration:
                             found, self.witness_at = True, len(search.states)
                             if self.region_budget:
                                 self.state_bound = min(self.max_states, REGION_FACTOR * self.witness_at + REGION_EXTRA)
-                    grew = _add_piece(pieces, _project(Q, keep_dims, space.dim))
-                    if self.early is not None and (grew or found) and all(covered_by(A, pieces) for A in admitted):
+                    R = _project(Q, keep_dims, space.dim)
+                    grew = _add_piece(pieces, R)
+                    if grew:
+                        uncovered[:] = [subtract(left, R) if left else left for left in uncovered]
+                    if self.early is not None and (grew or found) and not any(uncovered):
                         self.region_complete = True  # every admitted valuation is unsafe: nothing to add
             if self.early is not None and (not params or self.region_complete):
                 self.complete = False
