@@ -170,6 +170,24 @@ def _remember(system: System, outcome: "HullOutcome") -> "HullOutcome":
     return outcome
 
 
+def backward_closure(edges: dict, targets) -> set:
+    """The location tuples from which one of ``targets`` is reachable in the location graph
+    ``edges`` (tuple -> successor tuples), the targets included."""
+    back: dict[tuple, set] = {}
+    for src, dsts in edges.items():
+        for dst in dsts:
+            back.setdefault(dst, set()).add(src)
+    seen = set(targets)
+    stack = list(seen)
+    while stack:
+        l = stack.pop()
+        for p in back.get(l, ()):
+            if p not in seen:
+                seen.add(p)
+                stack.append(p)
+    return seen
+
+
 def _hull_pieces(P, data, product, search):
     """``post_t(P)`` as one polyhedron (the hull of the exact engine's time pieces)."""
     from gnc.backends.reach.search import time_pieces
@@ -354,18 +372,7 @@ def hull_steps(system: System, product, search, targets, max_work: int, deadline
     if not hit_locations:
         return _remember(system, HullOutcome(True, True, len(H), locations, processed, widened, seconds,
                                              edges=edges, polyhedra=H))
-    back: dict[tuple, set] = {}
-    for src, dsts in edges.items():
-        for dst in dsts:
-            back.setdefault(dst, set()).add(src)
-    relevant = set(hit_locations)
-    stack = list(hit_locations)
-    while stack:
-        l = stack.pop()
-        for p in back.get(l, ()):
-            if p not in relevant:
-                relevant.add(p)
-                stack.append(p)
+    relevant = backward_closure(edges, hit_locations)
     return _remember(system, HullOutcome(False, True, len(H), locations, processed, widened, seconds,
                                          frozenset(hit_locations), frozenset(hit_disjuncts), frozenset(relevant),
                                          edges, H))

@@ -323,14 +323,20 @@ def intersect(P, Q):
     return R
 
 
-def closed_constraint(c):
-    """The topological closure of a PPL constraint (``e > 0`` becomes ``e >= 0``)."""
+def constraint_expr(c):
+    """The linear expression ``e`` of a PPL constraint ``e REL 0``."""
     from ppl import Linear_Expression, Variable
 
     e = Linear_Expression(c.inhomogeneous_term())
     for i, a in enumerate(c.coefficients()):
         if a != 0:
             e += a * Variable(i)
+    return e
+
+
+def closed_constraint(c):
+    """The topological closure of a PPL constraint (``e > 0`` becomes ``e >= 0``)."""
+    e = constraint_expr(c)
     return e == 0 if c.is_equality() else e >= 0
 
 

@@ -218,18 +218,7 @@ class TupleData:
         return out
 
     def _subtract(self, Z, limit: bool) -> list[Piece]:
-        pieces = [Z]
-        exact = True
-        for E in self.enabled:
-            new = []
-            for P in pieces:
-                new.extend(_difference(P, E))
-            pieces = new
-            if not pieces:
-                return []
-            if len(pieces) > MAX_PIECES:
-                exact = False
-                break
+        pieces, exact = _minus(Z, self.enabled)
         return [Piece(P, limit, exact) for P in pieces]
 
     def _subtract_interiors(self, C, Z0) -> list[Piece]:
@@ -237,21 +226,29 @@ class TupleData:
         from ppl import Poly_Con_Relation
 
         inside = Poly_Con_Relation.is_included()
-        pieces = [C]
+        interiors = []
         for E in self.enabled:
             rest = [c for c in E if not Z0.relation_with(c).implies(inside)]
-            if any(c.is_equality() for c in rest):
-                continue  # no interior: it need not hold near the supremum
-            interior = [_strict(c) for c in rest]
-            new = []
-            for P in pieces:
-                new.extend(_difference(P, interior))
-            pieces = new
-            if not pieces:
-                return []
-            if len(pieces) > MAX_PIECES:
-                break
-        return [Piece(P, True, False) for P in pieces]
+            if not any(c.is_equality() for c in rest):  # (an equality has no interior)
+                interiors.append([_strict(c) for c in rest])
+        pieces, _ = _minus(C, interiors)
+        return [Piece(P, True, False) for P in pieces]  # a limit candidate is never sure
+
+
+def _minus(Z, sets) -> tuple[list, bool]:
+    """``Z`` minus the union of the convex ``sets``, as convex pieces; the flag is ``False`` when
+    the pieces outgrew :data:`MAX_PIECES` and the rest of the sets was not subtracted."""
+    pieces = [Z]
+    for E in sets:
+        new = []
+        for P in pieces:
+            new.extend(_difference(P, E))
+        pieces = new
+        if not pieces:
+            return [], True
+        if len(pieces) > MAX_PIECES:
+            return pieces, False
+    return pieces, True
 
 
 def _guard(product, jump) -> list:
@@ -353,19 +350,11 @@ def _difference(P, constraints) -> list:
     return out
 
 
-def _expr(c):
-    from ppl import Linear_Expression, Variable
-
-    e = Linear_Expression(c.inhomogeneous_term())
-    for i, a in enumerate(c.coefficients()):
-        if a != 0:
-            e += a * Variable(i)
-    return e
-
-
 def _negations(c) -> list:
     """The complement of one PPL constraint (``e >= 0``, ``e > 0`` or ``e == 0``) as constraints."""
-    e = _expr(c)
+    from gnc.backends.reach.polyhedra import constraint_expr
+
+    e = constraint_expr(c)
     if c.is_equality():
         return [e < 0, e > 0]
     return [e <= 0] if c.is_strict_inequality() else [e < 0]
@@ -373,7 +362,9 @@ def _negations(c) -> list:
 
 def _strict(c):
     """``e > 0`` for an inequality ``e >= 0`` or ``e > 0`` (its interior)."""
-    return _expr(c) > 0
+    from gnc.backends.reach.polyhedra import constraint_expr
+
+    return constraint_expr(c) > 0
 
 
 def _as_nnc(P):
@@ -427,10 +418,11 @@ def check(system: System, product, hull, seconds: float | None = None,
 
 def _confirm(system, product, hull, cands, params, seconds, max_states):
     """Exact states of the candidate tuples (the restricted exact search) against their stuck points."""
+    from gnc.backends.reach.overapprox import backward_closure
     from gnc.backends.reach.polyhedra import constraints_to_ppl, polyhedron
     from gnc.backends.reach.search import explore
 
-    relevant = _backward(hull.edges, set(cands))
+    relevant = backward_closure(hull.edges, set(cands))
     out = explore(system, max_states=max_states, timeout=seconds, keep_reach=True, relevant=frozenset(relevant),
                   product=product)
     complete = out.complete
@@ -463,22 +455,6 @@ def _confirm(system, product, hull, cands, params, seconds, max_states):
             possible.append(Lock(locs, hp, False, _point(hp[0].poly, product, closure=True),
                                  _project([p.poly for p in hp], product, params) if params else None))
     return locks, possible
-
-
-def _backward(edges: dict, targets: set) -> set:
-    back: dict[tuple, set] = {}
-    for src, dsts in edges.items():
-        for dst in dsts:
-            back.setdefault(dst, set()).add(src)
-    seen = set(targets)
-    stack = list(targets)
-    while stack:
-        l = stack.pop()
-        for p in back.get(l, ()):
-            if p not in seen:
-                seen.add(p)
-                stack.append(p)
-    return seen
 
 
 def _point(P, product, closure: bool = False) -> dict[str, Fraction] | None:
