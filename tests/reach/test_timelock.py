@@ -269,6 +269,15 @@ def test_hull_check_finds_every_exact_stuck_vertex(system):
     assert not (out.proved and stuck_tuples)
     if reach.complete:
         assert stuck_tuples <= flagged
+        # the check on the exact reachable set itself (the fallback when no hulls were kept)
+        from gnc.backends.reach.polyhedra import constraints_to_ppl, polyhedron
+
+        states = [(locs, polyhedron(product.space.dim, constraints_to_ppl(cons, product.index)))
+                  for locs, cons in reach.reach]
+        direct = timelock.on_exact_states(system, product, states)
+        assert stuck_tuples <= {l.locs for l in direct.locks + direct.possible}
+        assert {l.locs for l in out.locks} <= {l.locs for l in direct.locks + direct.possible}
+        assert not (direct.proved and (out.locks or stuck_tuples))
     for lock in out.locks:  # a confirmed time-lock is stuck at its valuation, and reachable
         assert _pointwise_stuck(system, paths, lock.locs, lock.point)
 

@@ -440,20 +440,27 @@ def _confirm(system, product, hull, cands, params, seconds, max_states):
         if got is None:
             got = [Piece(P, False, False)]
         exact.setdefault(locs, []).extend(got)
+    return _judge(exact, product, params, {} if complete else cands)
+
+
+def _judge(exact: dict, product, params, unsettled: dict | None = None) -> tuple[list[Lock], list[Lock]]:
+    """Per tuple: the stuck pieces of exact states are a time-lock when some piece is sure, else a
+    possible one (limit candidates, cut-short subtractions); ``unsettled``: the hull candidates an
+    incomplete exact search left open (possible time-locks where it found none)."""
     locks, possible = [], []
-    for locs in sorted(cands):
-        pieces = exact.get(locs, [])
+    for locs in sorted(set(exact) | set(unsettled or {})):
+        pieces = exact.get(locs) or []
         sure = [p for p in pieces if p.exact and not p.limit]
         if sure:
             locks.append(Lock(locs, sure, True, _point(sure[0].poly, product),
                               _project([p.poly for p in sure], product, params) if params else None))
-        elif pieces:  # only limit candidates (or cut-short subtractions) of exact states
-            possible.append(Lock(locs, pieces, False, _point(pieces[0].poly, product, closure=True),
-                                 _project([p.poly for p in pieces], product, params) if params else None))
-        elif not complete:
-            hp = cands[locs]
-            possible.append(Lock(locs, hp, False, _point(hp[0].poly, product, closure=True),
-                                 _project([p.poly for p in hp], product, params) if params else None))
+            continue
+        if not pieces:
+            if not unsettled or locs not in unsettled:
+                continue  # refuted
+            pieces = unsettled[locs]
+        possible.append(Lock(locs, pieces, False, _point(pieces[0].poly, product, closure=True),
+                             _project([p.poly for p in pieces], product, params) if params else None))
     return locks, possible
 
 
@@ -506,8 +513,50 @@ def after_safe(system: System, max_states: int, seconds: float | None) -> Timelo
     product = Product.shared(system)
     hull = last_complete(system)
     if hull is None:
+        states = _exact_reach(system)
+        if states is not None:
+            return on_exact_states(system, product, states, t0)
+    if hull is None:
         search = Search(product, discrete_dims=tuple(i for i, k in enumerate(product.space.kinds) if k == "discrete"))
         deadline = None if seconds is None else t0 + seconds / 2
         hull = overapproximate(system, product, search, Targets(product, system), max_states, deadline)
     left = None if seconds is None else max(seconds - (time.perf_counter() - t0), 1e-3)
     return check(system, product, hull, left, min(max_states, CONFIRM_STATES))
+
+
+def _exact_reach(system: System) -> list | None:
+    """The symbolic states of the fixpoint engine's last exact search when it explored ``system``
+    to its end unrestricted (it answered before phase 1 ended): then they are exactly the reachable
+    set, ``(location tuple, polyhedron)`` each; else ``None``."""
+    from gnc.backends.reach import fixpoint
+
+    run = getattr(fixpoint, "_last_search", None)
+    if run is None or run.system is not system or run.relevant is not None or not run.finished \
+            or not run.complete or run.hits:
+        return None
+    return [(st.locs, st.poly) for st in run.search.states]
+
+
+def on_exact_states(system: System, product, states, t0: float | None = None) -> TimelockOutcome:
+    """The check on the exact reachable set (``(location tuple, polyhedron)`` per symbolic state):
+    a stuck point of one of them is a time-lock, a limit candidate a possible one, and none is a
+    proof -- no hulls and no confirmation needed."""
+    t0 = time.perf_counter() if t0 is None else t0
+    params = tuple(v.name for v in system.variables if v.kind == "parameter")
+    datas: dict[tuple, TupleData] = {}
+    pre: dict = {}
+    found: dict[tuple, list[Piece]] = {}
+    for locs, P in states:
+        td = datas.get(locs)
+        if td is None:
+            td = datas[locs] = TupleData(product, locs, pre)
+        got = td.stuck(P)
+        if got is None:
+            got = [Piece(P, False, False)]
+        if got:
+            found.setdefault(locs, []).extend(got)
+    locks, possible = _judge(found, product, params)
+    return TimelockOutcome(not locks and not possible, locks, possible, candidates=len(found),
+                           seconds=time.perf_counter() - t0,
+                           candidate_parameters=_project([p.poly for ps in found.values() for p in ps], product,
+                                                         params) if params and found else None)
