@@ -338,3 +338,37 @@ def test_ladar_set_prior_warm_start_and_recovery_from_an_offset():
     assert np.abs(err[:2]).max() < 0.01 and abs(err[2]) < 0.005
     with pytest.raises(ValueError, match="shape"):
         lad.set_prior(np.zeros(2))
+
+
+class _NoisyLadar(Ladar):
+    """A fault-free LADAR whose scans carry ``k`` times its range noise: the measurements of a
+    ``noise(k)`` fault without the fault object."""
+
+    def __init__(self, k, **kw):
+        super().__init__(**kw)
+        self._k = k
+
+    def scan(self, state, world, rng, noise_scale=1.0):
+        return super().scan(state, world, rng, self._k * noise_scale)
+
+
+@pytest.mark.parametrize("mode, k", [("map", 5.0), ("scan", 12.0)])
+def test_ladar_processing_depends_on_a_fault_only_through_its_scans(mode, k):
+    # a sensor knows its nominal noise, not an injected fault's: the same noisy scans must give the
+    # same accepted and rejected matches and the same outputs whatever the fault object says
+    w = paper_world()
+    faulty = Ladar(mode=mode)
+    faulty.inject("noise", 0.0, severity=k)
+    plain = _NoisyLadar(k, mode=mode)
+    legs = (("start", "c1"),)
+    a = _drive(w, faulty, np.random.default_rng(11), legs)
+    b = _drive(w, plain, np.random.default_rng(11), legs)
+    assert len(a) == len(b) > 40
+    for (sa, ma), (sb, mb) in zip(a, b):
+        assert sa == sb and (ma is None) == (mb is None)
+        if ma is not None:
+            assert ma.valid and mb.valid
+            np.testing.assert_array_equal(ma.z, mb.z)
+            np.testing.assert_array_equal(ma.R, mb.R)
+    # the nominal acceptance test rejects some of these matches (their residual is the fault's)
+    assert any(m is None for _, m in a[1:])

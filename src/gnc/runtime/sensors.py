@@ -24,8 +24,10 @@ Every sensor has a :class:`~gnc.runtime.faults.FaultSchedule` (``sensor.faults``
 t, severity=...)`` schedules one of the fault modes of :mod:`gnc.runtime.faults` (``fail``,
 ``degrade``, ``bias``, ``drift``, ``stuck``, ``dropout``, ``intermittent``, ``noise``). The sensor
 draws its noise with the schedule's noise factor (the LADAR's range noise, so that a noisy scan
-also matches worse) and passes the nominal output through the schedule. The advertised ``R``
-stays nominal under every fault: detecting the mismatch is the health estimators' job.
+also matches worse) and passes the nominal output through the schedule. A fault's parameters
+change only the measurements: the sensors' own processing (the LADAR's match test) knows only
+the nominal noise, as a real sensor does. The advertised ``R`` stays nominal under every fault:
+detecting the mismatch is the health estimators' job.
 """
 
 from __future__ import annotations
@@ -296,8 +298,9 @@ class Ladar:
     :meth:`set_prior` (e.g. the filter's prediction) when the driver supplies one. The very first
     scan starts from the true pose (the rover starts at a surveyed site) unless :meth:`set_prior`
     gave one. A match that fails (fewer than half the returns paired, or an RMS residual above
-    ``4 sigma + 5 mm`` with ``sigma`` the range noise in effect) yields ``None``: nothing to report;
-    the prediction carries on.
+    ``4 sigma_r + 5 mm`` with ``sigma_r`` the *nominal* range noise, the one the sensor knows: a
+    fault's noise level is no input to the sensor's own processing, only to its measurements)
+    yields ``None``: nothing to report; the prediction carries on.
 
     Advertised ``R`` (map mode) is the match's Gauss-Newton covariance computed with the
     *nominal* ``sigma_r`` (so it reflects the geometry, not the fault), scaled per component,
@@ -496,7 +499,7 @@ class Ladar:
         scan = self.scan(state, world, rng, noise_scale)
         guess = self._predict(state)
         if self.mode == "scan":
-            return self._measure_scan(state, scan, guess, noise_scale, rng)
+            return self._measure_scan(state, scan, guess, rng)
         hit = np.isfinite(scan.ranges)
         points = scan.ranges[hit] * self._u[hit]  # complex x + i y in the sensor frame
         n_returns = len(points)
@@ -514,7 +517,7 @@ class Ladar:
         )
         pose = result.pose
         self.last_match = result
-        if not self._accept(result, n_returns, noise_scale):
+        if not self._accept(result, n_returns):
             return None
         if self._pose is not None and self._t is not None and state.t > self._t:
             step = pose - self._pose
@@ -528,17 +531,18 @@ class Ladar:
             return Measurement(self.name, self.kind, state.t, z, R, True)
         return faults.apply(self.name, self.kind, state.t, z, R, rng, wrap=2)
 
-    def _accept(self, result: MatchResult, n_returns: int, noise_scale: float) -> bool:
-        """A match explains the scan: most returns paired and a residual at the noise level (a
-        match stuck in a wrong local optimum fails one or the other)."""
-        sigma_now = self.sigma_r * noise_scale
+    def _accept(self, result: MatchResult, n_returns: int) -> bool:
+        """A match explains the scan: most returns paired and a residual at the nominal noise level
+        ``sigma_r`` (a match stuck in a wrong local optimum fails one or the other). Only what the
+        real sensor knows enters: its nominal range noise, never an injected fault's (a noisy scan
+        fails the test as a real one would)."""
         # scan-to-scan residuals include the reference's sampling (centimetres on oblique walls
         # and at corners), which the advertised R follows (_scan_rate_variance): only a residual
         # far beyond it marks a wrong optimum
         slack = 0.08 if self.mode == "scan" else 0.005
         return bool(
             result.inliers >= max(10, n_returns // 2)
-            and result.rms <= 4.0 * sigma_now + slack
+            and result.rms <= 4.0 * self.sigma_r + slack
             and all(math.isfinite(v) for v in result.pose.ravel().tolist())
         )
 
@@ -560,7 +564,7 @@ class Ladar:
         var_theta = scale * scale * float(cov[2, 2]) + (per_rms * result.rms) ** 2
         return var_arc / (dt * dt), var_theta / (dt * dt)
 
-    def _measure_scan(self, state: RoverState, scan: Scan, guess: np.ndarray, noise_scale: float,
+    def _measure_scan(self, state: RoverState, scan: Scan, guess: np.ndarray,
                       rng: np.random.Generator) -> Measurement | None:
         """Scan mode: the rates of the increment from the reference scan (the last good one)."""
         t = state.t
@@ -572,7 +576,7 @@ class Ladar:
         result = match_scans(self._last_scan, scan, _relative(self._ref_pose, guess), sigma=self.sigma_r,
                              compiled=self.compiled)
         self.last_match = result
-        if not self._accept(result, n_returns, noise_scale):
+        if not self._accept(result, n_returns):
             # start afresh from this scan: the next one is matched against it
             self._last_scan, self._ref_pose, self._t, self._pose = scan, guess, t, guess
             self._last_rate = None
