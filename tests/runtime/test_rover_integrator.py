@@ -96,3 +96,16 @@ def test_the_compiled_rover_is_the_plain_one_bit_for_bit(commands, seed, ideal):
     from gnc.runtime._rover_numba import integrate
 
     assert len(integrate.signatures) == 1
+
+
+def test_the_rover_returns_to_plain_floats_after_a_compiled_warm_up():
+    """``warm_up(False)`` after ``warm_up(True)`` gives the Python integrator its draws as floats
+    again (numpy scalars would make every state's fields numpy scalars: the same values, slower)."""
+    pytest.importorskip("numba")
+    rover = Rover(RoverState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), RoverLimits(), truth=RoverTruth(),
+                  rng=np.random.default_rng(1))
+    rover.warm_up(True)
+    rover.step(0.05, Command(0.5, 0.1))
+    rover.warm_up(False)
+    state = rover.step(0.05, Command(0.5, 0.1))
+    assert all(type(v) is float for v in (state.x, state.y, state.theta, state.v, state.omega))

@@ -288,7 +288,7 @@ class Rover:
                       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self._buf, 0)
         else:
             self._integrate = _integrate
-            self._buf = list(self._buf)
+            self._buf = self._buf.tolist() if isinstance(self._buf, np.ndarray) else list(self._buf)
 
     def step(self, dt: float, command: Command) -> RoverState:
         """Advance the rover by ``dt`` seconds under ``command``.
