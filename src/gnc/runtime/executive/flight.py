@@ -132,7 +132,7 @@ class _Flight:
         self._end_rank = {name: self.sched.end(name) for name in self.net.goals}
         self._timers = self.logic.timers()  # the network's timing constraints (fixed), asked every control step
         self._by_order: tuple[frozenset[str], list[str]] = (frozenset(), [])
-        # _ok()'s answers for level-set goals under the levels object they were computed for
+        # _ok()'s answers for the goals that read no estimate, under the levels they were computed for
         self._ok_levels: dict[str, str] | None = None
         self._ok_memo: dict[str, bool] = {}
         # each goal's own duration bounds as floats (lower, upper or None), for the hot checks
