@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from gnc.backends.hytech_writer import write_hytech
@@ -192,6 +192,8 @@ def test_grammar_texts_parse_the_same_both_ways():
 
     @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
     @given(_grammar_texts())
+    # found by this property: the fast parser's rate-interval brackets had no span
+    @example(" automaton  x  synclabs  :  ;  loc  x  :  wait  {  x  in  [  0  ,  0  ]  }  end ")
     def run(text):
         lark_tree = _lark_tree(text)
         fast_tree = hytech_fast.parse(text, "f.hy")

@@ -282,19 +282,22 @@ class _Parser:
         if kinds[first] == "NAME" and kinds[first + 1] == "in":
             name = self.name()
             self.i += 1
-            lower = kinds[self.i]
+            lower, at_lower = kinds[self.i], self.i
             if lower not in ("[", "("):
                 raise Reject("rate interval")
             self.i += 1
             lo = self.expr()
             self.expect(",")
             hi = self.expr()
-            upper = kinds[self.i]
+            upper, at_upper = kinds[self.i], self.i
             if upper not in ("]", ")"):
                 raise Reject("rate interval")
             self.i += 1
-            return _T("rate_interval", [name, _T("closed" if lower == "[" else "open", []), lo, hi,
-                                        _T("closed" if upper == "]" else "open", [])], self.meta(first, self.i - 1))
+            # the brackets are nodes with their token's span, as in lark's tree
+            return _T("rate_interval", [name, _T("closed" if lower == "[" else "open", [], self.meta(at_lower, at_lower)),
+                                        lo, hi,
+                                        _T("closed" if upper == "]" else "open", [], self.meta(at_upper, at_upper))],
+                      self.meta(first, self.i - 1))
         return _T("rate_constraint", [self.expr()], self.meta(first, self.i - 1))
 
     def transition(self) -> _T:
