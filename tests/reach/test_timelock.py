@@ -184,7 +184,22 @@ verify
 """
 
 
+def _long_tour(legs: int) -> str:
+    """``legs`` legs between a and b (each arriving within 1/4), then SHORT_HOP's hop."""
+    names = [f"L{i}" for i in range(legs)]
+    goals = "\n".join(f"goal {n} : achieve position at {'a' if i % 2 == 0 else 'b'} within 1/2 tolerance 1/4"
+                      for i, n in enumerate(names))
+    head, _, _ = SHORT_HOP.partition("site c1")
+    return (head + "site a = (6, 0)\nsite b = (0, 0)\nsite c2 = (0, 1/20)\n\n"
+            f"goal Tour : maintain position on route\n    elaborates {' then '.join(names)} then Hop with Fence\n\n"
+            f"{goals}\n\ngoal Hop : achieve position at c2 within 1/2 tolerance 1/40\n\n"
+            "goal Fence : maintain position where x <= 7\n")
+
+
 @pytest.mark.parametrize("name, text, where", [
+    # the same hop after 70 legs: beyond the vacuity probe's 60 symbolic states, where it claims
+    # nothing (this 'safe' was printed without a warning before the check of the whole set)
+    ("long_tour", _long_tour(70), "(goals=L69): from the reachable states such as x = -1/4, y = 1/4"),
     # a 5 cm hop after a leg arriving within 1/4: the hop's corridor narrows to its tolerance
     # faster than the rover (at least 1/2 m/s along the leg) can correct a 1/4 offset
     ("short_hop", SHORT_HOP, "(goals=ToC1): from the reachable states such as x = 25/4, y = 1/4"),
