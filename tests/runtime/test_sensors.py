@@ -372,3 +372,20 @@ def test_ladar_processing_depends_on_a_fault_only_through_its_scans(mode, k):
             np.testing.assert_array_equal(ma.R, mb.R)
     # the nominal acceptance test rejects some of these matches (their residual is the fault's)
     assert any(m is None for _, m in a[1:])
+
+
+def test_a_stuck_output_freezes_its_covariance_too():
+    # the odometry's R follows its reading (the slip term): a frozen reading with an R computed
+    # from the motion it no longer reports would tell the filters about that motion
+    odo = Odometry()
+    odo.inject("stuck", 1.0)
+    rng = np.random.default_rng(9)
+    ts = np.arange(0, 3.0, 0.05)
+    ms = [odo.measure(_state(t=t, v=0.5 * t, omega=0.4 * t), None, rng) for t in ts]
+    last = ms[np.searchsorted(ts, 1.0 - 1e-9) - 1]
+    held = [m for t, m in zip(ts, ms) if t >= 1.0 - 1e-9]
+    assert held and all(np.array_equal(m.z, last.z) for m in held)
+    assert all(np.array_equal(m.R, last.R) and np.array_equal(m.R_gain, last.R_gain) for m in held)
+    # not trivially: the same sensor's live R grows with the speed and turn rate
+    live = Odometry().measure(_state(t=2.9, v=1.45, omega=1.16), None, np.random.default_rng(9))
+    assert live.R[1, 1] > 1.5 * last.R[1, 1]

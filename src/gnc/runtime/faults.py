@@ -19,7 +19,7 @@ fail          (none)    output garbage flagged ``valid = False``; permanent (tak
 degrade       1         noise x ``1 + 4 s`` and the sensor's degradation bias x ``s`` (the paper's case)
 bias          0.1       ``z + s u``: a constant offset of ``s`` (m or m/s)
 drift         0.02      ``z + s (t - t0) u``: an offset growing at ``s`` per second (m/s or m/s^2)
-stuck         inf       the output freezes at the last value before ``t0``, for ``s`` seconds
+stuck         inf       the output (and its ``R``) freezes at the last one before ``t0``, for ``s`` s
 dropout       2         no output at all for ``s`` seconds (``inf``: for good)
 intermittent  0.3       each output is invalid garbage with probability ``s`` (``0 < s <= 1``)
 noise         5         the noise standard deviation x ``s`` (``s >= 1``), unbiased
@@ -196,6 +196,7 @@ class FaultSchedule:
     garbage: float = 100.0
     faults: list[Fault] = field(default_factory=list)
     _last_out: np.ndarray | None = None
+    _last_R: tuple | None = None  # (R, R_gain) of the last output: a stuck output repeats them too
 
     @property
     def events(self) -> list[tuple[float, str, Fault]]:
@@ -272,6 +273,10 @@ class FaultSchedule:
             return None
         if any(f.mode == "stuck" for f in act):
             out = self._last_out if self._last_out is not None else z  # frozen at the last output
+            if self._last_R is not None:
+                # the whole message is frozen: its covariance too, not one the sensor computed from
+                # the motion it no longer reports (the odometry's slip term, the LADAR's match)
+                R, R_gain = self._last_R
         else:
             out = z
             for f in act:
@@ -282,6 +287,7 @@ class FaultSchedule:
             if out is not z and wrap is not None:
                 out[wrap] = math.remainder(float(out[wrap]), math.tau)
             self._last_out = out
+            self._last_R = (R, R_gain)
         for f in act:
             if f.mode == "intermittent" and rng.random() < f.severity:
                 return Measurement(sensor, kind, t, rng.uniform(-self.garbage, self.garbage, len(z)), R, False, R_gain)
