@@ -330,3 +330,38 @@ def test_a_hull_candidate_the_exact_states_refute():
     _p, hull, out = _outcome(read_hytech(text))
     assert out.candidates == 1 and out.proved and not out.locks and not out.possible
     assert _warnings(text) == []
+
+
+def test_without_a_timeout_the_check_is_bounded_by_states_not_by_the_machines_load(monkeypatch):
+    """A wall-clock budget would let a loaded machine turn a goal network's safe inconclusive
+    (HY204); without --timeout only state bounds apply, so the answer is the same at any load."""
+    from gnc.backends.reach import policy
+    from gnc.lowering.automata import lower
+    from gnc.pipeline import analyse_file
+
+    root = Path(__file__).resolve().parents[2]
+    system = lower(analyse_file(root / "examples" / "timed_survey.gn")).system
+    monkeypatch.setattr(policy, "TIMELOCK_SECONDS", 1e-9)  # as if the machine had no time at all
+    asked = []
+    real = timelock.after_safe
+    monkeypatch.setattr(timelock, "after_safe", lambda system, states, seconds: asked.append(seconds)
+                        or real(system, states, seconds))
+    answer = decide(system, "auto", Budget())
+    assert answer.verdict == "safe" and not [w for w in answer.warnings if w.code in ("HY202", "HY204")]
+    assert asked == [None]
+    # under --timeout the time limit is the user's: the check gets its share of it
+    decide(system, "auto", Budget(timeout=60.0))
+    assert asked[1] == 1e-9
+
+
+def test_many_time_locks_of_one_kind_are_folded_into_one_warning():
+    from gnc.backends.reach.vacuity import LISTED_TIMELOCKS, _folded
+    from gnc.diagnostics import Diagnostic
+
+    many = [Diagnostic("HY202", f"time-lock in (A=L{k}): from the reachable states time cannot pass", None,
+                       severity="warning") for k in range(12)]
+    out = _folded(many)
+    assert [w.message for w in out[:LISTED_TIMELOCKS]] == [w.message for w in many[:LISTED_TIMELOCKS]]
+    (rest,) = out[LISTED_TIMELOCKS:]
+    assert rest.code == "HY202" and rest.message.startswith(f"time-locks in {12 - LISTED_TIMELOCKS} more location tuples")
+    assert "(A=L3), (A=L4)" in rest.message

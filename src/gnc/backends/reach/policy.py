@@ -46,7 +46,8 @@ ALARM = 0.3
 #: the vacuity probe after a fixpoint answer is a short look, not a second verification
 PROBE_SECONDS = 0.5
 PROBE_STATES = 60
-#: the time-lock check after a *safe* answer (hulls, then an exact confirmation of candidates)
+#: the time-lock check after a *safe* answer (hulls, then an exact confirmation of candidates),
+#: under ``--timeout`` (at most this, and half of what is left); without it only state bounds apply
 TIMELOCK_SECONDS = 2.0
 #: ``--engine both`` without ``--timeout``: the path engine's time on a cyclic model (at least)
 BOTH_CYCLIC_SECONDS = 5.0
@@ -347,8 +348,12 @@ def _timelock_warnings(system, budget: Budget, probed) -> tuple:
     from gnc.backends.reach.timelock import TimelockOutcome, after_safe
     from gnc.backends.reach.vacuity import timelock_warnings
 
-    seconds = TIMELOCK_SECONDS if budget.timeout is None else min(TIMELOCK_SECONDS, budget.remaining() / 2)
     reported = {w.message.split(":")[0] for w in probed if w.code == "HY202"}
+    if budget.timeout is None:
+        # bounded by states only (phase 1's --max-states, the confirmation's CONFIRM_STATES): a
+        # verdict that HY204 can turn inconclusive must not depend on how loaded the machine is
+        return tuple(timelock_warnings(system, after_safe(system, budget.max_states, None), reported))
+    seconds = min(TIMELOCK_SECONDS, budget.remaining() / 2)
     try:
         with time_box(seconds + 0.05):
             outcome = after_safe(system, budget.max_states, seconds)

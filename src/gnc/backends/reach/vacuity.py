@@ -246,4 +246,25 @@ def timelock_warnings(system: System, outcome, reported: set | frozenset = froze
             code, msg, spans[0] if spans else None, severity="warning",
             notes=tuple(Note(f"{a.name} is in {l} here", sp) for a, l, sp in zip(automata[1:], lock.locs[1:], spans[1:])),
             help="runs stop there: a safety verdict says nothing about what would happen next"))
+    return _folded(out)
+
+
+#: time-lock warnings of one code listed one by one; the rest are named in one more warning
+LISTED_TIMELOCKS = 3
+
+
+def _folded(warnings: list[Diagnostic]) -> list[Diagnostic]:
+    """At most :data:`LISTED_TIMELOCKS` warnings per code, then one that names the other tuples
+    (a chain of 128 stages had 129 HY202 warnings of the same shape)."""
+    out: list[Diagnostic] = []
+    for code in ("HY202", "HY204"):
+        same = [w for w in warnings if w.code == code]
+        out.extend(same[:LISTED_TIMELOCKS])
+        rest = same[LISTED_TIMELOCKS:]
+        if rest:
+            wheres = [w.message.split(": ")[0].split(" in ", 1)[1] for w in rest]
+            shown = ", ".join(wheres[:10]) + (f" and {len(wheres) - 10} more" if len(wheres) > 10 else "")
+            what = "time-locks" if code == "HY202" else "possible time-locks"
+            out.append(Diagnostic(code, f"{what} in {len(rest)} more location tuples of the same kind: {shown}",
+                                  rest[0].span, severity="warning", help=rest[0].help))
     return out
