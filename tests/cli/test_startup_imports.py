@@ -18,6 +18,10 @@ NEVER = {"networkx", "importlib.metadata", "numpy", "scipy", "cvxpy", "difflib"}
 CASES = {
     "examples/hytech/fig8.hy": NEVER | {"lark", "gnc.parser.goalnet", "gnc.ir.ast"},
     "examples/two_sites.gn": NEVER,
+    # its clocks read leg times: the flight-envelope checks read the rover's figures (and may fly a
+    # leg's nominal kinematics), still without numpy
+    "examples/multi_fault.gn": NEVER,
+    "examples/timed_survey.gn": NEVER,
 }
 CODE = """import io, sys
 from gnc.cli import main

@@ -49,10 +49,12 @@ import math
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from gnc.diagnostics import Diagnostic, GncError, did_you_mean
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = [
     "DEFAULT_SEVERITY",
@@ -212,6 +214,8 @@ class FaultSchedule:
         why = check_severity(mode, severity)
         if why is not None:
             raise ValueError(f"severity {severity!r}: {why}")
+        import numpy as np
+
         s = DEFAULT_SEVERITY[mode] if severity is None else float(severity)
         u = np.array(FAULT_DIRECTIONS[self.kind])
         n = len(u)
@@ -266,6 +270,8 @@ class FaultSchedule:
 
         if not self.faults:
             return Measurement(sensor, kind, t, z, R, True, R_gain)
+        import numpy as np  # here, not at the module's top: `gnc check` reads the fault modes without numpy
+
         if self.failed(t):
             return Measurement(sensor, kind, t, rng.uniform(-self.garbage, self.garbage, len(z)), R, False, R_gain)
         act = [f for f in self.faults if f.active(t)]

@@ -42,11 +42,11 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from gnc.runtime.types import RoverState, fast_init
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from gnc.runtime.world import Leg
 
 __all__ = ["IDEAL", "STOP", "Command", "Rover", "RoverLimits", "RoverTruth", "WaypointController", "drive_leg",
@@ -279,6 +279,8 @@ class Rover:
         """Integrate with the compiled sub-step loop (:mod:`gnc.runtime._rover_numba`, loaded now:
         not flight time) when ``compiled``, else in plain Python; both do the same floating-point
         operations (the same states, bit for bit)."""
+        import numpy as np  # not at the top: `gnc check` flies the rover's kinematics without numpy
+
         if compiled:
             from gnc.runtime._rover_numba import integrate
 
@@ -473,6 +475,8 @@ class WaypointController:
 def _xyt(pose: np.ndarray | RoverState) -> tuple[float, float, float]:
     if isinstance(pose, RoverState):
         return pose.x, pose.y, pose.theta
+    import numpy as np
+
     if type(pose) is np.ndarray and pose.shape == (3,) and pose.dtype == np.float64:
         x, y, th = pose.tolist()  # the executive's estimate, every control step
         return x, y, th

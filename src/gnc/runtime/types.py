@@ -20,11 +20,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
-import numpy as np
-
 from gnc.runtime.faults import FAULT_MODES as _FAULT_MODES
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from gnc.runtime.world import World
 
 __all__ = ["FAULT_MODES", "MEASUREMENT_KINDS", "Measurement", "RoverState", "Sensor", "fast_init"]
@@ -100,11 +100,15 @@ class RoverState:
     @property
     def position(self) -> np.ndarray:
         """The position ``[x, y]`` (m), shape ``(2,)``."""
+        import numpy as np  # not at the top: `gnc check` reads the rover's figures without numpy
+
         return np.array([self.x, self.y])
 
     @property
     def pose(self) -> np.ndarray:
         """The pose ``[x, y, theta]`` (m, m, rad), shape ``(3,)``."""
+        import numpy as np
+
         return np.array([self.x, self.y, self.theta])
 
 
