@@ -230,3 +230,22 @@ def test_printing_the_whole_reach_set_asks_no_question():
     assert [d.locations for d in s.unsafe.disjuncts] == [(("A", "L1"),)]
     # a print of the reach set alone is no question: HY111, pointing at the print
     assert errors(base + "print omit all locations r;\n") == [("HY111", 12, 26)]
+
+
+def test_a_long_disjunction_reads_at_the_default_recursion_limit():
+    """`bad := x = 1 | x = 2 | ...` nests as deep as it is long; read from Python (not through
+    `gnc check`, which raises the limit for the whole command) it was HY004 'nested too deeply'."""
+    import sys
+
+    terms = " | ".join(f"loc[A] = L0 & x = {k}" for k in range(1, 2500))
+    text = HEAD + ("automaton A\nsynclabs: ;\ninitially L0;\nloc L0: wait {}\nend\nvar i, b: region;\n"
+                   f"i := loc[A] = L0 & x = 0;\nb := {terms};\n"
+                   "if empty(reach forward from i endreach & b) then prints \"safe\"; endif;\n")
+    before = sys.getrecursionlimit()
+    sys.setrecursionlimit(1000)
+    try:
+        system = read_hytech(text, "t.hy")
+        assert sys.getrecursionlimit() == 1000  # restored
+    finally:
+        sys.setrecursionlimit(before)
+    assert len(system.unsafe.disjuncts) == 2499

@@ -233,6 +233,10 @@ class _Analysis:
 # ---- the reader ------------------------------------------------------------------------------
 
 
+#: the recursion limit while a model is read (as ``gnc check`` sets it: ``gnc.cli``)
+READ_RECURSION_LIMIT = 10000
+
+
 def read_hytech(text: str, file: str = "<input>") -> System:
     """Parse HyTech ``text`` into a :class:`~gnc.ir.automaton.System`.
 
@@ -245,8 +249,18 @@ def read_hytech(text: str, file: str = "<input>") -> System:
     GncError
         With every syntax (``HY0xx``) or semantic (``HY1xx``) diagnostic found.
     """
-    system = read_hytech_fast(text, file)
-    return system if system is not None else read_hytech_lalr(text, file)
+    import sys
+
+    # long disjunctions nest as deep as they are long (`a | b | ...`): the readers recurse, and a
+    # library caller's default limit (1000) must not turn a valid model into HY004 ('gnc check'
+    # sets the same limit for the whole command)
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, READ_RECURSION_LIMIT))
+    try:
+        system = read_hytech_fast(text, file)
+        return system if system is not None else read_hytech_lalr(text, file)
+    finally:
+        sys.setrecursionlimit(limit)
 
 
 def read_hytech_fast(text: str, file: str = "<input>") -> System | None:
