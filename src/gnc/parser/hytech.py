@@ -249,18 +249,27 @@ def read_hytech(text: str, file: str = "<input>") -> System:
     GncError
         With every syntax (``HY0xx``) or semantic (``HY1xx``) diagnostic found.
     """
-    import sys
-
-    # long disjunctions nest as deep as they are long (`a | b | ...`): the readers recurse, and a
-    # library caller's default limit (1000) must not turn a valid model into HY004 ('gnc check'
-    # sets the same limit for the whole command)
-    limit = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(limit, READ_RECURSION_LIMIT))
-    try:
+    with _deep_reading():
         system = read_hytech_fast(text, file)
         return system if system is not None else read_hytech_lalr(text, file)
-    finally:
-        sys.setrecursionlimit(limit)
+
+
+class _deep_reading:
+    """Long disjunctions nest as deep as they are long (``a | b | ...``) and the readers recurse:
+    a library caller's default recursion limit (1000) must not turn a valid model into HY004, so
+    reading raises it to :data:`READ_RECURSION_LIMIT` (``gnc check`` sets the same for the whole
+    command) and restores it after."""
+
+    def __enter__(self) -> None:
+        import sys
+
+        self.limit = sys.getrecursionlimit()
+        sys.setrecursionlimit(max(self.limit, READ_RECURSION_LIMIT))
+
+    def __exit__(self, *exc) -> None:
+        import sys
+
+        sys.setrecursionlimit(self.limit)
 
 
 def read_hytech_fast(text: str, file: str = "<input>") -> System | None:
@@ -279,7 +288,8 @@ def read_hytech_fast(text: str, file: str = "<input>") -> System | None:
 
 def read_hytech_lalr(text: str, file: str = "<input>") -> System:
     """The reference reader: lark's LALR parser of ``hytech.lark``, then the same reader."""
-    return _Reader(file).read(text)
+    with _deep_reading():
+        return _Reader(file).read(text)
 
 
 def read_hytech_file(path: str) -> System:
