@@ -214,10 +214,13 @@ def leg_envelope_warnings(net: ir.GoalNetwork, legs, start: tuple[float, float],
         need = turning / turn_share + (t - turning) / drive_share
         if need > slow + TIME_SLACK:
             turn = abs(math.degrees(math.remainder(heading - worst, math.tau)))
+            how = (f"it turns on the spot by {turn:.0f} degrees first and needs about {need:.2f} s for the "
+                   f"{d:.3g} m (turning {turning / turn_share:.2f} s, at its mean slip)" if turning > 0 else
+                   f"accelerating and slowing down on its approach, it needs about {need:.2f} s for the "
+                   f"{d:.3g} m (at its mean slip)")
             out.append(Diagnostic(
                 "RT044", f"the rover cannot fly {goal}'s leg ({a[0]:g}, {a[1]:g}) -> ({b[0]:g}, {b[1]:g}) within "
-                f"the verified model's time: it turns on the spot by {turn:.0f} degrees first and needs about "
-                f"{need:.2f} s for the {d:.3g} m (turning {turning / turn_share:.2f} s, at its mean slip), "
+                f"the verified model's time: {how}, "
                 f"while the model's slowest rover ({_speed_text(lo, hi)}) arrives within {slow:.2f} s",
                 span=net.goals[goal].span, severity="warning",
                 help=f"lower {pose.name}'s speed bound to at most {d / need:.3g} m/s for this leg, or loosen the "
