@@ -343,15 +343,35 @@ def closed_constraint(c):
 def negated_constraints(c) -> list:
     """The complement of a PPL constraint as constraints whose union it is (``e >= 0``: ``e < 0``;
     ``e > 0``: ``e <= 0``; ``e == 0``: ``e < 0`` and ``e > 0``)."""
-    from ppl import Linear_Expression, Variable
-
-    e = Linear_Expression(c.inhomogeneous_term())
-    for i, a in enumerate(c.coefficients()):
-        if a != 0:
-            e += a * Variable(i)
+    e = constraint_expr(c)
     if c.is_equality():
         return [e < 0, e > 0]
     return [e <= 0] if c.is_strict_inequality() else [e < 0]
+
+
+def projected(P, keep_dims: frozenset[int] | set[int], dim: int):
+    """``P`` projected on the dimensions ``keep_dims`` (the others unconstrained), a new polyhedron."""
+    from ppl import NNC_Polyhedron, Variable
+
+    R = NNC_Polyhedron(P)
+    for i in range(dim):
+        if i not in keep_dims:
+            R.unconstrain(Variable(i))
+    return R
+
+
+def add_to_union(pieces: list, R) -> bool:
+    """Add ``R`` to the union ``pieces`` unless a piece contains it (dropping the pieces it
+    contains); whether the union grew."""
+    if any(p.contains(R) for p in pieces):
+        return False
+    pieces[:] = [p for p in pieces if not R.contains(p)] + [R]
+    return True
+
+
+def union_constraints(pieces, names: Sequence[str]) -> tuple[tuple[Constraint, ...], ...]:
+    """A union of polyhedra as IR constraints, one conjunction per piece."""
+    return tuple(tuple(from_ppl_constraint(c, names) for c in R.minimized_constraints()) for R in pieces)
 
 
 def covered_by(target, pieces: Sequence[Any]) -> bool:

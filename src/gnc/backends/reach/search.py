@@ -23,8 +23,9 @@ from typing import Any, Iterable, Literal, Mapping, Sequence
 
 from gnc.backends.reach.concretise import Witness, concretise
 from gnc.backends.reach.polyhedra import (
-    Space, affine_image, bounding_box, box_within, constraints_to_ppl, elapse, from_ppl_constraint,
-    intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr, subtract, within)
+    Space, add_to_union, affine_image, bounding_box, box_within, constraints_to_ppl, elapse, from_ppl_constraint,
+    intersect, moving_invariant, polyhedron, positive_elapse, ppl_expr, projected, subtract, union_constraints,
+    within)
 from gnc.ir.automaton import Constraint, LinExpr, RegionDisjunct, System, Transition
 
 
@@ -690,7 +691,7 @@ class Exploration:
         # covered, no state can add to the region
         self.keep_dims = keep_dims = frozenset(i for i, n in enumerate(space.names) if n in params)
         self.pieces: list[Any] = []
-        admitted = [_project(search.states[i].entry, keep_dims, space.dim) for i in self.waiting] if params else []
+        admitted = [projected(search.states[i].entry, keep_dims, space.dim) for i in self.waiting] if params else []
         #: per admitted set, what the region does not cover yet (disjoint polyhedra): the union of
         #: the pieces only grows (a piece dropped is inside the one that replaced it), so each
         #: new piece is subtracted once (see :func:`~.polyhedra.covered_by`)
@@ -770,8 +771,8 @@ class Exploration:
                             found, self.witness_at = True, len(search.states)
                             if self.region_budget:
                                 self.state_bound = min(self.max_states, REGION_FACTOR * self.witness_at + REGION_EXTRA)
-                    R = _project(Q, keep_dims, space.dim)
-                    grew = _add_piece(pieces, R)
+                    R = projected(Q, keep_dims, space.dim)
+                    grew = add_to_union(pieces, R)
                     if grew:
                         uncovered[:] = [subtract(left, R) if left else left for left in uncovered]
                     if self.early is not None and (grew or found) and not any(uncovered):
@@ -830,7 +831,7 @@ class Exploration:
         stats = lambda: FixpointStats(  # noqa: E731 -- computed at the very end, after concretisation
             stored, len(passed), self.iterations, time.perf_counter() - self.t0, search.jumps_tried)
 
-        unsafe_params = _region_constraints(self.pieces, space) if params else None
+        unsafe_params = union_constraints(self.pieces, space.names) if params else None
         witness = self.early
         for k, Q, d in hits if witness is None else ():
             witness = concretise(system, product, search, k, d)
@@ -857,28 +858,3 @@ def _reserve(timeout: float) -> float:
     """Seconds kept back from ``timeout`` for assembling the answer (the parameter region's
     constraints, the witness): 2 %, at most 0.1 s."""
     return min(0.02 * timeout, 0.1)
-
-
-def _project(P, keep_dims: frozenset[int], dim: int):
-    """``P`` projected on the dimensions ``keep_dims`` (the others unconstrained), a new polyhedron."""
-    from ppl import NNC_Polyhedron, Variable
-
-    R = NNC_Polyhedron(P)
-    for i in range(dim):
-        if i not in keep_dims:
-            R.unconstrain(Variable(i))
-    return R
-
-
-def _add_piece(pieces: list, R) -> bool:
-    """Add ``R`` to the union ``pieces`` unless a piece contains it (dropping the pieces it
-    contains); whether the union grew."""
-    if any(p.contains(R) for p in pieces):
-        return False
-    pieces[:] = [p for p in pieces if not R.contains(p)] + [R]
-    return True
-
-
-def _region_constraints(pieces, space: Space) -> tuple[tuple[Constraint, ...], ...]:
-    """The unsafe parameter region's pieces as IR constraints."""
-    return tuple(tuple(from_ppl_constraint(c, space.names) for c in R.minimized_constraints()) for R in pieces)

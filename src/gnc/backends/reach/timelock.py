@@ -481,22 +481,16 @@ def _point(P, product, closure: bool = False) -> dict[str, Fraction] | None:
 
 def _project(polys, product, params) -> tuple[tuple[Constraint, ...], ...]:
     """The union of the projections of ``polys`` on the parameters (pieces inside others dropped)."""
-    from ppl import NNC_Polyhedron, Variable
-
-    from gnc.backends.reach.polyhedra import from_ppl_constraint
+    from gnc.backends.reach.polyhedra import add_to_union, projected, union_constraints
 
     names = product.space.names
-    keep = {i for i, n in enumerate(names) if n in params}
+    keep = frozenset(i for i, n in enumerate(names) if n in params)
     pieces: list[Any] = []
     for P in polys:
-        R = NNC_Polyhedron(P)
-        for i in range(product.space.dim):
-            if i not in keep:
-                R.unconstrain(Variable(i))
-        if R.is_empty() or any(p.contains(R) for p in pieces):
-            continue
-        pieces = [p for p in pieces if not R.contains(p)] + [R]
-    return tuple(tuple(from_ppl_constraint(c, names) for c in R.minimized_constraints()) for R in pieces)
+        R = projected(P, keep, product.space.dim)
+        if not R.is_empty():
+            add_to_union(pieces, R)
+    return union_constraints(pieces, names)
 
 
 def after_safe(system: System, max_states: int, seconds: float | None) -> TimelockOutcome:
