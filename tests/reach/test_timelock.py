@@ -360,7 +360,7 @@ def test_many_time_locks_of_one_kind_are_folded_into_one_warning():
 
     many = [Diagnostic("HY202", f"time-lock in (A=L{k}): from the reachable states time cannot pass", None,
                        severity="warning") for k in range(12)]
-    out = _folded(many)
+    out = _folded([(f"(A=L{k})", w) for k, w in enumerate(many)])
     assert [w.message for w in out[:LISTED_TIMELOCKS]] == [w.message for w in many[:LISTED_TIMELOCKS]]
     (rest,) = out[LISTED_TIMELOCKS:]
     assert rest.code == "HY202" and rest.message.startswith(f"time-locks in {12 - LISTED_TIMELOCKS} more location tuples")

@@ -200,7 +200,7 @@ def leg_envelope_warnings(net: ir.GoalNetwork, legs, start: tuple[float, float],
         ctrl = WaypointController(a, b, tol, v_cruise=cruise, v_min=min(max(lo, 0.05), cruise))
         if _time_bound(ctrl, limits, d) / min(drive_share, turn_share) <= slow:
             continue  # a generous bound fits: no need to fly it
-        rover = Rover(RoverState(0.0, a[0], a[1], worst, 0.0, 0.0), _flight_limits(limits, hi))
+        rover = Rover(RoverState(0.0, a[0], a[1], worst, 0.0, 0.0), flight_limits(limits, hi))
         t = turning = 0.0
         budget = 2.0 * slow + 60.0
         while not ctrl.arrived(rover.state) and t < budget:
@@ -241,8 +241,9 @@ def _time_bound(ctrl, limits, d: float) -> float:
     return math.pi / w + w / limits.alpha_max + v / limits.accel_max + d / v + approach + 2.0
 
 
-def _flight_limits(limits, hi: float):
-    """The true rover's limits as the flight sets them: its top speed the pose's ``hi``."""
+def flight_limits(limits, hi: float):
+    """Actuator limits as a flight sets them, the true rover's and the filters' model alike: the
+    top speed is the pose's ``hi``."""
     from dataclasses import replace
 
     return replace(limits, v_max=max(hi, 1e-3))

@@ -217,13 +217,12 @@ def timelock_warnings(system: System, outcome, reported: set | frozenset = froze
     each possible one (or for a check that could not run); ``reported``: the tuples whose time-lock
     the probe already reported, as the start of its message, ``time-lock in (..)`` (not repeated)."""
     automata = system.automata
-    out: list[Diagnostic] = []
     if not outcome.proved and not outcome.locks and not outcome.possible:
-        out.append(Diagnostic(
+        return [Diagnostic(
             "HY204", f"time-lock freedom is not established: {outcome.reason}", system.unsafe.span or system.span,
             severity="warning",
-            help="runs that stop (time cannot pass, no transition enabled) could make 'safe' hold vacuously"))
-        return out
+            help="runs that stop (time cannot pass, no transition enabled) could make 'safe' hold vacuously")]
+    out: list[tuple[str, Diagnostic]] = []
     outside = ""
     if outcome.candidate_parameters is not None:
         outside = (f"; for the parameters outside {_region_text(outcome.candidate_parameters)} no reachable "
@@ -242,10 +241,10 @@ def timelock_warnings(system: System, outcome, reported: set | frozenset = froze
             msg = (f"possible time-lock in {where}: at states{point} time cannot pass (or only up to a bound it "
                    f"never reaches) and no transition can be taken{params}; the exact search could neither "
                    f"confirm nor refute that they are reachable{outside}")
-        out.append(Diagnostic(
+        out.append((where, Diagnostic(
             code, msg, spans[0] if spans else None, severity="warning",
             notes=tuple(Note(f"{a.name} is in {l} here", sp) for a, l, sp in zip(automata[1:], lock.locs[1:], spans[1:])),
-            help="runs stop there: a safety verdict says nothing about what would happen next"))
+            help="runs stop there: a safety verdict says nothing about what would happen next")))
     return _folded(out)
 
 
@@ -253,16 +252,17 @@ def timelock_warnings(system: System, outcome, reported: set | frozenset = froze
 LISTED_TIMELOCKS = 3
 
 
-def _folded(warnings: list[Diagnostic]) -> list[Diagnostic]:
+def _folded(warnings: list[tuple[str, Diagnostic]]) -> list[Diagnostic]:
     """At most :data:`LISTED_TIMELOCKS` warnings per code, then one that names the other tuples
-    (a chain of 128 stages had 129 HY202 warnings of the same shape)."""
+    (a chain of 128 stages had 129 HY202 warnings of the same shape); ``warnings``: ``(location
+    tuple as written, warning)`` pairs."""
     out: list[Diagnostic] = []
     for code in ("HY202", "HY204"):
-        same = [w for w in warnings if w.code == code]
-        out.extend(same[:LISTED_TIMELOCKS])
-        rest = same[LISTED_TIMELOCKS:]
+        same = [(where, w) for where, w in warnings if w.code == code]
+        out.extend(w for _, w in same[:LISTED_TIMELOCKS])
+        rest = [w for _, w in same[LISTED_TIMELOCKS:]]
         if rest:
-            wheres = [w.message.split(": ")[0].split(" in ", 1)[1] for w in rest]
+            wheres = [where for where, _ in same[LISTED_TIMELOCKS:]]
             shown = ", ".join(wheres[:10]) + (f" and {len(wheres) - 10} more" if len(wheres) > 10 else "")
             what = "time-locks" if code == "HY202" else "possible time-locks"
             out.append(Diagnostic(code, f"{what} in {len(rest)} more location tuples of the same kind: {shown}",

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -25,8 +25,8 @@ from gnc.runtime.consistency import Consistency
 from gnc.runtime.driver import DriverConfig
 from gnc.runtime.executive.results import (COMPLETED, SAFED, TIMEOUT, Event, LegReport, RunResult, Visit,
                                           configuration_key)
-from gnc.runtime.envelope import (CRUISE, envelope_warnings, initial_heading, leg_envelope_warnings,
-                                  speed_envelope_warnings)
+from gnc.runtime.envelope import (CRUISE, envelope_warnings, flight_limits, initial_heading,
+                                  leg_envelope_warnings, speed_envelope_warnings)
 from gnc.runtime.faults import Injection, detection_report, late_injection_warnings
 from gnc.runtime.health import Health
 from gnc.runtime.loop import RoverLoop, deviation
@@ -413,8 +413,8 @@ class _Flight:
         m, cfg = self.m, self.config.driver
         heading = self._initial_heading()
         state0 = RoverState(0.0, m.start[0], m.start[1], heading, 0.0, 0.0)
-        limits = replace(cfg.limits, v_max=max(m.speed[1], 1e-3))  # the filters' actuator model
-        true_limits = replace(rover_limits(self.net, cfg.limits), v_max=limits.v_max)  # the true rover's
+        limits = flight_limits(cfg.limits, m.speed[1])  # the filters' actuator model
+        true_limits = flight_limits(rover_limits(self.net, cfg.limits), m.speed[1])  # the true rover's
         truth = rover_truth(self.net, cfg.truth)
         # the loop's constructor loads the one-time kernels: not flight time (the real-time factor below)
         self.loop = loop = RoverLoop(
