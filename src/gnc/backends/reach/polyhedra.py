@@ -388,8 +388,6 @@ def covered_by(target, pieces: Sequence[Any]) -> bool:
 def subtract(fragments: Sequence[Any], piece) -> list:
     """The union of the disjoint NNC polyhedra ``fragments`` minus ``piece``, as disjoint
     polyhedra (one per violated constraint of the piece)."""
-    from ppl import NNC_Polyhedron
-
     left = []
     for R in fragments:
         if piece.contains(R):
@@ -397,17 +395,37 @@ def subtract(fragments: Sequence[Any], piece) -> list:
         if R.is_disjoint_from(piece):
             left.append(R)
             continue
-        cur = NNC_Polyhedron(R)
-        for c in piece.minimized_constraints():
-            for neg in negated_constraints(c):
-                Q = NNC_Polyhedron(cur)
-                Q.add_constraint(neg)
-                if not Q.is_empty():
-                    left.append(Q)
-            cur.add_constraint(c)
-            if cur.is_empty():
-                break
+        left.extend(difference(R, piece.minimized_constraints()))
     return left
+
+
+def difference(P, constraints) -> list:
+    """``P`` minus the convex set ``constraints`` (PPL constraints), as disjoint convex pieces:
+    for each constraint ``P`` does not satisfy, the part of ``P`` (within the constraints before
+    it) that violates it."""
+    from ppl import NNC_Polyhedron, Poly_Con_Relation
+
+    disjoint, inside = Poly_Con_Relation.is_disjoint(), Poly_Con_Relation.is_included()
+    rest = []
+    for c in constraints:
+        rel = P.relation_with(c)
+        if rel.implies(disjoint):
+            return [P]
+        if not rel.implies(inside):
+            rest.append(c)
+    out = []
+    acc = P
+    for c in rest:
+        for neg in negated_constraints(c):
+            Q = NNC_Polyhedron(acc)
+            Q.add_constraint(neg)
+            if not Q.is_empty():
+                out.append(Q)
+        acc = NNC_Polyhedron(acc)
+        acc.add_constraint(c)
+        if acc.is_empty():
+            break
+    return out
 
 
 def closure(P):

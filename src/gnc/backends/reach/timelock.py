@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
+from gnc.backends.reach.polyhedra import difference
 from gnc.ir.automaton import Constraint, LinExpr, System
 
 #: faces visited per bucket before the walk gives up (then the bucket is a candidate as a whole)
@@ -242,7 +243,7 @@ def _minus(Z, sets) -> tuple[list, bool]:
     for E in sets:
         new = []
         for P in pieces:
-            new.extend(_difference(P, E))
+            new.extend(difference(P, E))
         pieces = new
         if not pieces:
             return [], True
@@ -321,43 +322,6 @@ def _scaled(e: LinExpr) -> tuple[dict[str, int], int]:
         m = lcm(m, c.denominator)
     m = lcm(m, e.const.denominator)
     return {n: int(c * m) for n, c in e.coeffs}, int(e.const * m)
-
-
-def _difference(P, constraints) -> list:
-    """``P`` minus the convex set ``constraints``, as disjoint convex pieces."""
-    from ppl import NNC_Polyhedron, Poly_Con_Relation
-
-    disjoint, inside = Poly_Con_Relation.is_disjoint(), Poly_Con_Relation.is_included()
-    rest = []
-    for c in constraints:
-        rel = P.relation_with(c)
-        if rel.implies(disjoint):
-            return [P]
-        if not rel.implies(inside):
-            rest.append(c)
-    out = []
-    acc = P
-    for c in rest:
-        for neg in _negations(c):
-            Q = NNC_Polyhedron(acc)
-            Q.add_constraint(neg)
-            if not Q.is_empty():
-                out.append(Q)
-        acc = NNC_Polyhedron(acc)
-        acc.add_constraint(c)
-        if acc.is_empty():
-            break
-    return out
-
-
-def _negations(c) -> list:
-    """The complement of one PPL constraint (``e >= 0``, ``e > 0`` or ``e == 0``) as constraints."""
-    from gnc.backends.reach.polyhedra import constraint_expr
-
-    e = constraint_expr(c)
-    if c.is_equality():
-        return [e < 0, e > 0]
-    return [e <= 0] if c.is_strict_inequality() else [e < 0]
 
 
 def _strict(c):
