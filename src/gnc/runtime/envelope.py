@@ -109,6 +109,19 @@ def _departure(leg: LegReport, what: str) -> Diagnostic:
                            "acceleration, slip), or loosen the time bounds")
 
 
+def _flown_and_timed(pose: ir.StateVar | None, net: ir.GoalNetwork) -> bool:
+    """A pose flown by the built-in rover (``controlled by waypoint``) in a network whose clocks
+    read leg times: the only case the envelope checks are about."""
+    return pose is not None and pose.controller is not None and pose.controller.func == "waypoint" \
+        and reads_leg_times(net)
+
+
+def _sustained(truth, cruise: float) -> float:
+    """The ground speed the rover sustains at ``cruise`` with high probability: less its mean slip
+    and three deviations of slip and disturbance."""
+    return cruise * (1.0 - truth.slip - 3.0 * truth.slip_sd) - 3.0 * truth.v_noise
+
+
 def speed_envelope_warnings(net: ir.GoalNetwork, truth=None) -> list[Diagnostic]:
     """``RT044`` when the pose's lower speed bound is above what the built-in rover sustains.
 
@@ -120,7 +133,7 @@ def speed_envelope_warnings(net: ir.GoalNetwork, truth=None) -> list[Diagnostic]
     flight's :class:`~gnc.runtime.rover.RoverTruth` (default: the binding over the defaults).
     ``gnc check`` and ``gnc run`` both call this."""
     pose = net.pose()
-    if pose is None or pose.controller is None or pose.controller.func != "waypoint" or not reads_leg_times(net):
+    if not _flown_and_timed(pose, net):
         return []
     from gnc.runtime.bindings import rover_truth
     from gnc.runtime.rover import RoverTruth
@@ -128,7 +141,7 @@ def speed_envelope_warnings(net: ir.GoalNetwork, truth=None) -> list[Diagnostic]
     lo, hi = model_speed(pose)
     truth = truth if truth is not None else rover_truth(net, RoverTruth())
     cruise = min(CRUISE, hi)
-    sustained = cruise * (1.0 - truth.slip - 3.0 * truth.slip_sd) - 3.0 * truth.v_noise
+    sustained = _sustained(truth, cruise)
     if lo <= sustained:
         return []
     return [Diagnostic("RT044", f"the rover cannot hold {pose.name}'s {_speed_text(lo, hi)}: it cruises at "
@@ -162,7 +175,7 @@ def leg_envelope_warnings(net: ir.GoalNetwork, legs, start: tuple[float, float],
     already warns for every leg.
     """
     pose = net.pose()
-    if pose is None or pose.controller is None or pose.controller.func != "waypoint" or not reads_leg_times(net):
+    if not _flown_and_timed(pose, net):
         return []
     from gnc.runtime.bindings import rover_limits, rover_truth
     from gnc.runtime.rover import STOP, Rover, RoverLimits, RoverState, RoverTruth, WaypointController
@@ -173,7 +186,7 @@ def leg_envelope_warnings(net: ir.GoalNetwork, legs, start: tuple[float, float],
     truth = truth if truth is not None else rover_truth(net, RoverTruth())
     limits = limits if limits is not None else rover_limits(net, RoverLimits())
     cruise = min(CRUISE, hi)
-    sustained = cruise * (1.0 - truth.slip - 3.0 * truth.slip_sd) - 3.0 * truth.v_noise
+    sustained = _sustained(truth, cruise)
     if lo > sustained:
         return []  # speed_envelope_warnings says it for the whole pose
     # the typical flight: the mean slip (the pose-wide check has the margins of its deviations)
